@@ -1,0 +1,410 @@
+"""Planar rigid and articulated quadruped models on Pinocchio, in thesis coordinates.
+
+``load_model("rigid")`` / ``load_model("articulated")`` load the URDFs shipped with the
+package (``urdf/`` in the repository) with a planar root ``(x, z, pitch)`` added at load
+time, and return a :class:`QuadrupedModel` whose methods take and return the thesis
+coordinates of CONVENTIONS §1 (SI units, radians, angles counter-clockwise positive). All
+dynamics are Pinocchio's: CRBA, ABA, the KKT contact dynamics for a pinned foot, impulse
+dynamics for a plastic touchdown, frame Jacobians. ``Model``/``Data`` are built once per
+model and reused by every call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from . import _checks
+from .coordinates import COORDINATES, FEET, JOINTS, CoordinateMap, build_map
+from .errors import ImpulseError, ModelError
+
+GRAVITY = 9.81  # m/s^2, along -z (CONVENTIONS §1)
+BUILTIN_MODELS = ("rigid", "articulated")
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_XZ = [0, 2]  # rows of a 3-D vector that live in the sagittal plane
+
+
+def urdf_path(name: str) -> Path:
+    """Path of a built-in model's URDF (``"rigid"`` or ``"articulated"``).
+
+    Looks inside the installed package first (``pinospine/urdf``), then in the source
+    tree's top-level ``urdf/`` (editable installs and a plain checkout).
+    """
+    _checks.choice("name", name, BUILTIN_MODELS)
+    try:
+        res = resources.files("pinospine") / "urdf" / f"{name}.urdf"
+        if res.is_file():
+            return Path(str(res))
+    except (ModuleNotFoundError, FileNotFoundError):  # pragma: no cover - defensive
+        pass
+    here = Path(__file__).resolve().parent
+    for cand in (here / "urdf" / f"{name}.urdf", here.parent.parent / "urdf" / f"{name}.urdf"):
+        if cand.is_file():
+            return cand
+    raise ModelError(f"the URDF of built-in model {name!r} is missing from the installation")
+
+
+def _planar_root() -> pin.JointModelComposite:
+    root = pin.JointModelComposite(3)
+    root.addJoint(pin.JointModelPX())
+    root.addJoint(pin.JointModelPZ())
+    root.addJoint(pin.JointModelRY())
+    return root
+
+
+@dataclass(frozen=True)
+class TransitionImpulses:
+    """Impulses that produce a velocity jump (CONVENTIONS §2).
+
+    Attributes
+    ----------
+    joints : dict
+        ``{joint: N*m*s}`` joint torque impulses, thesis sign.
+    force : ndarray or None
+        ``[Fx, Fz]`` (N*s) impulse the ground exerts on the stance foot, world frame; ``None``
+        at mid-flight.
+    ankle : float or None
+        Ankle torque impulse (N*m*s) on the stance lower leg, counter-clockwise positive;
+        ``None`` at mid-flight.
+    momentum_residual : ndarray
+        Mid-flight only: ``[dPx, dPz, dL]`` (kg*m/s, kg*m/s, kg*m^2/s), the change of linear
+        momentum and of angular momentum about the centre of mass that joint impulses cannot
+        produce. Zero at a stance transition (the system there is square).
+    """
+
+    joints: dict[str, float]
+    force: np.ndarray | None
+    ankle: float | None
+    momentum_residual: np.ndarray
+
+
+class QuadrupedModel:
+    """A planar virtual-leg quadruped in thesis coordinates.
+
+    Do not construct directly; use :func:`load_model`.
+
+    Attributes
+    ----------
+    kind : str
+        ``"rigid"`` or ``"articulated"``: which coordinate set of CONVENTIONS §1 it uses.
+    name : str
+        ``"rigid"``, ``"articulated"`` or the name of a derived / user model.
+    coordinates : tuple of str
+        Thesis coordinate names, e.g. ``("x", "z", "theta", "alpha1", ...)``.
+    joints : tuple of str
+        Public joint names (CONVENTIONS §2).
+    total_mass : float
+        kg.
+    pin_model, pin_data : pinocchio.Model, pinocchio.Data
+        The flight model (planar root) and its workspace, built once.
+    cmap : CoordinateMap
+        The constant thesis <-> Pinocchio map.
+    """
+
+    def __init__(self, pin_model: pin.Model, name: str, source: str, visual_model=None):
+        self.pin_model = pin_model
+        self.pin_data = pin_model.createData()
+        self.name = name
+        self.source = source
+        self.visual_model = visual_model
+        names = list(pin_model.names)
+        self.kind = "articulated" if "spine" in names else "rigid"
+        required = set(JOINTS[self.kind])
+        missing = sorted(required - set(names))
+        if missing:
+            raise ModelError(f"model {name!r}: missing joint(s) {', '.join(missing)}; a pinospine URDF needs "
+                             f"joints {', '.join(JOINTS[self.kind])}")
+        for foot in FEET:
+            if not pin_model.existFrame(f"foot_{foot}"):
+                raise ModelError(f"model {name!r}: missing frame 'foot_{foot}' (the {foot} foot point)")
+        extra = [n for n in names[2:] if n not in required]
+        if extra:
+            raise ModelError(f"model {name!r}: unexpected joint(s) {', '.join(extra)}; expected exactly "
+                             f"{', '.join(JOINTS[self.kind])} below the torso")
+        slots = ["root_x", "root_z", "root_pitch"]
+        by_v = dict.fromkeys(range(3, pin_model.nv), "")
+        for jid in range(2, pin_model.njoints):
+            if pin_model.joints[jid].nv != 1 or pin_model.joints[jid].nq != 1:
+                raise ModelError(f"model {name!r}: joint {names[jid]!r} must be revolute (nq = nv = 1)")
+            by_v[pin_model.joints[jid].idx_v] = names[jid]
+        slots += [by_v[i] for i in range(3, pin_model.nv)]
+        self.cmap: CoordinateMap = build_map(self.kind, slots)
+        self.coordinates: tuple[str, ...] = COORDINATES[self.kind]
+        self.joints: tuple[str, ...] = JOINTS[self.kind]
+        self.n = pin_model.nv
+        self.total_mass = float(sum(inertia.mass for inertia in pin_model.inertias))
+        self.foot_frame = {f: pin_model.getFrameId(f"foot_{f}") for f in FEET}
+        self.foot_joint = {f: pin_model.frames[self.foot_frame[f]].parentJoint for f in FEET}
+        # body name carried by each joint (the URDF child link of that joint)
+        self.body_names: dict[int, str] = {}
+        for frame in pin_model.frames:
+            if frame.type == pin.FrameType.BODY and frame.parentJoint not in self.body_names:
+                if pin_model.inertias[frame.parentJoint].mass > 0:
+                    self.body_names[frame.parentJoint] = frame.name
+        self._P = self.cmap.P
+        self._Pinv = self.cmap.P_inv
+        self._zero = np.zeros(self.n)
+
+    # ------------------------------------------------------------------ input helpers
+    def _q(self, q, name: str = "q") -> np.ndarray:
+        return self._P @ _checks.vector(name, q, self.n)
+
+    def _foot(self, foot) -> str:
+        return _checks.choice("foot", foot, FEET)
+
+    def _tau(self, torques) -> np.ndarray:
+        return self.cmap.pin_torque(_checks.torques("torques", torques, self.joints))
+
+    def torque_vector(self, torques=None) -> np.ndarray:
+        """Thesis generalized-force vector (n,) of joint torques ``{joint: N*m}``."""
+        return self._P.T @ self._tau(torques)
+
+    # ------------------------------------------------------------------ kinematics
+    def feet(self, q) -> dict[str, np.ndarray]:
+        """Foot points ``{"rear": [x, z], "front": [x, z]}`` (m, world) at configuration ``q``."""
+        qp = self._q(q)
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, qp)
+        return {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
+
+    def points(self, q) -> dict[str, np.ndarray]:
+        """Every named point ``{name: [x, z]}``: joints (``hip_rear``, ``knee_rear``, ...,
+        ``spine``), feet (``foot_rear``, ``foot_front``), ``base`` (the (x, z) of q)."""
+        qp = self._q(q)
+        m, d = self.pin_model, self.pin_data
+        pin.framesForwardKinematics(m, d, qp)
+        out = {"base": d.oMi[1].translation[_XZ].copy()}
+        for jid in range(2, m.njoints):
+            out[m.names[jid]] = d.oMi[jid].translation[_XZ].copy()
+        for f in FEET:
+            out[f"foot_{f}"] = d.oMf[self.foot_frame[f]].translation[_XZ].copy()
+        return out
+
+    def com(self, q) -> np.ndarray:
+        """Centre of mass ``[x, z]`` (m, world)."""
+        return pin.centerOfMass(self.pin_model, self.pin_data, self._q(q))[_XZ].copy()
+
+    def com_velocity(self, q, qd) -> np.ndarray:
+        """Velocity of the centre of mass ``[vx, vz]`` (m/s, world)."""
+        qp = self._q(q)
+        vp = self._q(qd, "qd")
+        pin.centerOfMass(self.pin_model, self.pin_data, qp, vp)
+        return self.pin_data.vcom[0][_XZ].copy()
+
+    def foot_jacobian(self, q, foot) -> np.ndarray:
+        """(2, n) Jacobian of the foot point (world x, z) with respect to the thesis velocities."""
+        return self._foot_jacobian_pin(self._q(q), self._foot(foot)) @ self._P
+
+    def _foot_jacobian_pin(self, qp: np.ndarray, foot: str) -> np.ndarray:
+        m, d = self.pin_model, self.pin_data
+        J = pin.computeFrameJacobian(m, d, qp, self.foot_frame[foot], _LWA)
+        return J[_XZ]
+
+    def foot_velocity(self, q, qd, foot) -> np.ndarray:
+        """Velocity ``[vx, vz]`` (m/s, world) of a foot point."""
+        return self.foot_jacobian(q, foot) @ _checks.vector("qd", qd, self.n)
+
+    def _ankle_column_pin(self, foot: str) -> np.ndarray:
+        """Pinocchio generalized force of a unit counter-clockwise torque on the stance lower
+        leg (needs joint Jacobians at the current configuration)."""
+        J = pin.getJointJacobian(self.pin_model, self.pin_data, self.foot_joint[foot], _LWA)
+        return -J[4]  # counter-clockwise = -(rotation about +y)
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q) -> np.ndarray:
+        """Mass matrix (n, n) in thesis coordinates (kg, kg*m, kg*m^2)."""
+        M = pin.crba(self.pin_model, self.pin_data, self._q(q))
+        M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle only
+        return self._P.T @ M @ self._P
+
+    def flight_acceleration(self, q, qd, torques=None) -> np.ndarray:
+        """Accelerations (n,) in flight: gravity plus optional joint torques ``{joint: N*m}``."""
+        a = pin.aba(self.pin_model, self.pin_data, self._q(q), self._q(qd, "qd"), self._tau(torques))
+        return self._Pinv @ a
+
+    def stance_acceleration(self, q, qd, foot, torques=None) -> tuple[np.ndarray, np.ndarray]:
+        """Accelerations with ``foot`` pinned to the ground, and the ground force on it.
+
+        ``qd`` must give the stance foot zero velocity (checked to 1e-6 m/s). The pin is two
+        holonomic constraints on the foot point, solved by Pinocchio's KKT contact dynamics.
+
+        Returns
+        -------
+        qdd : (n,) ndarray
+        ground_force : (2,) ndarray
+            ``[Fx, Fz]`` (N) the ground exerts on the foot, world frame; ``Fz > 0`` compressive.
+        """
+        foot = self._foot(foot)
+        qp, vp = self._q(q), self._q(qd, "qd")
+        tau = self._tau(torques)
+        m, d = self.pin_model, self.pin_data
+        J = self._foot_jacobian_pin(qp, foot)
+        vfoot = J @ vp
+        if np.max(np.abs(vfoot)) > 1e-6:
+            raise _checks.PinospineError(f"qd moves the pinned {foot} foot at {vfoot.tolist()} m/s; a stance "
+                                         "velocity must give the stance foot zero velocity")
+        pin.forwardKinematics(m, d, qp, vp, self._zero)
+        gamma = pin.getFrameClassicalAcceleration(m, d, self.foot_frame[foot], _LWA).linear[_XZ]
+        a = pin.forwardDynamics(m, d, qp, vp, tau, J, gamma, 0.0)
+        return self._Pinv @ a, d.lambda_c.copy()
+
+    def kinetic_energy(self, q, qd) -> float:
+        """Kinetic energy (J)."""
+        return float(pin.computeKineticEnergy(self.pin_model, self.pin_data, self._q(q), self._q(qd, "qd")))
+
+    def potential_energy(self, q) -> float:
+        """Gravitational potential energy ``M g z_com`` (J), zero at ground level (z = 0)."""
+        return float(pin.computePotentialEnergy(self.pin_model, self.pin_data, self._q(q)))
+
+    def kinetic_energy_by_body(self, q, qd) -> dict[str, tuple[float, float]]:
+        """Kinetic energy of every body ``{body: (translational, rotational)}`` (J)."""
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, self._q(q), self._q(qd, "qd"))
+        out = {}
+        for jid, body in self.body_names.items():
+            inertia = m.inertias[jid]
+            v = d.v[jid]
+            vcom = v.linear + np.cross(v.angular, inertia.lever)
+            w = v.angular
+            out[body] = (0.5 * inertia.mass * float(vcom @ vcom), 0.5 * float(w @ (inertia.inertia @ w)))
+        return out
+
+    def momentum(self, q, qd) -> np.ndarray:
+        """``[Px, Pz, L]``: linear momentum (kg*m/s) and angular momentum about the centre of mass
+        (kg*m^2/s, counter-clockwise positive)."""
+        m, d = self.pin_model, self.pin_data
+        h = pin.computeCentroidalMomentum(m, d, self._q(q), self._q(qd, "qd"))
+        return np.array([h.linear[0], h.linear[2], -h.angular[1]])
+
+    # ------------------------------------------------------------------ impulses
+    def transition_impulses(self, q, qd_before, qd_after, foot=None, tolerance: float = 1e-8
+                            ) -> TransitionImpulses:
+        """Impulses that take the velocity from ``qd_before`` to ``qd_after`` at ``q``.
+
+        With ``foot`` (``"rear"`` or ``"front"``) the joint torque impulses, the foot's force
+        impulse and its ankle impulse (n unknowns) follow uniquely from
+        ``M(q) (qd_after - qd_before)``. With ``foot=None`` (mid-flight) only joint impulses
+        act: a jump that changes the linear momentum or the angular momentum about the centre
+        of mass by more than ``tolerance`` (kg*m/s, kg*m^2/s) raises :class:`ImpulseError`;
+        below it the least-squares joint impulses are returned with the residual.
+        """
+        qp = self._q(q)
+        dqd = _checks.vector("qd_after", qd_after, self.n) - _checks.vector("qd_before", qd_before, self.n)
+        m, d = self.pin_model, self.pin_data
+        M = pin.crba(m, d, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        rhs = self._P.T @ (M @ (self._P @ dqd))
+        cols = self.cmap.joint_columns
+        nj = len(self.joints)
+        if foot is None:
+            h = self.momentum(q, qd_after) - self.momentum(q, qd_before)
+            if not np.all(np.abs(h) <= tolerance):
+                raise ImpulseError(
+                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
+                    f"dPx={h[0]:.3e} kg*m/s, dPz={h[1]:.3e} kg*m/s, dL={h[2]:.3e} kg*m^2/s (tolerance "
+                    f"{tolerance:g})")
+            sol, *_ = np.linalg.lstsq(cols, rhs, rcond=None)
+            return TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, h)
+        foot = self._foot(foot)
+        pin.computeJointJacobians(m, d, qp)
+        pin.updateFramePlacements(m, d)
+        Jf = pin.getFrameJacobian(m, d, self.foot_frame[foot], _LWA)[_XZ] @ self._P
+        ankle = self._ankle_column_pin(foot) @ self._P
+        B = np.column_stack([cols, Jf.T, ankle])
+        sol = np.linalg.solve(B, rhs)
+        return TransitionImpulses(dict(zip(self.joints, map(float, sol[:nj]), strict=True)),
+                                  sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
+
+    def touchdown(self, q, qd, foot) -> np.ndarray:
+        """Velocity after a passive, perfectly plastic impact of ``foot`` (no joint impulses).
+
+        Pinocchio's impulse dynamics with restitution 0: afterwards the foot is at rest and
+        the kinetic energy has not increased.
+        """
+        qd_after, _ = self.touchdown_with_impulse(q, qd, foot)
+        return qd_after
+
+    def touchdown_with_impulse(self, q, qd, foot) -> tuple[np.ndarray, np.ndarray]:
+        """Like :meth:`touchdown`, also returning the ground impulse ``[Fx, Fz]`` (N*s)."""
+        foot = self._foot(foot)
+        qp, vp = self._q(q), self._q(qd, "qd")
+        m, d = self.pin_model, self.pin_data
+        J = self._foot_jacobian_pin(qp, foot)
+        v_after = pin.impulseDynamics(m, d, qp, vp, J, 0.0, 0.0)
+        return self._Pinv @ v_after, d.impulse_c.copy()
+
+    # ------------------------------------------------------------------ description
+    def parameters(self) -> dict[str, dict[str, float]]:
+        """Per body: mass (kg), rotational inertia about its centre of mass in the plane
+        (kg*m^2) and centre-of-mass offset from its proximal joint (m)."""
+        out = {}
+        for jid, body in self.body_names.items():
+            inertia = self.pin_model.inertias[jid]
+            out[body] = {"mass": float(inertia.mass), "inertia": float(inertia.inertia[1, 1]),
+                         "com_offset": float(math.hypot(inertia.lever[0], inertia.lever[2]))}
+        return out
+
+    def __repr__(self) -> str:
+        return f"<QuadrupedModel {self.name!r} ({self.kind}, {self.n} DoF, {self.total_mass:g} kg)>"
+
+
+def _load_urdf(path: Path, name: str) -> QuadrupedModel:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ModelError(f"model: cannot read URDF file {str(path)!r}: {exc.strerror or exc}") from exc
+    return model_from_urdf_string(text, name=name, source=str(path))
+
+
+def model_from_urdf_string(xml: str, name: str = "custom", source: str = "<string>") -> QuadrupedModel:
+    """Build a :class:`QuadrupedModel` from URDF text with the pinospine joint/frame names."""
+    try:
+        pm = pin.buildModelFromXML(xml, _planar_root())
+    except Exception as exc:  # Pinocchio raises RuntimeError/ValueError on malformed XML
+        raise ModelError(f"model: malformed URDF in {source}: {exc}") from exc
+    pm.gravity = pin.Motion(np.array([0.0, 0.0, -GRAVITY]), np.zeros(3))
+    visual = None
+    try:
+        visual = pin.buildGeomFromUrdfString(pm, xml, pin.GeometryType.VISUAL)
+    except Exception:  # visuals are optional (meshes may be missing)
+        visual = None
+    return QuadrupedModel(pm, name=name, source=source, visual_model=visual)
+
+
+_CACHE: dict[str, QuadrupedModel] = {}
+
+
+def load_model(model: str | Path = "rigid") -> QuadrupedModel:
+    """Load a planar quadruped.
+
+    Parameters
+    ----------
+    model : str or path
+        ``"rigid"`` (5 bodies, 7 coordinates) or ``"articulated"`` (6 bodies, spine joint, 8
+        coordinates), or the path of a URDF with the same joint and frame names (the kind is
+        ``"articulated"`` when it has a ``spine`` joint).
+
+    Returns
+    -------
+    QuadrupedModel
+        Built-in models are cached: repeated loads return the same object.
+    """
+    if isinstance(model, QuadrupedModel):
+        return model
+    if isinstance(model, str) and model in BUILTIN_MODELS:
+        if model not in _CACHE:
+            _CACHE[model] = _load_urdf(urdf_path(model), model)
+        return _CACHE[model]
+    if isinstance(model, str | Path):
+        path = Path(model)
+        if path.suffix.lower() == ".urdf" or path.exists():
+            if not path.is_file():
+                raise ModelError(f"model: URDF file {str(path)!r} does not exist")
+            return _load_urdf(path, path.stem)
+    raise ModelError(f"model must be one of {', '.join(map(repr, BUILTIN_MODELS))} or the path of a URDF "
+                     f"file; got {model!r}")

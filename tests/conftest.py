@@ -1,0 +1,44 @@
+"""Shared fixtures: the two built-in models and random states in thesis coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pinospine as ps
+
+MODELS = ("rigid", "articulated")
+
+
+def pytest_addoption(parser):
+    parser.addoption("--runslow", action="store_true", default=False, help="also run tests marked slow")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--runslow"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --runslow")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
+
+
+@pytest.fixture(params=MODELS)
+def model(request):
+    return ps.load_model(request.param)
+
+
+def random_state(m, rng, spread=0.6, vscale=2.0):
+    """A random configuration (torso up in the air) and velocity in thesis coordinates."""
+    q = np.empty(m.n)
+    q[0] = rng.uniform(-1, 1)
+    q[1] = rng.uniform(0.5, 1.0)
+    q[2:] = rng.uniform(-spread, spread, m.n - 2)
+    qd = rng.normal(0.0, vscale, m.n)
+    return q, qd
+
+
+def pinned_velocity(m, q, qd, foot):
+    """Project ``qd`` onto the velocities that keep ``foot`` at rest."""
+    J = m.foot_jacobian(q, foot)
+    return qd - np.linalg.pinv(J) @ (J @ qd)

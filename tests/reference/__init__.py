@@ -1,0 +1,9 @@
+"""Independent physics reference for the pinospine test suite.
+
+The reference is derived from the model formulas in ``CONVENTIONS.md`` alone
+(symbolic Lagrangian mechanics with sympy); it never reads pinospine's source.
+"""
+
+from .lagrange import MODEL_NAMES, ReferenceModel, get_model
+
+__all__ = ["MODEL_NAMES", "ReferenceModel", "get_model"]

@@ -1,0 +1,128 @@
+"""Write ``urdf/rigid.urdf`` and ``urdf/articulated.urdf`` from the dissertation's tables.
+
+Run ``python tools/generate_urdf.py`` from the repository root. The URDFs are committed;
+this script documents where every number comes from (Tables 3.1, 3.3, B.1, B.2) and
+regenerates them if a parameter is ever corrected. ``tests/test_urdf.py`` checks the
+committed files against the tables independently of this script.
+
+Frames: every link frame sits at the joint that carries the link (the torso's at its
+centre, the articulated rear half's at the spine joint) and is aligned with the world at
+the zero configuration. The sagittal plane is x-z; every revolute axis is +y, so a positive
+Pinocchio angle is *clockwise* in the x-right/z-up drawing (thesis angles are
+counter-clockwise; ``pinospine.coordinates`` owns the sign map).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+# Table 3.1 / B.1 (rigid) and Table 3.3 / B.2 (articulated)
+LEG_MASS = 2.25  # kg, m1 = m2
+LEG_LENGTH = 0.3  # m, l1 = l2
+LEG_INERTIA = 0.0173  # kg m^2 about the segment's centre of mass
+LEG_COM = 0.15  # m from the proximal joint (s1, s2)
+HALF_LENGTH = 0.3  # m, a: torso centre (or spine joint) to hip
+TORSO_MASS = 15.0  # kg, rigid torso
+TORSO_INERTIA = 0.4625  # kg m^2
+HALF_MASS = 7.5  # kg, each articulated torso half (m3 / 2)
+HALF_INERTIA = 0.4625 / 8  # kg m^2 = 0.0578125 (Il3/8 in Appendix B; Table 3.3 rounds to 0.0578)
+SMALL = 1e-4  # kg m^2, out-of-plane moments: irrelevant to planar motion, kept physical
+
+COLOURS = {
+    "torso": "0.55 0.55 0.60 1",
+    "rear_torso": "0.50 0.55 0.65 1",
+    "front_torso": "0.65 0.55 0.50 1",
+    "rear_upper_leg": "0.85 0.35 0.25 1",
+    "rear_lower_leg": "0.95 0.65 0.20 1",
+    "front_upper_leg": "0.20 0.45 0.85 1",
+    "front_lower_leg": "0.25 0.75 0.55 1",
+}
+
+
+def _link(name: str, mass: float, com: tuple[float, float, float], inertia: tuple[float, float, float],
+          visual: str) -> str:
+    ixx, iyy, izz = inertia
+    x, y, z = com
+    return f"""  <link name="{name}">
+    <inertial>
+      <origin xyz="{x:g} {y:g} {z:g}" rpy="0 0 0"/>
+      <mass value="{mass:g}"/>
+      <inertia ixx="{ixx:.10g}" ixy="0" ixz="0" iyy="{iyy:.10g}" iyz="0" izz="{izz:.10g}"/>
+    </inertial>
+{visual}
+  </link>
+"""
+
+
+def _visual(name: str, origin: tuple[float, float, float], geometry: str) -> str:
+    x, y, z = origin
+    return f"""    <visual>
+      <origin xyz="{x:g} {y:g} {z:g}" rpy="0 0 0"/>
+      <geometry>{geometry}</geometry>
+      <material name="{name}_colour"><color rgba="{COLOURS[name]}"/></material>
+    </visual>"""
+
+
+def _joint(name: str, parent: str, child: str, origin: tuple[float, float, float], kind: str = "revolute") -> str:
+    x, y, z = origin
+    extra = ""
+    if kind == "revolute":
+        # revolute (not continuous: Pinocchio gives continuous joints nq = 2); wide limits
+        extra = '\n    <axis xyz="0 1 0"/>\n    <limit lower="-6.2832" upper="6.2832" effort="1000" velocity="1000"/>'
+    return f"""  <joint name="{name}" type="{kind}">
+    <parent link="{parent}"/>
+    <child link="{child}"/>
+    <origin xyz="{x:g} {y:g} {z:g}" rpy="0 0 0"/>{extra}
+  </joint>
+"""
+
+
+def _leg(side: str, torso: str, hip_x: float) -> str:
+    upper, lower = f"{side}_upper_leg", f"{side}_lower_leg"
+    cyl = f'<cylinder radius="0.025" length="{LEG_LENGTH:g}"/>'
+    leg_inertia = (LEG_INERTIA, LEG_INERTIA, SMALL)  # thin rod along z
+    out = _link(upper, LEG_MASS, (0, 0, -LEG_COM), leg_inertia, _visual(upper, (0, 0, -LEG_LENGTH / 2), cyl))
+    out += _link(lower, LEG_MASS, (0, 0, -LEG_COM), leg_inertia, _visual(lower, (0, 0, -LEG_LENGTH / 2), cyl))
+    out += f'  <link name="foot_{side}"/>\n'
+    out += _joint(f"hip_{side}", torso, upper, (hip_x, 0, 0))
+    out += _joint(f"knee_{side}", upper, lower, (0, 0, -LEG_LENGTH))
+    out += _joint(f"foot_{side}_fixed", lower, f"foot_{side}", (0, 0, -LEG_LENGTH), kind="fixed")
+    return out
+
+
+def rigid() -> str:
+    a = HALF_LENGTH
+    box = f'<box size="{2 * a:g} 0.12 0.08"/>'
+    body = _link("torso", TORSO_MASS, (0, 0, 0), (SMALL, TORSO_INERTIA, TORSO_INERTIA),
+                 _visual("torso", (0, 0, 0), box))
+    body += _leg("rear", "torso", -a) + _leg("front", "torso", a)
+    return _robot("pinospine_rigid", body)
+
+
+def articulated() -> str:
+    a = HALF_LENGTH
+    box = f'<box size="{a:g} 0.12 0.08"/>'
+    body = _link("rear_torso", HALF_MASS, (-a / 2, 0, 0), (SMALL, HALF_INERTIA, HALF_INERTIA),
+                 _visual("rear_torso", (-a / 2, 0, 0), box))
+    body += _link("front_torso", HALF_MASS, (a / 2, 0, 0), (SMALL, HALF_INERTIA, HALF_INERTIA),
+                  _visual("front_torso", (a / 2, 0, 0), box))
+    body += _joint("spine", "rear_torso", "front_torso", (0, 0, 0))
+    body += _leg("rear", "rear_torso", -a) + _leg("front", "front_torso", a)
+    return _robot("pinospine_articulated", body)
+
+
+def _robot(name: str, body: str) -> str:
+    return f"""<?xml version="1.0"?>
+<!-- Generated by tools/generate_urdf.py from Tables 3.1/3.3 of the dissertation. Sagittal
+     plane x-z, revolute axes +y; the planar root (x, z, pitch) is added at load time. -->
+<robot name="{name}">
+{body}</robot>
+"""
+
+
+if __name__ == "__main__":
+    out = Path(__file__).resolve().parent.parent / "urdf"
+    out.mkdir(exist_ok=True)
+    (out / "rigid.urdf").write_text(rigid())
+    (out / "articulated.urdf").write_text(articulated())
+    print("wrote", out / "rigid.urdf", out / "articulated.urdf")
