@@ -59,7 +59,10 @@ I_LEG = 0.0173
 #: Rigid torso mass and inertia about its centre.
 M_TORSO_RIGID = 15.0
 I_TORSO_RIGID = 0.4625
-#: Articulated torso-half mass and inertia about its own centre of mass.
+#: Articulated torso-half mass and inertia about its own centre of mass
+#: (Tables 3.3 / B.2). Note: the Appendix B Mathematica code uses Il3 / 8 with
+#: the rigid torso's Il3 = 0.4625, i.e. 0.0578125, which the table rounds to
+#: 0.0578; pass ``torso_half_inertia`` to build the reference with another value.
 M_TORSO_HALF = 7.5
 I_TORSO_HALF = 0.0578
 
@@ -87,7 +90,7 @@ def _d(phi):
     return sp.Matrix([sp.sin(phi), -sp.cos(phi)])
 
 
-def _geometry(name, q):
+def _geometry(name, q, torso_half_inertia=I_TORSO_HALF):
     """Bodies, feet and joint/ankle generalized-force columns of a model.
 
     Parameters
@@ -96,6 +99,8 @@ def _geometry(name, q):
         Model name.
     q : list of sympy.Symbol
         Generalized coordinates in thesis order.
+    torso_half_inertia : float, optional
+        Inertia of each articulated torso half about its own centre of mass.
 
     Returns
     -------
@@ -119,8 +124,8 @@ def _geometry(name, q):
         _, _, th_r, th_f, a1, a2, a3, a4 = q
         i_a1, i_a2, i_a3, i_a4 = 4, 5, 6, 7
         torso = [
-            (M_TORSO_HALF, I_TORSO_HALF, p - (A / 2) * _u(th_r), th_r),
-            (M_TORSO_HALF, I_TORSO_HALF, p + (A / 2) * _u(th_f), th_f),
+            (M_TORSO_HALF, torso_half_inertia, p - (A / 2) * _u(th_r), th_r),
+            (M_TORSO_HALF, torso_half_inertia, p + (A / 2) * _u(th_f), th_f),
         ]
         joint_map = {"spine": {3: 1.0, 2: -1.0}}
     else:
@@ -166,6 +171,9 @@ class ReferenceModel:
     ----------
     name : {"rigid", "articulated"}
         Model name.
+    torso_half_inertia : float, optional
+        Inertia of each articulated torso half about its own centre of mass
+        (default: Table 3.3's 0.0578 kg m^2); ignored by the rigid model.
 
     Attributes
     ----------
@@ -187,7 +195,7 @@ class ReferenceModel:
         on that foot's lower leg.
     """
 
-    def __init__(self, name):
+    def __init__(self, name, torso_half_inertia=I_TORSO_HALF):
         if name not in MODEL_NAMES:
             raise ValueError(f"unknown model {name!r}; expected one of {MODEL_NAMES}")
         self.name = name
@@ -199,7 +207,7 @@ class ReferenceModel:
         q = list(sp.symbols(" ".join(f"q_{c}" for c in self.coordinates), real=True))
         qd = list(sp.symbols(" ".join(f"qd_{c}" for c in self.coordinates), real=True))
         qv, qdv = sp.Matrix(q), sp.Matrix(qd)
-        bodies, feet, lower, joint_map = _geometry(name, q)
+        bodies, feet, lower, joint_map = _geometry(name, q, torso_half_inertia)
 
         # Kinetic and potential energy.
         T = sp.Integer(0)
@@ -401,17 +409,19 @@ class ReferenceModel:
 
 
 @functools.cache
-def get_model(name):
+def get_model(name, torso_half_inertia=I_TORSO_HALF):
     """Return the (cached) :class:`ReferenceModel` called ``name``.
 
     Parameters
     ----------
     name : {"rigid", "articulated"}
         Model name.
+    torso_half_inertia : float, optional
+        Articulated torso-half inertia about its centre of mass (kg m^2).
 
     Returns
     -------
     ReferenceModel
         The reference model; the symbolic build runs once per name.
     """
-    return ReferenceModel(name)
+    return ReferenceModel(name, torso_half_inertia)
