@@ -38,8 +38,12 @@ EXPECTED_COORDINATES = {
 # ---------------------------------------------------------------------- fixtures
 @pytest.fixture(scope="module")
 def reference():
-    """Both reference models, built once per module (symbolic build ~3 s)."""
-    return {name: ref.get_model(name) for name in MODELS}
+    """Both reference models, built once per module (symbolic build ~3 s).
+
+    The articulated torso halves use Appendix B's Il3/8 = 0.0578125 kg*m^2 (Table 3.3 prints it
+    rounded to 0.0578); docs/models.md records the choice.
+    """
+    return {"rigid": ref.get_model("rigid"), "articulated": ref.get_model("articulated", 0.4625 / 8)}
 
 
 @pytest.fixture(scope="module")

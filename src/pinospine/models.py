@@ -12,6 +12,7 @@ model and reused by every call.
 from __future__ import annotations
 
 import math
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -49,12 +50,43 @@ def urdf_path(name: str) -> Path:
     raise ModelError(f"the URDF of built-in model {name!r} is missing from the installation")
 
 
-def _planar_root() -> pin.JointModelComposite:
-    root = pin.JointModelComposite(3)
-    root.addJoint(pin.JointModelPX())
-    root.addJoint(pin.JointModelPZ())
-    root.addJoint(pin.JointModelRY())
-    return root
+ROOT_JOINTS = ("root_x", "root_z", "root_pitch")
+
+
+def _with_planar_root(xml: str, source: str) -> str:
+    """Return URDF text with the planar root (forward, vertical, pitch) added above its root link.
+
+    The root is three 1-DoF joints (prismatic x, prismatic z, revolute about +y) with two
+    massless links between them, rather than one ``JointModelComposite(PX, PZ, RY)``: Pinocchio
+    4.1's ``computeABADerivatives`` returns wrong ``ddq_dq``/``ddq_dv`` for that composite root
+    (off by O(g) at rest; measured in ``tests/test_kernel.py``), and the separate joints cost
+    under 10 % more per ABA call. Coordinates stay Euclidean (nq == nv).
+    """
+    try:
+        root = ET.fromstring(xml)
+    except ET.ParseError as exc:
+        raise ModelError(f"model: malformed URDF in {source}: {exc}") from exc
+    if root.tag != "robot":
+        raise ModelError(f"model: malformed URDF in {source}: the root element is <{root.tag}>, not <robot>")
+    links = [el.get("name") for el in root.findall("link")]
+    children = {el.find("child").get("link") for el in root.findall("joint") if el.find("child") is not None}
+    roots = [name for name in links if name not in children]
+    if len(roots) != 1:
+        raise ModelError(f"model: URDF in {source} must have exactly one root link, found {roots}")
+    chain = [("planar_root_x", "prismatic", "1 0 0"), ("planar_root_z", "prismatic", "0 0 1")]
+    parent = "planar_root_world"
+    ET.SubElement(root, "link", name=parent)
+    for (link, kind, axis), jname in zip(chain + [(roots[0], "revolute", "0 1 0")], ROOT_JOINTS, strict=True):
+        if link != roots[0]:
+            ET.SubElement(root, "link", name=link)
+        joint = ET.SubElement(root, "joint", name=jname, type=kind)
+        ET.SubElement(joint, "parent", link=parent)
+        ET.SubElement(joint, "child", link=link)
+        ET.SubElement(joint, "origin", xyz="0 0 0", rpy="0 0 0")
+        ET.SubElement(joint, "axis", xyz=axis)
+        ET.SubElement(joint, "limit", lower="-1e6", upper="1e6", effort="1e6", velocity="1e6")
+        parent = link
+    return ET.tostring(root, encoding="unicode")
 
 
 @dataclass(frozen=True)
@@ -122,17 +154,19 @@ class QuadrupedModel:
         for foot in FEET:
             if not pin_model.existFrame(f"foot_{foot}"):
                 raise ModelError(f"model {name!r}: missing frame 'foot_{foot}' (the {foot} foot point)")
-        extra = [n for n in names[2:] if n not in required]
+        if tuple(names[1:4]) != ROOT_JOINTS:
+            raise ModelError(f"model {name!r}: expected the planar root joints {ROOT_JOINTS} first")
+        self.root_joint = 3  # the joint that carries the torso (rear torso half)
+        extra = [n for n in names[4:] if n not in required]
         if extra:
             raise ModelError(f"model {name!r}: unexpected joint(s) {', '.join(extra)}; expected exactly "
                              f"{', '.join(JOINTS[self.kind])} below the torso")
-        slots = ["root_x", "root_z", "root_pitch"]
-        by_v = dict.fromkeys(range(3, pin_model.nv), "")
-        for jid in range(2, pin_model.njoints):
+        by_v = {}
+        for jid in range(1, pin_model.njoints):
             if pin_model.joints[jid].nv != 1 or pin_model.joints[jid].nq != 1:
                 raise ModelError(f"model {name!r}: joint {names[jid]!r} must be revolute (nq = nv = 1)")
             by_v[pin_model.joints[jid].idx_v] = names[jid]
-        slots += [by_v[i] for i in range(3, pin_model.nv)]
+        slots = [by_v[i] for i in range(pin_model.nv)]
         self.cmap: CoordinateMap = build_map(self.kind, slots)
         self.coordinates: tuple[str, ...] = COORDINATES[self.kind]
         self.joints: tuple[str, ...] = JOINTS[self.kind]
@@ -178,8 +212,8 @@ class QuadrupedModel:
         qp = self._q(q)
         m, d = self.pin_model, self.pin_data
         pin.framesForwardKinematics(m, d, qp)
-        out = {"base": d.oMi[1].translation[_XZ].copy()}
-        for jid in range(2, m.njoints):
+        out = {"base": d.oMi[self.root_joint].translation[_XZ].copy()}
+        for jid in range(self.root_joint + 1, m.njoints):
             out[m.names[jid]] = d.oMi[jid].translation[_XZ].copy()
         for f in FEET:
             out[f"foot_{f}"] = d.oMf[self.foot_frame[f]].translation[_XZ].copy()
@@ -363,8 +397,9 @@ def _load_urdf(path: Path, name: str) -> QuadrupedModel:
 
 def model_from_urdf_string(xml: str, name: str = "custom", source: str = "<string>") -> QuadrupedModel:
     """Build a :class:`QuadrupedModel` from URDF text with the pinospine joint/frame names."""
+    xml = _with_planar_root(xml, source)
     try:
-        pm = pin.buildModelFromXML(xml, _planar_root())
+        pm = pin.buildModelFromXML(xml)
     except Exception as exc:  # Pinocchio raises RuntimeError/ValueError on malformed XML
         raise ModelError(f"model: malformed URDF in {source}: {exc}") from exc
     pm.gravity = pin.Motion(np.array([0.0, 0.0, -GRAVITY]), np.zeros(3))

@@ -1,0 +1,163 @@
+"""The numerical core: shoot an unconstrained Pinocchio system over a phase.
+
+Every phase of a gait is an unconstrained Pinocchio system with Euclidean coordinates —
+the flight model (planar root, all joints 1-DoF) or a stance tree rooted at the pinned
+foot (:mod:`pinospine.stance_models`) — driven by gravity and constant joint torques. The
+kernel interface is one call per phase::
+
+    shoot(system, q0, v0, tau, duration, n_steps, sensitivities)
+        -> Shot(q1, v1, dq1_dv0, dv1_dv0)
+
+integrating ``qdd = aba(q, v, tau)`` with a fixed-step explicit Runge–Kutta method of
+Butcher tableau ``(A, b, c)``. The sensitivities are the *exact* derivatives of the discrete
+Runge–Kutta map with respect to ``v0``, propagated stage by stage with Pinocchio's analytic
+``computeABADerivatives`` — so a Newton iteration on them converges quadratically to the
+fixed point of the discrete map, which is within the integrator's accuracy of the exact one.
+
+:class:`PythonKernel` is the reference implementation (numpy + Pinocchio calls); a compiled
+kernel with the same interface can replace it without touching callers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+
+@dataclass(frozen=True, eq=False)
+class Tableau:
+    """Explicit Runge–Kutta Butcher tableau (``A`` strictly lower triangular)."""
+
+    name: str
+    order: int
+    A: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+    @property
+    def stages(self) -> int:
+        return len(self.b)
+
+
+def _rk4() -> Tableau:
+    A = np.zeros((4, 4))
+    A[1, 0] = A[2, 1] = 0.5
+    A[3, 2] = 1.0
+    return Tableau("rk4", 4, A, np.array([1, 2, 2, 1]) / 6.0, np.array([0.0, 0.5, 0.5, 1.0]))
+
+
+def _dop853() -> Tableau:
+    # The 12-stage, 8th-order propagating formula of Dormand & Prince's DOP853 (Hairer,
+    # Norsett & Wanner, Solving ODEs I, 2nd ed.), used here with a fixed step; the numbers are
+    # read from SciPy's copy of the published tableau rather than retyped.
+    from scipy.integrate._ivp import dop853_coefficients as co
+
+    s = 12
+    return Tableau("dop853", 8, np.array(co.A[:s, :s], dtype=float), np.array(co.B, dtype=float),
+                   np.array(co.C[:s], dtype=float))
+
+
+TABLEAUS = {"rk4": _rk4, "dop853": _dop853}
+
+
+def tableau(name: str) -> Tableau:
+    """A named tableau: ``"rk4"`` (classic, 4 stages) or ``"dop853"`` (8th order, 12 stages)."""
+    if name not in TABLEAUS:
+        raise ValueError(f"tableau must be one of {', '.join(TABLEAUS)}; got {name!r}")
+    return TABLEAUS[name]()
+
+
+@dataclass(frozen=True, eq=False)
+class Shot:
+    """End state of a shot and its sensitivities to the initial velocity (Pinocchio coordinates)."""
+
+    q1: np.ndarray
+    v1: np.ndarray
+    dq1_dv0: np.ndarray | None
+    dv1_dv0: np.ndarray | None
+
+
+class PythonKernel:
+    """Reference kernel: fixed-step explicit Runge–Kutta around Pinocchio's ABA.
+
+    Parameters
+    ----------
+    systems : dict
+        ``{name: pinocchio.Model}``; each model must have ``nq == nv`` (1-DoF joints only).
+    method : Tableau
+        The Runge–Kutta tableau.
+    """
+
+    name = "python"
+
+    def __init__(self, systems: dict[str, pin.Model], method: Tableau):
+        self.method = method
+        self.systems = {}
+        for key, model in systems.items():
+            if model.nq != model.nv:
+                raise ValueError(f"system {key!r}: the kernel needs Euclidean coordinates (nq == nv)")
+            self.systems[key] = (model, model.createData())
+        self.calls = 0  # Pinocchio dynamics calls made (ABA or ABA derivatives)
+
+    def shoot(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+              n_steps: int, sensitivities: bool = True) -> Shot:
+        """Integrate ``system`` from ``(q0, v0)`` for ``duration`` s in ``n_steps`` equal steps."""
+        model, data = self.systems[system]
+        n = model.nv
+        A, b = self.method.A, self.method.b
+        s = len(b)
+        h = duration / n_steps
+        x = np.concatenate([q0, v0]).astype(float)
+        K = np.zeros((s, 2 * n))
+        if sensitivities:
+            Phi = np.zeros((2 * n, n))
+            Phi[n:] = np.eye(n)
+            dK = np.zeros((s, 2 * n, n))
+        aba = pin.aba
+        dab = pin.computeABADerivatives
+        for _ in range(n_steps):
+            for i in range(s):
+                a_i = A[i, :i]
+                X = x + h * (a_i @ K[:i]) if i else x
+                q, v = X[:n], X[n:]
+                K[i, :n] = v
+                if sensitivities:
+                    dab(model, data, q, v, tau)
+                    K[i, n:] = data.ddq
+                    dX = Phi + h * np.tensordot(a_i, dK[:i], 1) if i else Phi
+                    dK[i, :n] = dX[n:]
+                    dK[i, n:] = data.ddq_dq @ dX[:n] + data.ddq_dv @ dX[n:]
+                else:
+                    K[i, n:] = aba(model, data, q, v, tau)
+            x = x + h * (b @ K)
+            if sensitivities:
+                Phi = Phi + h * np.tensordot(b, dK, 1)
+        self.calls += n_steps * s
+        if sensitivities:
+            return Shot(x[:n].copy(), x[n:].copy(), Phi[:n].copy(), Phi[n:].copy())
+        return Shot(x[:n].copy(), x[n:].copy(), None, None)
+
+    def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+                   n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""
+        model, data = self.systems[system]
+        n = model.nv
+        A, b = self.method.A, self.method.b
+        s = len(b)
+        h = duration / n_steps
+        x = np.concatenate([q0, v0]).astype(float)
+        X_all = np.empty((n_steps + 1, 2 * n))
+        X_all[0] = x
+        K = np.zeros((s, 2 * n))
+        for k in range(n_steps):
+            for i in range(s):
+                X = x + h * (A[i, :i] @ K[:i]) if i else x
+                K[i, :n] = X[n:]
+                K[i, n:] = pin.aba(model, data, X[:n], X[n:], tau)
+            x = x + h * (b @ K)
+            X_all[k + 1] = x
+        self.calls += n_steps * s
+        t = np.linspace(0.0, duration, n_steps + 1)
+        return t, X_all[:, :n].copy(), X_all[:, n:].copy()
