@@ -1,0 +1,405 @@
+"""Fixed points of a phase (§3.2.1): the initial velocity that takes a phase from one
+configuration to another in a given time.
+
+Conditions: in flight every coordinate of ``q_end``, base position included (n conditions
+for the n velocities); in stance the n - 2 angles (the base follows from the pinned foot)
+for the n - 2 independent velocities. Both are square and solved by Newton–Raphson on the
+exact Jacobian of the discrete end configuration with respect to the initial velocity
+(:mod:`pinospine.kernel`), with a backtracking line search and the dissertation's divergence
+test (the velocity correction growing iteration after iteration ends the attempt).
+
+The automated routine of §3.2.1 wraps it: the caller's guess, then the nearest accepted fixed
+points of a persistent per-phase table (nearest by squared configuration difference), then
+a straight-line guess, and finally continuation on the phase duration (solve a shorter phase,
+then lengthen it back to the real one). Converged fixed points are added to the table.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sqlite3
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _checks
+from .errors import PinospineError
+from .models import GRAVITY
+from .phases import FOOT_OF, MAX_STEP, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for
+
+TOLERANCE = 1e-10  # largest end-configuration error accepted (m, rad)
+MAX_ITER = 25
+
+
+@dataclass(frozen=True, eq=False)
+class FixedPoint:
+    """Result of :func:`solve_fixed_point` (thesis coordinates).
+
+    Attributes
+    ----------
+    phase : str
+    converged : bool
+    qd0 : (n,) ndarray
+        Initial velocity (m/s, rad/s). In stance it leaves the foot at rest. When not
+        converged, the best iterate.
+    q1, qd1 : (n,) ndarray
+        State reached at ``duration`` from ``(q_start, qd0)``.
+    residual : float
+        Largest end-configuration error (m or rad) over the conditions.
+    iterations : int
+        Newton iterations, over every attempt.
+    reason : str
+        Why it failed ("" when converged).
+    source : str
+        Where the converging start came from: ``guess``, ``table``, ``straight-line`` or
+        ``continuation``.
+    """
+
+    phase: str
+    converged: bool
+    qd0: np.ndarray
+    q1: np.ndarray
+    qd1: np.ndarray
+    residual: float
+    iterations: int
+    reason: str
+    source: str
+    duration: float
+    shots: int = 0
+    attempts: list = field(default_factory=list)
+
+
+@dataclass
+class NewtonResult:
+    v: np.ndarray
+    converged: bool
+    residual: float
+    iterations: int
+    reason: str
+    q1: np.ndarray
+    v1: np.ndarray
+    shots: int
+
+
+def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
+           tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
+           max_backtracks: int = 8) -> NewtonResult:
+    """Damped Newton on ``q1(v0) = target`` in the system's own (Pinocchio) coordinates."""
+    if hasattr(kernel, "newton"):
+        return kernel.newton(system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks)
+    v = np.array(v, dtype=float)
+    shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
+    shots = 1
+    r = shot.q1 - target
+    norm = float(np.max(np.abs(r)))
+    it = 0
+    growth = 0
+    prev_step = math.inf
+
+    def result(ok: bool, reason: str = "") -> NewtonResult:
+        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots)
+
+    while True:
+        if not math.isfinite(norm):
+            return result(False, "the phase blew up (non-finite state)")
+        if norm <= tol:
+            return result(True)
+        if it >= max_iter:
+            return result(False, f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})")
+        try:
+            dv = np.linalg.solve(shot.dq1_dv0, -r)
+        except np.linalg.LinAlgError:
+            return result(False, "singular Jacobian of the end configuration")
+        step = float(np.max(np.abs(dv)))
+        growth = growth + 1 if step > prev_step else 0
+        if growth >= 3:
+            return result(False, f"diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})")
+        prev_step = step
+        lam = 1.0
+        for _ in range(max_backtracks):
+            v_new = v + lam * dv
+            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, True)
+            shots += 1
+            r_new = s_new.q1 - target
+            n_new = float(np.max(np.abs(r_new)))
+            if math.isfinite(n_new) and (n_new < (1.0 - 1e-4 * lam) * norm or n_new <= tol):
+                break
+            lam *= 0.5
+        else:
+            return result(False, f"line search found no decrease (residual {norm:.2e})")
+        v, shot, r, norm = v_new, s_new, r_new, n_new
+        it += 1
+
+
+# ---------------------------------------------------------------------------- table
+def default_table_path() -> Path:
+    """``$PINOSPINE_CACHE/fixed-points.sqlite`` or ``~/.cache/pinospine/fixed-points.sqlite``."""
+    base = os.environ.get("PINOSPINE_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "pinospine")
+    return Path(base) / "fixed-points.sqlite"
+
+
+class FixedPointTable:
+    """Accepted fixed points per (model, phase), nearest-first lookup, persisted in SQLite.
+
+    Each entry is keyed by its features — start and end angles, the base displacement
+    (flight only), the duration, and the constant torques — and holds the initial velocity
+    ``qd0``. Writes are single SQLite transactions (atomic; WAL journal; safe when several
+    processes share the file). ``path=None`` keeps the table in memory only.
+    """
+
+    def __init__(self, path: str | Path | None = None, max_entries: int = 20000):
+        self.path = Path(path) if path is not None else None
+        self.max_entries = max_entries
+        self._mem: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._lock = threading.Lock()
+        self._conn: sqlite3.Connection | None = None
+        if self.path is not None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None,
+                                         check_same_thread=False)
+            self._conn.execute("PRAGMA journal_mode=WAL")
+            self._conn.execute("PRAGMA busy_timeout=30000")
+            self._conn.execute("CREATE TABLE IF NOT EXISTS fixed_points (model TEXT, phase TEXT, "
+                               "features BLOB, qd0 BLOB, created REAL)")
+            self._conn.execute("CREATE INDEX IF NOT EXISTS fp_key ON fixed_points (model, phase)")
+
+    def _load(self, key: tuple[str, str], nfeat: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        if key in self._mem:
+            return self._mem[key]
+        feats = np.empty((0, nfeat))
+        vels = np.empty((0, n))
+        if self._conn is not None:
+            rows = self._conn.execute("SELECT features, qd0 FROM fixed_points WHERE model=? AND phase=? "
+                                      "ORDER BY created DESC LIMIT ?", (*key, self.max_entries)).fetchall()
+            good = [(np.frombuffer(f), np.frombuffer(v)) for f, v in rows
+                    if len(f) == 8 * nfeat and len(v) == 8 * n]
+            if good:
+                feats = np.array([f for f, _ in good])
+                vels = np.array([v for _, v in good])
+        self._mem[key] = (feats, vels)
+        return self._mem[key]
+
+    def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3) -> list[np.ndarray]:
+        """Up to ``k`` stored ``qd0`` nearest to ``features`` (sum of squared differences)."""
+        with self._lock:
+            feats, vels = self._load((model, phase), len(features), n)
+        if len(feats) == 0:
+            return []
+        d2 = np.sum((feats - features) ** 2, axis=1)
+        idx = np.argsort(d2)[:k] if len(d2) > k else np.argsort(d2)
+        return [vels[i].copy() for i in idx]
+
+    def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray) -> None:
+        """Store an accepted fixed point (skipped if an identical key is already stored)."""
+        features = np.ascontiguousarray(features, dtype=float)
+        qd0 = np.ascontiguousarray(qd0, dtype=float)
+        with self._lock:
+            feats, vels = self._load((model, phase), len(features), len(qd0))
+            if len(feats) and np.min(np.sum((feats - features) ** 2, axis=1)) < 1e-20:
+                return
+            feats = np.vstack([feats, features])[-self.max_entries:]
+            vels = np.vstack([vels, qd0])[-self.max_entries:]
+            self._mem[(model, phase)] = (feats, vels)
+            if self._conn is not None:
+                with self._conn:  # one transaction
+                    self._conn.execute("INSERT INTO fixed_points VALUES (?, ?, ?, ?, ?)",
+                                       (model, phase, features.tobytes(), qd0.tobytes(), time.time()))
+
+    def __len__(self) -> int:
+        if self._conn is not None:
+            return int(self._conn.execute("SELECT COUNT(*) FROM fixed_points").fetchone()[0])
+        return sum(len(f) for f, _ in self._mem.values())
+
+    def close(self) -> None:
+        if self._conn is not None:
+            self._conn.close()
+            self._conn = None
+
+
+_DEFAULT_TABLE: FixedPointTable | None = None
+
+
+def default_table() -> FixedPointTable:
+    """The process-wide table at :func:`default_table_path` (created on first use)."""
+    global _DEFAULT_TABLE
+    if _DEFAULT_TABLE is None:
+        try:
+            _DEFAULT_TABLE = FixedPointTable(default_table_path())
+        except (OSError, sqlite3.Error):  # read-only home: fall back to memory
+            _DEFAULT_TABLE = FixedPointTable(None)
+    return _DEFAULT_TABLE
+
+
+# ---------------------------------------------------------------------------- solve
+def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray
+              ) -> np.ndarray:
+    parts = [q_start[2:], q_end[2:]]
+    if phase == "flight":
+        parts.append(q_end[:2] - q_start[:2])
+    parts.append([duration])
+    parts.append(tau * 1e-3)  # N*m scaled so 1 rad ~ 1000 N*m in the distance
+    return np.concatenate(parts)
+
+
+def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=None, torques=None, *,
+                      table: FixedPointTable | None | bool = None, tol: float = TOLERANCE,
+                      max_iter: int = MAX_ITER, max_step: float = MAX_STEP, continuation: bool = True
+                      ) -> FixedPoint:
+    """Find the initial velocity that takes ``phase`` from ``q_start`` to ``q_end`` in ``duration``.
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+    phase : {"flight", "front_stance", "rear_stance"}
+    q_start, q_end : array_like (n,)
+        Thesis configurations (m, rad). In stance both must put the stance foot on the same
+        ground point (to 1e-6 m), else :class:`PinospineError`.
+    duration : float
+        s, > 0.
+    guess : array_like (n,), optional
+        Initial velocity guess (thesis); in stance only its angle rates are used.
+    torques : dict, optional
+        Constant joint torques ``{joint: N*m}``.
+    table : FixedPointTable, None or False
+        Table of accepted fixed points for warm starts; ``None`` uses the process-wide
+        persistent table (:func:`default_table`), ``False`` none.
+    tol : float
+        Convergence: largest end-configuration error (m, rad); default 1e-10.
+
+    Returns
+    -------
+    FixedPoint
+        Never raises for a target that cannot be reached: ``converged`` is False and
+        ``reason`` says why.
+    """
+    phase = check_phase(phase)
+    q_start = _checks.vector("q_start", q_start, model.n)
+    q_end = _checks.vector("q_end", q_end, model.n)
+    duration = _checks.positive("duration", duration)
+    tq = _checks.torques("torques", torques, model.joints)
+    if guess is not None:
+        guess = _checks.vector("guess", guess, model.n)
+    eng = engine(model)
+    tau = eng.system_torque(phase, tq)
+    n_steps = n_steps_for(duration, max_step)
+    if table is None:
+        table = default_table()
+    elif table is False:
+        table = None
+    if phase == "flight":
+        cm = model.cmap
+        q0s, target = cm.to_pin(q_start), cm.to_pin(q_end)
+
+        def to_sys(qd):
+            return cm.to_pin(qd)
+
+        def from_sys(v0, q1, v1):
+            return cm.from_pin(v0), cm.from_pin(q1), cm.from_pin(v1)
+
+        straight = (q_end - q_start) / duration
+        straight[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
+    else:
+        foot = FOOT_OF[phase]
+        st = eng.stance[foot]
+        ground = model.feet(q_start)[foot]
+        other = model.feet(q_end)[foot]
+        if np.max(np.abs(ground - other)) > STANCE_FOOT_TOLERANCE:
+            raise PinospineError(f"q_start and q_end put the {foot} stance foot at different ground points "
+                                 f"{ground.round(9).tolist()} and {other.round(9).tolist()} m; a stance "
+                                 "keeps it pinned")
+        q0s, target = st.S @ q_start[2:], st.S @ q_end[2:]
+
+        def to_sys(qd):
+            return st.S @ qd[2:]
+
+        def from_sys(v0, q1, v1):
+            qd0 = st.to_thesis(q0s, v0, ground)[1]
+            q1t, qd1t = st.to_thesis(q1, v1, ground)
+            return qd0, q1t, qd1t
+
+        straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
+
+    feats = _features(phase, q_start, q_end, duration, tau)
+    candidates: list[tuple[str, np.ndarray]] = []
+    if guess is not None:
+        candidates.append(("guess", guess))
+    if table is not None:
+        candidates += [("table", g) for g in table.nearest(model.name, phase, feats, model.n)]
+    candidates.append(("straight-line", straight))
+    attempts = []
+    total_it = 0
+    shots = 0
+    best = None
+    for source, cand in candidates:
+        res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter)
+        total_it += res.iterations
+        shots += res.shots
+        attempts.append((source, res.reason or "converged", res.residual))
+        if best is None or (math.isfinite(res.residual) and res.residual < best[1].residual):
+            best = (source, res)
+        if res.converged:
+            return _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration,
+                           from_sys)
+    if continuation:
+        res, its, sh = _continuation(eng.kernel, phase, q0s, target, duration, tau, to_sys(candidates[0][1]),
+                                     tol, max_iter, max_step)
+        total_it += its
+        shots += sh
+        attempts.append(("continuation", res.reason or "converged", res.residual))
+        if res.converged:
+            return _finish(model, phase, table, feats, res, "continuation", total_it, shots, attempts, duration,
+                           from_sys)
+        if math.isfinite(res.residual) and res.residual < best[1].residual:
+            best = ("continuation", res)
+    source, res = best
+    qd0, q1, qd1 = from_sys(res.v, res.q1, res.v1)
+    reason = "; ".join(f"{s}: {r}" for s, r, _ in attempts)
+    return FixedPoint(phase, False, qd0, q1, qd1, res.residual, total_it, reason, source, duration, shots,
+                      attempts)
+
+
+def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration, from_sys):
+    qd0, q1, qd1 = from_sys(res.v, res.q1, res.v1)
+    if table is not None:
+        table.add(model.name, phase, feats, qd0)
+    return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts)
+
+
+def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_iter, max_step):
+    """Continuation on the duration (§3.2.1): converge a shorter phase, then lengthen it."""
+    its = shots = 0
+    frac = 1.0
+    found = None
+    for f in (0.5, 0.25, 0.125):  # shorten until a fixed point is found
+        d = duration * f
+        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step), tau, v_guess / f, tol, max_iter)
+        its += res.iterations
+        shots += res.shots
+        if res.converged:
+            found, frac = res, f
+            break
+    if found is None:
+        res.reason = "continuation: no shortened phase converged either"
+        return res, its, shots
+    step = frac  # lengthen back, doubling the increment on success, halving it on failure
+    v = found.v
+    while frac < 1.0:
+        nxt = min(1.0, frac + step)
+        d = duration * nxt
+        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step), tau, v * frac / nxt, tol, max_iter)
+        its += res.iterations
+        shots += res.shots
+        if res.converged:
+            frac, v, found = nxt, res.v, res
+            step *= 2.0
+        else:
+            step *= 0.5
+            if step < 1e-3:
+                res.reason = f"continuation: stalled at {frac:.3f} of the duration"
+                return res, its, shots
+    return found, its, shots

@@ -1,0 +1,200 @@
+"""Simulating one phase of the gait: ballistic flight or a pinned-foot stance.
+
+A phase is one of ``"flight"``, ``"front_stance"``, ``"rear_stance"``. Flight integrates the
+flight model (Pinocchio ABA, zero joint torque unless given). A stance integrates the stance
+tree rooted at the pinned foot (:mod:`pinospine.stance_models`): n - 2 independent
+coordinates, so the foot cannot drift — the base follows from the foot by forward
+kinematics — and optional constant active torques (e.g. ``{"hip_rear": 60}``, §3.1.9).
+
+Integration is a fixed-step 8th-order Runge–Kutta (DOP853's propagating formula) with at
+most ``max_step`` = 10 ms per step (at least 4 steps): on the reference phases the end
+configuration agrees with an adaptive DOP853 at rtol 1e-13 to ~1e-12 rad (see
+``tests/test_phases.py`` and ``docs/numerics.md``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import _checks
+from .coordinates import FEET
+from .errors import PinospineError
+from .kernel import PythonKernel, tableau
+from .stance_models import StanceModel, build_stance_model
+
+PHASES = ("flight", "front_stance", "rear_stance")
+MAX_STEP = 0.01  # s, default largest integration step
+MIN_STEPS = 4
+FOOT_OF = {"front_stance": "front", "rear_stance": "rear", "flight": None}
+STANCE_FOOT_TOLERANCE = 1e-6  # m/s (velocity) and m (position) for "the foot is pinned"
+
+
+def n_steps_for(duration: float, max_step: float = MAX_STEP) -> int:
+    """Number of equal Runge–Kutta steps for a phase of ``duration`` s."""
+    return max(MIN_STEPS, math.ceil(duration / max_step - 1e-9))
+
+
+class PhaseEngine:
+    """Per-model workspace: the stance trees and the integration kernel, built once.
+
+    Obtain with :func:`engine`; all phase functions share it.
+    """
+
+    def __init__(self, model, kernel: str | None = None):
+        self.model = model
+        self.stance: dict[str, StanceModel] = {f: build_stance_model(model, f) for f in FEET}
+        systems = {"flight": model.pin_model, "front_stance": self.stance["front"].model,
+                   "rear_stance": self.stance["rear"].model}
+        self.method = tableau("dop853")
+        choice = kernel or os.environ.get("PINOSPINE_KERNEL", "auto")
+        self.kernel = make_kernel(systems, self.method, choice)
+
+    def system_torque(self, phase: str, torques: dict[str, float]) -> np.ndarray:
+        """Constant generalized torque vector of ``phase``'s system for public joint torques."""
+        m = self.model
+        if phase == "flight":
+            return m.cmap.pin_torque(torques)
+        return self.stance[FOOT_OF[phase]].torque(m.torque_vector(torques))
+
+
+def make_kernel(systems, method, choice: str = "auto"):
+    """The compiled kernel when built and wanted (``choice`` auto/compiled), else the Python one."""
+    if choice not in ("auto", "compiled", "python"):
+        raise PinospineError(f"kernel must be 'auto', 'compiled' or 'python'; got {choice!r}")
+    if choice != "python":
+        try:
+            from .compiled import CompiledKernel
+        except ImportError as exc:
+            if choice == "compiled":
+                raise PinospineError(f"kernel='compiled' requested but the compiled kernel is unavailable: {exc}"
+                                     ) from exc
+        else:
+            return CompiledKernel(systems, method)
+    return PythonKernel(systems, method)
+
+
+_ENGINES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def engine(model) -> PhaseEngine:
+    """The (cached) :class:`PhaseEngine` of a model."""
+    eng = _ENGINES.get(model)
+    if eng is None:
+        eng = _ENGINES[model] = PhaseEngine(model)
+    return eng
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A simulated phase, in thesis coordinates.
+
+    Attributes
+    ----------
+    phase : str
+    t : (k,) ndarray
+        Time from the start of the phase (s).
+    q, qd : (k, n) ndarray
+        Configuration and velocity at each time; ``q[-1], qd[-1]`` is the state at the end.
+    ground_force : (k, 2) ndarray or None
+        Stance only: ``[Fx, Fz]`` (N) the ground exerts on the stance foot (Fz > 0 compressive).
+    foot_point : (2,) ndarray or None
+        Stance only: the pinned foot's ground point (m).
+    torques : dict
+        The constant joint torques applied (N*m).
+    steps : int
+        Runge–Kutta steps taken.
+    """
+
+    phase: str
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    ground_force: np.ndarray | None
+    foot_point: np.ndarray | None
+    torques: dict
+    steps: int
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1])
+
+
+def check_phase(phase) -> str:
+    return _checks.choice("phase", phase, PHASES)
+
+
+def stance_ground_point(model, phase: str, q: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
+    """The stance foot's point at ``q``; checks that ``qd`` (if given) leaves it at rest."""
+    foot = FOOT_OF[phase]
+    point = model.feet(q)[foot]
+    if qd is not None:
+        vf = model.foot_velocity(q, qd, foot)
+        if np.max(np.abs(vf)) > STANCE_FOOT_TOLERANCE:
+            raise PinospineError(f"qd0 moves the pinned {foot} foot at {vf.round(9).tolist()} m/s; a "
+                                 f"{phase} starts with the stance foot at rest")
+    return point
+
+
+def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *, max_step: float = MAX_STEP,
+                   samples_per_step: int = 4) -> Trajectory:
+    """Simulate one phase from ``(q0, qd0)`` for ``duration`` seconds.
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+    phase : {"flight", "front_stance", "rear_stance"}
+    q0, qd0 : array_like (n,)
+        Thesis configuration (m, rad) and velocity (m/s, rad/s). In stance ``qd0`` must leave
+        the stance foot at rest.
+    duration : float
+        s, > 0.
+    torques : dict, optional
+        Constant joint torques ``{joint: N*m}`` (thesis sign, CONVENTIONS §2).
+    max_step : float
+        Largest Runge–Kutta step (s); the default 10 ms gives ~1e-12 rad end accuracy.
+    samples_per_step : int
+        Output density: the trajectory is integrated on a grid ``samples_per_step`` times
+        finer than the shooting grid, for plotting and playback.
+
+    Returns
+    -------
+    Trajectory
+    """
+    phase = check_phase(phase)
+    q0 = _checks.vector("q0", q0, model.n)
+    qd0 = _checks.vector("qd0", qd0, model.n)
+    duration = _checks.positive("duration", duration)
+    tq = _checks.torques("torques", torques, model.joints)
+    eng = engine(model)
+    steps = n_steps_for(duration, max_step) * max(1, int(samples_per_step))
+    tau = eng.system_torque(phase, tq)
+    if phase == "flight":
+        cm = model.cmap
+        t, Q, V = eng.kernel.trajectory("flight", cm.to_pin(q0), cm.to_pin(qd0), tau, duration, steps)
+        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps)
+    st = eng.stance[FOOT_OF[phase]]
+    ground = stance_ground_point(model, phase, q0, qd0)
+    qt, vt = st.to_tree(q0, qd0)
+    t, Q, V = eng.kernel.trajectory(phase, qt, vt, tau, duration, steps)
+    q_out, qd_out, force = stance_states(st, Q, V, tau, ground)
+    return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
+
+
+def stance_states(st: StanceModel, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, ground: np.ndarray):
+    """Thesis states and ground forces along a stance-tree trajectory."""
+    k = len(Q)
+    n = st.nv + 2
+    q_out = np.empty((k, n))
+    qd_out = np.empty((k, n))
+    force = np.empty((k, 2))
+    for i in range(k):
+        q_out[i], qd_out[i] = st.to_thesis(Q[i], V[i], ground)
+        a = pin.aba(st.model, st.data, Q[i], V[i], tau)
+        force[i] = st.ground_force(Q[i], V[i], a)
+    return q_out, qd_out, force
