@@ -149,12 +149,12 @@ def test_transition_impulses_reproduce_jump(model, foot):
 def test_midflight_impulses(model):
     rng = np.random.default_rng(9)
     q, qd0 = random_state(model, rng)
-    I = {j: rng.normal(0, 2.0) for j in model.joints}
-    qd1 = qd0 + np.linalg.solve(model.mass_matrix(q), model.torque_vector(I))
+    imps = {j: rng.normal(0, 2.0) for j in model.joints}
+    qd1 = qd0 + np.linalg.solve(model.mass_matrix(q), model.torque_vector(imps))
     imp = model.transition_impulses(q, qd0, qd1)
     assert imp.force is None and imp.ankle is None
     for j in model.joints:
-        assert imp.joints[j] == pytest.approx(I[j], abs=1e-9)
+        assert imp.joints[j] == pytest.approx(imps[j], abs=1e-9)
     bad = qd1.copy()
     bad[0] += 0.1  # forward speed change: not producible by joint impulses
     with pytest.raises(ps.ImpulseError, match="momenta"):

@@ -7,12 +7,20 @@ counter-clockwise positive).
 
 from .coordinates import COORDINATES, FEET, JOINTS
 from .errors import ImpulseError, ModelError, PinospineError
+from .fixed_points import FixedPoint, FixedPointTable, solve_fixed_point
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
+from .phases import PHASES, Trajectory, simulate_phase
 
 __version__ = "0.1.0"
 
 __all__ = [
     "COORDINATES",
+    "FixedPoint",
+    "FixedPointTable",
+    "PHASES",
+    "Trajectory",
+    "simulate_phase",
+    "solve_fixed_point",
     "FEET",
     "GRAVITY",
     "JOINTS",

@@ -106,17 +106,30 @@ class PythonKernel:
         """Integrate ``system`` from ``(q0, v0)`` for ``duration`` s in ``n_steps`` equal steps."""
         model, data = self.systems[system]
         n = model.nv
-        A, b = self.method.A, self.method.b
-        s = len(b)
+        s = self.method.stages
         h = duration / n_steps
         x = np.concatenate([q0, v0]).astype(float)
         K = np.zeros((s, 2 * n))
+        Phi = dK = None
         if sensitivities:
             Phi = np.zeros((2 * n, n))
             Phi[n:] = np.eye(n)
             dK = np.zeros((s, 2 * n, n))
         aba = pin.aba
         dab = pin.computeABADerivatives
+        with np.errstate(all="ignore"):  # a diverging Newton iterate may overflow: reported, not warned
+            x, Phi = self._steps(model, data, x, Phi if sensitivities else None, K,
+                                 dK if sensitivities else None, tau, h, n_steps, aba, dab)
+        self.calls += n_steps * s
+        if sensitivities:
+            return Shot(x[:n].copy(), x[n:].copy(), Phi[:n].copy(), Phi[n:].copy())
+        return Shot(x[:n].copy(), x[n:].copy(), None, None)
+
+    def _steps(self, model, data, x, Phi, K, dK, tau, h, n_steps, aba, dab):
+        n = model.nv
+        A, b = self.method.A, self.method.b
+        s = len(b)
+        sensitivities = Phi is not None
         for _ in range(n_steps):
             for i in range(s):
                 a_i = A[i, :i]
@@ -134,10 +147,7 @@ class PythonKernel:
             x = x + h * (b @ K)
             if sensitivities:
                 Phi = Phi + h * np.tensordot(b, dK, 1)
-        self.calls += n_steps * s
-        if sensitivities:
-            return Shot(x[:n].copy(), x[n:].copy(), Phi[:n].copy(), Phi[n:].copy())
-        return Shot(x[:n].copy(), x[n:].copy(), None, None)
+        return x, Phi
 
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

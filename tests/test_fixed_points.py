@@ -1,0 +1,111 @@
+"""Fixed points: recover a velocity from its end configuration, fail cleanly, persist the table."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+from conftest import pinned_velocity, random_state
+
+import pinospine as ps
+from pinospine.fixed_points import FixedPointTable
+
+
+def start_state(model, phase, rng):
+    q, qd = random_state(model, rng, spread=0.35, vscale=1.0)
+    if phase == "flight":
+        qd[0] = 7.5
+        return q, qd, 0.12
+    foot = phase.split("_")[0]
+    q[1] -= model.feet(q)[foot][1]
+    return q, pinned_velocity(model, q, qd, foot), 0.06
+
+
+@pytest.mark.parametrize("phase", ["flight", "rear_stance", "front_stance"])
+def test_recover_velocity(model, phase):
+    rng = np.random.default_rng(21)
+    q0, qd0, T = start_state(model, phase, rng)
+    torques = {"hip_rear": 60.0} if phase == "rear_stance" else None
+    q_end = ps.simulate_phase(model, phase, q0, qd0, T, torques).q[-1]
+    fp = ps.solve_fixed_point(model, phase, q0, q_end, T, torques=torques, table=False)
+    assert fp.converged, fp.reason
+    assert fp.residual <= 1e-10 and fp.reason == ""
+    assert 1 <= fp.iterations <= 10
+    # the recovered velocity really reaches q_end (re-simulated, conditions of the phase)
+    reached = ps.simulate_phase(model, phase, q0, fp.qd0, T, torques).q[-1]
+    cond = slice(None) if phase == "flight" else slice(2, None)
+    np.testing.assert_allclose(reached[cond], q_end[cond], atol=1e-9)
+    np.testing.assert_allclose(reached, q_end, atol=1e-9)  # the base follows in stance
+    np.testing.assert_allclose(fp.q1, reached, atol=1e-9)
+    if phase != "flight":
+        foot = phase.split("_")[0]
+        np.testing.assert_allclose(model.foot_velocity(q0, fp.qd0, foot), 0.0, atol=1e-12)
+
+
+def test_unreachable_target_fails_with_reason(model):
+    rng = np.random.default_rng(22)
+    q0, qd0, _ = start_state(model, "rear_stance", rng)
+    q_end = q0.copy()
+    q_end[2:] += 2.5  # every angle 2.5 rad away, folded through itself, in 2 s of passive stance
+    q_end[:2] += model.feet(q0)["rear"] - model.feet(q_end)["rear"]
+    fp = ps.solve_fixed_point(model, "rear_stance", q0, q_end, 2.0, table=False, max_iter=8, continuation=False)
+    assert not fp.converged
+    assert fp.reason and fp.residual > 1e-10
+    assert fp.qd0.shape == (model.n,)
+
+
+def test_stance_foot_must_stay(model):
+    rng = np.random.default_rng(23)
+    q0, _, T = start_state(model, "front_stance", rng)
+    q_end = q0.copy()
+    q_end[0] += 0.1  # base moved but angles unchanged: the front foot would move
+    with pytest.raises(ps.PinospineError, match="different ground points"):
+        ps.solve_fixed_point(model, "front_stance", q0, q_end, T, table=False)
+
+
+def test_table_warm_start_and_persistence(tmp_path, model):
+    rng = np.random.default_rng(24)
+    q0, qd0, T = start_state(model, "flight", rng)
+    q_end = ps.simulate_phase(model, "flight", q0, qd0, T).q[-1]
+    path = tmp_path / "fp.sqlite"
+    table = FixedPointTable(path)
+    cold = ps.solve_fixed_point(model, "flight", q0, q_end, T, table=table)
+    assert cold.converged and cold.source == "straight-line"
+    table.close()
+    again = FixedPointTable(path)  # a new process would see the same file
+    assert len(again) == 1
+    warm = ps.solve_fixed_point(model, "flight", q0, q_end, T, table=again)
+    assert warm.converged and warm.source == "table" and warm.iterations == 0
+    np.testing.assert_allclose(warm.qd0, cold.qd0, atol=1e-12)
+
+
+def _writer(path, k):
+    table = FixedPointTable(path)
+    rng = np.random.default_rng(k)
+    for _ in range(25):
+        table.add("m", "flight", rng.normal(size=5), rng.normal(size=3))
+    table.close()
+
+
+def test_table_safe_with_two_processes(tmp_path):
+    path = tmp_path / "shared.sqlite"
+    FixedPointTable(path).close()
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_writer, args=(str(path), k)) for k in range(2)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+        assert p.exitcode == 0
+    assert len(FixedPointTable(path)) == 50
+
+
+def test_bad_fixed_point_input(model):
+    q = np.zeros(model.n)
+    with pytest.raises(ps.PinospineError, match="q_end"):
+        ps.solve_fixed_point(model, "flight", q, q[:-1], 0.1, table=False)
+    with pytest.raises(ps.PinospineError, match="duration"):
+        ps.solve_fixed_point(model, "flight", q, q, 0.0, table=False)
+    with pytest.raises(ps.PinospineError, match="guess"):
+        ps.solve_fixed_point(model, "flight", q, q, 0.1, guess=[1.0], table=False)

@@ -1,0 +1,128 @@
+"""Phase simulation: conservation laws, an independent integration, the pinned foot."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import pinned_velocity, random_state
+from reference import lagrange
+from scipy.integrate import solve_ivp
+
+import pinospine as ps
+
+TORSO_HALF = 0.4625 / 8
+
+
+def reference(model):
+    """The independent sympy derivation (tests/reference) of the same model."""
+    return lagrange.get_model(model.kind, TORSO_HALF) if model.kind == "articulated" else lagrange.get_model("rigid")
+
+
+def flight_state(model, rng):
+    q, qd = random_state(model, rng, spread=0.5, vscale=1.5)
+    qd[0] = rng.uniform(6.0, 9.0)
+    return q, qd
+
+
+def test_flight_conserves_momentum_and_energy(model):
+    rng = np.random.default_rng(11)
+    q0, qd0 = flight_state(model, rng)
+    tr = ps.simulate_phase(model, "flight", q0, qd0, 0.2)
+    assert tr.ground_force is None and tr.phase == "flight"
+    assert tr.t[0] == 0.0 and tr.t[-1] == pytest.approx(0.2, abs=1e-15)
+    p0 = model.momentum(q0, qd0)
+    e0 = model.kinetic_energy(q0, qd0) + model.potential_energy(q0)
+    for t, q, qd in zip(tr.t, tr.q, tr.qd, strict=True):
+        p = model.momentum(q, qd)
+        np.testing.assert_allclose(p, p0 + [0.0, -24.0 * 9.81 * t, 0.0], atol=1e-9)
+        e = model.kinetic_energy(q, qd) + model.potential_energy(q)
+        assert e == pytest.approx(e0, abs=1e-9)
+
+
+def test_flight_matches_independent_integration(model):
+    """End state vs scipy's adaptive DOP853 at rtol 1e-12 on the sympy equations of motion."""
+    ref = reference(model)
+    rng = np.random.default_rng(12)
+    q0, qd0 = flight_state(model, rng)
+    torques = {j: rng.normal(0.0, 10.0) for j in model.joints}
+    n = model.n
+
+    def rhs(_t, x):
+        return np.concatenate([x[n:], ref.flight_acceleration(x[:n], x[n:], torques)])
+
+    sol = solve_ivp(rhs, (0.0, 0.15), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12, atol=1e-12)
+    tr = ps.simulate_phase(model, "flight", q0, qd0, 0.15, torques)
+    np.testing.assert_allclose(tr.q[-1], sol.y[:n, -1], atol=1e-9)
+    np.testing.assert_allclose(tr.qd[-1], sol.y[n:, -1], atol=1e-8)
+
+
+def stance_start(model, foot, rng):
+    q, qd = random_state(model, rng, spread=0.35, vscale=1.0)
+    q[1] -= model.feet(q)[foot][1]  # stance foot on the ground
+    return q, pinned_velocity(model, q, qd, foot)
+
+
+@pytest.mark.parametrize("foot", ps.FEET)
+def test_stance_foot_pinned_and_energy_balance(model, foot):
+    rng = np.random.default_rng(13)
+    q0, qd0 = stance_start(model, foot, rng)
+    hip = f"hip_{foot}"
+    G = 60.0 if foot == "rear" else -45.0
+    tr = ps.simulate_phase(model, f"{foot}_stance", q0, qd0, 0.06, {hip: G})
+    ground = model.feet(q0)[foot]
+    drift = max(np.max(np.abs(model.feet(q)[foot] - ground)) for q in tr.q)
+    assert drift < 1e-9
+    assert all(np.max(np.abs(model.foot_velocity(q, qd, foot))) < 1e-9 for q, qd in zip(tr.q, tr.qd, strict=True))
+    # a constant hip torque does work G * (change of the relative angle it drives); the pinned
+    # foot and the passive ankle do none
+    angle = model.coordinates.index("alpha2" if foot == "rear" else "alpha3")
+    work = G * (tr.q[:, angle] - tr.q[0, angle])
+    energy = np.array([model.kinetic_energy(q, qd) + model.potential_energy(q) for q, qd in zip(tr.q, tr.qd,
+                                                                                                   strict=True)])
+    np.testing.assert_allclose(energy - energy[0], work, atol=1e-8)
+
+
+@pytest.mark.parametrize("foot", ps.FEET)
+def test_stance_matches_independent_integration(model, foot):
+    """End state and ground force vs an adaptive integration of the sympy KKT stance equations
+    (full coordinates, Lagrange multipliers): a second formulation and a second integrator."""
+    ref = reference(model)
+    rng = np.random.default_rng(14)
+    q0, qd0 = stance_start(model, foot, rng)
+    torques = {"hip_rear": 60.0} if foot == "rear" else {"hip_front": -45.0}
+    n = model.n
+
+    def rhs(_t, x):
+        return np.concatenate([x[n:], ref.stance_acceleration(x[:n], x[n:], foot, torques)[0]])
+
+    sol = solve_ivp(rhs, (0.0, 0.06), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12, atol=1e-12)
+    tr = ps.simulate_phase(model, f"{foot}_stance", q0, qd0, 0.06, torques)
+    np.testing.assert_allclose(tr.q[-1], sol.y[:n, -1], atol=1e-9)
+    np.testing.assert_allclose(tr.qd[-1], sol.y[n:, -1], atol=1e-8)
+    _, F = ref.stance_acceleration(sol.y[:n, -1], sol.y[n:, -1], foot, torques)
+    np.testing.assert_allclose(tr.ground_force[-1], F, rtol=1e-7, atol=1e-6)
+
+
+def test_default_accuracy_is_converged(model):
+    """The default step (10 ms, 8th order) is converged: halving it changes the end state < 1e-11."""
+    rng = np.random.default_rng(15)
+    for phase in ("flight", "rear_stance", "front_stance"):
+        if phase == "flight":
+            q0, qd0 = flight_state(model, rng)
+        else:
+            q0, qd0 = stance_start(model, phase.split("_")[0], rng)
+        a = ps.simulate_phase(model, phase, q0, qd0, 0.12, samples_per_step=1)
+        b = ps.simulate_phase(model, phase, q0, qd0, 0.12, max_step=0.0025, samples_per_step=1)
+        np.testing.assert_allclose(a.q[-1], b.q[-1], atol=1e-11)
+
+
+def test_bad_phase_input(model):
+    q, qd = random_state(model, np.random.default_rng(16))
+    with pytest.raises(ps.PinospineError, match="phase"):
+        ps.simulate_phase(model, "swimming", q, qd, 0.1)
+    with pytest.raises(ps.PinospineError, match="duration"):
+        ps.simulate_phase(model, "flight", q, qd, -0.1)
+    with pytest.raises(ps.PinospineError, match="qd0"):
+        ps.simulate_phase(model, "rear_stance", q, qd, 0.1)  # foot not at rest
+    with pytest.raises(ps.PinospineError, match="q0"):
+        ps.simulate_phase(model, "flight", q[:-1], qd, 0.1)
