@@ -6,8 +6,10 @@ counter-clockwise positive).
 """
 
 from .coordinates import COORDINATES, FEET, JOINTS
+from .decision import decision_bounds, decision_names, default_seed
 from .errors import ImpulseError, ModelError, PinospineError
 from .fixed_points import FixedPoint, FixedPointTable, solve_fixed_point
+from .gait import GaitResult, Violation, evaluate_gait, load_gait
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import PHASES, Trajectory, simulate_phase
 
@@ -15,6 +17,13 @@ __version__ = "0.1.0"
 
 __all__ = [
     "COORDINATES",
+    "GaitResult",
+    "Violation",
+    "decision_bounds",
+    "decision_names",
+    "default_seed",
+    "evaluate_gait",
+    "load_gait",
     "FixedPoint",
     "FixedPointTable",
     "PHASES",

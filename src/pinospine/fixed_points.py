@@ -29,7 +29,7 @@ import numpy as np
 from . import _checks
 from .errors import PinospineError
 from .models import GRAVITY
-from .phases import FOOT_OF, MAX_STEP, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for
+from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for
 
 TOLERANCE = 1e-10  # largest end-configuration error accepted (m, rad)
 MAX_ITER = 25
@@ -248,7 +248,7 @@ def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: floa
 
 def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=None, torques=None, *,
                       table: FixedPointTable | None | bool = None, tol: float = TOLERANCE,
-                      max_iter: int = MAX_ITER, max_step: float = MAX_STEP, continuation: bool = True
+                      max_iter: int = MAX_ITER, max_step: float | None = None, continuation: bool = True
                       ) -> FixedPoint:
     """Find the initial velocity that takes ``phase`` from ``q_start`` to ``q_end`` in ``duration``.
 
@@ -286,7 +286,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         guess = _checks.vector("guess", guess, model.n)
     eng = engine(model)
     tau = eng.system_torque(phase, tq)
-    n_steps = n_steps_for(duration, max_step)
+    n_steps = n_steps_for(duration, max_step, phase)
     if table is None:
         table = default_table()
     elif table is False:
@@ -377,7 +377,7 @@ def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_i
     found = None
     for f in (0.5, 0.25, 0.125):  # shorten until a fixed point is found
         d = duration * f
-        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step), tau, v_guess / f, tol, max_iter)
+        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step, phase), tau, v_guess / f, tol, max_iter)
         its += res.iterations
         shots += res.shots
         if res.converged:
@@ -391,7 +391,8 @@ def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_i
     while frac < 1.0:
         nxt = min(1.0, frac + step)
         d = duration * nxt
-        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step), tau, v * frac / nxt, tol, max_iter)
+        res = newton(kernel, phase, q0s, target, d, n_steps_for(d, max_step, phase), tau, v * frac / nxt, tol,
+                     max_iter)
         its += res.iterations
         shots += res.shots
         if res.converged:

@@ -7,9 +7,10 @@ coordinates, so the foot cannot drift — the base follows from the foot by forw
 kinematics — and optional constant active torques (e.g. ``{"hip_rear": 60}``, §3.1.9).
 
 Integration is a fixed-step 8th-order Runge–Kutta (DOP853's propagating formula) with at
-most ``max_step`` = 10 ms per step (at least 4 steps): on the reference phases the end
-configuration agrees with an adaptive DOP853 at rtol 1e-13 to ~1e-12 rad (see
-``tests/test_phases.py`` and ``docs/numerics.md``).
+most 10 ms per step in flight and 2.5 ms in stance (at least 4 steps; stances are short and
+their light legs whip): the end configuration agrees with an adaptive DOP853 at rtol 1e-12
+to ~1e-11 rad on the reference phases and the seed strides (``tests/test_phases.py``,
+``docs/numerics.md``).
 """
 
 from __future__ import annotations
@@ -29,15 +30,16 @@ from .kernel import PythonKernel, tableau
 from .stance_models import StanceModel, build_stance_model
 
 PHASES = ("flight", "front_stance", "rear_stance")
-MAX_STEP = 0.01  # s, default largest integration step
+MAX_STEP = {"flight": 0.01, "front_stance": 0.0025, "rear_stance": 0.0025}  # s, default largest step
 MIN_STEPS = 4
 FOOT_OF = {"front_stance": "front", "rear_stance": "rear", "flight": None}
 STANCE_FOOT_TOLERANCE = 1e-6  # m/s (velocity) and m (position) for "the foot is pinned"
 
 
-def n_steps_for(duration: float, max_step: float = MAX_STEP) -> int:
-    """Number of equal Runge–Kutta steps for a phase of ``duration`` s."""
-    return max(MIN_STEPS, math.ceil(duration / max_step - 1e-9))
+def n_steps_for(duration: float, max_step: float | None = None, phase: str = "flight") -> int:
+    """Number of equal Runge–Kutta steps for a phase of ``duration`` s (default step per kind)."""
+    h = MAX_STEP[phase] if max_step is None else max_step
+    return max(MIN_STEPS, math.ceil(duration / h - 1e-9))
 
 
 class PhaseEngine:
@@ -141,7 +143,7 @@ def stance_ground_point(model, phase: str, q: np.ndarray, qd: np.ndarray | None 
     return point
 
 
-def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *, max_step: float = MAX_STEP,
+def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *, max_step: float | None = None,
                    samples_per_step: int = 4) -> Trajectory:
     """Simulate one phase from ``(q0, qd0)`` for ``duration`` seconds.
 
@@ -156,8 +158,8 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
         s, > 0.
     torques : dict, optional
         Constant joint torques ``{joint: N*m}`` (thesis sign, CONVENTIONS §2).
-    max_step : float
-        Largest Runge–Kutta step (s); the default 10 ms gives ~1e-12 rad end accuracy.
+    max_step : float, optional
+        Largest Runge–Kutta step (s); default 10 ms in flight, 2.5 ms in stance.
     samples_per_step : int
         Output density: the trajectory is integrated on a grid ``samples_per_step`` times
         finer than the shooting grid, for plotting and playback.
@@ -172,7 +174,7 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
     duration = _checks.positive("duration", duration)
     tq = _checks.torques("torques", torques, model.joints)
     eng = engine(model)
-    steps = n_steps_for(duration, max_step) * max(1, int(samples_per_step))
+    steps = n_steps_for(duration, max_step, phase) * max(1, int(samples_per_step))
     tau = eng.system_torque(phase, tq)
     if phase == "flight":
         cm = model.cmap

@@ -1,0 +1,645 @@
+"""One cyclic bounding stride from a decision vector: five phases, five impulsive
+transitions, constraints, energetics and cost of transport (docs/formulation.md).
+
+Cycle (CONVENTIONS §3): ``1b`` descending extended flight -> ``1b2`` front touchdown -> ``2``
+front stance -> ``23`` front lift-off -> ``3`` gathered flight -> ``34`` rear touchdown -> ``4``
+rear stance -> ``41a`` rear lift-off -> ``1a`` ascending extended flight -> ``1a1b`` mid-flight.
+
+Closure (formulation notes, adopted): the centre of mass is at the apex ``(0, h)`` with zero
+vertical velocity at the start of 1b and at ``(SL, h)`` at the end of 1a; every phase lasts the
+time its centre of mass needs to advance at the mean speed, so the durations add up to
+exactly ``1/SF``; 1b fixes ``h``, 1a fixes the rear foot plant. The angular momentum about
+the centre of mass must agree on both sides of 1a1b (joint impulses cannot change it): with
+``closure="solve"`` (default) the whole-body pitch at the apex is solved so that it does (the
+decision vector's apex pitch is the starting guess, the solved value is reported), with
+``closure="constraint"`` the mismatch is a constraint (0.01 %, §3.2.4).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from . import _checks
+from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
+from .errors import ImpulseError, PinospineError
+from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, solve_fixed_point
+from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
+from .phases import Trajectory, simulate_phase
+
+SCHEMA = "pinospine.gait/1"
+PHASE_LABELS = ("1b", "2", "3", "4", "1a")
+TRANSITION_LABELS = ("1b2", "23", "34", "41a", "1a1b")
+PHASE_KIND = {"1b": "flight", "2": "front_stance", "3": "flight", "4": "rear_stance", "1a": "flight"}
+TRANSITION_FOOT = {"1b2": "front", "23": "front", "34": "rear", "41a": "rear", "1a1b": None}
+
+# Bounds (dissertation §3.1.7-3.2.4)
+FRICTION = 0.65
+ANKLE_IMPULSE_LIMIT = 2.0  # N*m*s
+FORCE_IMPULSE_LIMIT = 50.0  # N*s, reported; enforced only with force_limit
+TOUCHDOWN_FOOT_SPEED = 0.5  # m/s, front foot horizontal velocity at 1b2
+CLOSURE_TOLERANCE = 1e-4  # 0.01 % of the momentum scale m * v * a
+MIN_DURATION = 1e-3  # s
+GROUND_TOLERANCE = 1e-6  # m
+
+
+@dataclass(frozen=True)
+class Violation:
+    """A constraint a gait does not meet: ``value`` against ``bound`` at ``where``."""
+
+    name: str
+    where: str
+    value: float
+    bound: float
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "where": self.where, "value": _num(self.value), "bound": _num(self.bound)}
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseResult:
+    """One phase of the stride (thesis coordinates)."""
+
+    label: str
+    kind: str
+    duration: float
+    torques: dict[str, float]
+    q0: np.ndarray
+    qd0: np.ndarray
+    q1: np.ndarray
+    qd1: np.ndarray
+    fixed_point: FixedPoint | None = None
+    trajectory: Trajectory | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class TransitionResult:
+    """One impulsive transition."""
+
+    label: str
+    foot: str | None
+    q: np.ndarray
+    qd_before: np.ndarray
+    qd_after: np.ndarray
+    impulses: TransitionImpulses
+    kinetic_energy_change: float
+    energy_by_body: dict[str, tuple[float, float]]
+    work_by_joint: dict[str, float]
+
+
+@dataclass(frozen=True, eq=False)
+class GaitResult:
+    """A complete (or, with reasons, incomplete) stride and everything measured on it.
+
+    ``feasible`` is True only for a complete stride with no violation. ``phases`` and
+    ``transitions`` are dicts keyed by their labels, in cycle order.
+    """
+
+    model: str
+    kind: str
+    coordinates: tuple[str, ...]
+    joints: tuple[str, ...]
+    speed: float
+    stride_frequency: float
+    decision: np.ndarray
+    active_torques: dict[str, float]
+    complete: bool
+    violations: list[Violation]
+    phases: dict[str, PhaseResult]
+    transitions: dict[str, TransitionResult]
+    total_work: float
+    cost_of_transport: float
+    selection_objective: float
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def stride_length(self) -> float:
+        return self.speed / self.stride_frequency
+
+    @property
+    def feasible(self) -> bool:
+        return self.complete and not self.violations
+
+    @property
+    def violation_measure(self) -> float:
+        """Sum of the normalised constraint excesses (0 when feasible); ranks infeasible gaits."""
+        return float(sum(_excess(v) for v in self.violations))
+
+    def to_dict(self, trajectories: bool = True) -> dict:
+        """The JSON document of CONVENTIONS §4 (plus ``metrics`` and, optionally, trajectories)."""
+        phases = []
+        for label in PHASE_LABELS:
+            p = self.phases.get(label)
+            if p is None:
+                continue
+            item = {"label": label, "kind": p.kind, "duration": p.duration, "torques": dict(p.torques),
+                    "q0": _list(p.q0), "qd0": _list(p.qd0), "q1": _list(p.q1), "qd1": _list(p.qd1)}
+            if p.fixed_point is not None:
+                item["fixed_point"] = {"converged": p.fixed_point.converged, "residual": _num(p.fixed_point.residual),
+                                       "iterations": p.fixed_point.iterations, "source": p.fixed_point.source,
+                                       "reason": p.fixed_point.reason}
+            if trajectories and p.trajectory is not None:
+                tr = p.trajectory
+                item["trajectory"] = {"t": _list(tr.t), "q": tr.q.tolist(), "qd": tr.qd.tolist(),
+                                      "ground_force": None if tr.ground_force is None else tr.ground_force.tolist()}
+            phases.append(item)
+        transitions = []
+        for label in TRANSITION_LABELS:
+            t = self.transitions.get(label)
+            if t is None:
+                continue
+            imp = t.impulses
+            transitions.append({
+                "label": label, "foot": t.foot, "q": _list(t.q), "qd_before": _list(t.qd_before),
+                "qd_after": _list(t.qd_after),
+                "impulses": {"joints": dict(imp.joints), "force": None if imp.force is None else _list(imp.force),
+                             "ankle": imp.ankle},
+                "kinetic_energy_change": t.kinetic_energy_change,
+                "energy_by_body": {b: {"translational": e[0], "rotational": e[1]} for b, e in t.energy_by_body.items()},
+                "work_by_joint": dict(t.work_by_joint),
+            })
+        return {
+            "schema": SCHEMA, "model": self.model, "kind": self.kind, "coordinates": list(self.coordinates),
+            "joints": list(self.joints), "speed": self.speed, "stride_frequency": self.stride_frequency,
+            "stride_length": self.stride_length, "decision": _list(self.decision),
+            "active_torques": dict(self.active_torques), "feasible": self.feasible, "complete": self.complete,
+            "violations": [v.to_dict() for v in self.violations], "phases": phases, "transitions": transitions,
+            "total_work": _num(self.total_work), "cost_of_transport": _num(self.cost_of_transport),
+            "selection_objective": _num(self.selection_objective), "metrics": _jsonable(self.metrics),
+        }
+
+    def to_json(self, path: str | Path | None = None, trajectories: bool = True) -> str:
+        """Serialise (CONVENTIONS §4); write to ``path`` when given. Returns the JSON text."""
+        text = json.dumps(self.to_dict(trajectories), indent=1, allow_nan=True)
+        if path is not None:
+            p = Path(path)
+            tmp = p.with_name(p.name + ".tmp")
+            tmp.write_text(text)
+            tmp.replace(p)
+        return text
+
+
+# ------------------------------------------------------------------------------ helpers
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else (None if math.isnan(x) else x)
+
+
+def _list(a) -> list[float]:
+    return [float(v) for v in np.asarray(a).ravel()]
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.floating | float):
+        return _num(obj)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+_SCALE = {"duration": 0.05, "apex_height": 0.05, "fixed_point": 1.0, "stance_force_compressive": 100.0,
+          "stance_friction": 0.65, "impulse_compressive": 10.0, "impulse_friction": 0.65, "ankle_impulse": 2.0,
+          "impulse_magnitude": 50.0, "touchdown_foot_velocity": 0.5, "midflight_closure": CLOSURE_TOLERANCE,
+          "swing_foot_clearance": 0.05, "liftoff_direction": 0.5, "touchdown_direction": 0.5}
+
+
+def _excess(v: Violation) -> float:
+    """How far past its bound a violation is, in units of the constraint's natural scale."""
+    if v.name == "fixed_point":
+        return 10.0 + min(math.log10(max(v.value, 1e-10) / TOLERANCE), 20.0) if math.isfinite(v.value) else 30.0
+    scale = _SCALE.get(v.name, 1.0)
+    lower_bounded = v.name in ("duration", "apex_height", "stance_force_compressive", "impulse_compressive",
+                               "swing_foot_clearance", "liftoff_direction")
+    d = (v.bound - v.value) if lower_bounded else (v.value - v.bound)
+    return max(d, 0.0) / scale if math.isfinite(d) else 30.0
+
+
+# ------------------------------------------------------------------------------ geometry
+@dataclass
+class _Stride:
+    """Waypoint configurations and durations of a stride (before any dynamics)."""
+
+    configs: dict[str, np.ndarray]
+    durations: dict[str, float]
+    apex_height: float
+    foot_front: float
+    foot_rear: float
+    violations: list[Violation]
+
+
+def _offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    q = np.concatenate([[0.0, 0.0], angles])
+    return model.com(q), model.feet(q)
+
+
+def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float,
+                    angles: dict[str, np.ndarray], foot_front: float) -> _Stride:
+    """Place the five waypoints and time the five phases (formulation, docs/formulation.md)."""
+    v, sl = speed, speed / stride_frequency
+    g = GRAVITY
+    viol: list[Violation] = []
+    c, f = {}, {}
+    for w in WAYPOINTS:
+        c[w], f[w] = _offsets(model, angles[w])
+    base2 = np.array([foot_front, 0.0]) - f["2"]["front"]
+    base3 = np.array([foot_front, 0.0]) - f["3"]["front"]
+    com2, com3 = base2 + c["2"], base3 + c["3"]
+    t1b = com2[0] / v
+    h = com2[1] + 0.5 * g * max(t1b, 0.0) ** 2
+    base1b = np.array([0.0, h]) - c["1b"]
+    z1a = c["1a"][1] - f["1a"]["rear"][1]  # centre-of-mass height at rear lift-off
+    rise = h - z1a
+    if rise <= 0.0:
+        viol.append(Violation("apex_height", "1a", float(rise), 0.0))
+        t1a = 0.0
+    else:
+        t1a = math.sqrt(2.0 * rise / g)
+    com1a_x = sl - v * t1a
+    foot_rear = com1a_x - (c["1a"][0] - f["1a"]["rear"][0])
+    base1a = np.array([foot_rear, 0.0]) - f["1a"]["rear"]
+    base4 = np.array([foot_rear, 0.0]) - f["4"]["rear"]
+    com4 = base4 + c["4"]
+    durations = {"1b": t1b, "2": (com3[0] - com2[0]) / v, "3": (com4[0] - com3[0]) / v,
+                 "4": (com1a_x - com4[0]) / v, "1a": t1a}
+    for label, t in durations.items():
+        if not t >= MIN_DURATION:
+            viol.append(Violation("duration", label, float(t), MIN_DURATION))
+    configs = {"1b": np.concatenate([base1b, angles["1b"]]), "2": np.concatenate([base2, angles["2"]]),
+               "3": np.concatenate([base3, angles["3"]]), "4": np.concatenate([base4, angles["4"]]),
+               "1a": np.concatenate([base1a, angles["1a"]])}
+    return _Stride(configs, durations, float(h), float(foot_front), float(foot_rear), viol)
+
+
+def _rotate_apex(model: QuadrupedModel, angles_1b: np.ndarray, delta: float) -> np.ndarray:
+    """Apex angles with the whole body pitched by ``delta`` (torso angles; legs are relative)."""
+    a = angles_1b.copy()
+    a[: 1 if model.kind == "rigid" else 2] += delta
+    return a
+
+
+# ------------------------------------------------------------------------------ evaluate
+def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torques=None, *,
+                  closure: str = "solve", table: FixedPointTable | None | bool = None,
+                  samples_per_step: int = 2, force_limit: float | None = None) -> GaitResult:
+    """Evaluate one stride of the bound from a decision vector.
+
+    Parameters
+    ----------
+    model : QuadrupedModel or str
+    speed : float
+        Mean forward speed v (m/s).
+    stride_frequency : float
+        SF (1/s); the stride length is ``v / SF`` and the period ``1 / SF``.
+    x : array_like
+        Decision vector (:func:`pinospine.decision_names`): 26 (rigid) or 31 (articulated)
+        values, or 2 more with the stance torques.
+    active_torques : dict, optional
+        ``{"hip_rear": G4, "hip_front": G2}`` constant stance torques (N*m, |G| <= 60); default
+        -60 and -45 N*m (§3.1.9, propulsive). Ignored when ``x`` carries the torques.
+    closure : {"solve", "constraint"}
+        How the mid-flight angular momentum is closed (module docstring).
+    table : FixedPointTable, None or False
+        Fixed-point warm starts (None: the process-wide persistent table).
+    samples_per_step : int
+        Density of the trajectories on which path constraints are checked.
+    force_limit : float, optional
+        Enforce the impulse magnitude bound (N*s, §3.1.8.1); by default only reported.
+
+    Returns
+    -------
+    GaitResult
+        Infeasible gaits come back with their violations; only malformed input raises.
+    """
+    m = load_model(model)
+    speed = _checks.positive("speed", speed)
+    sf = _checks.positive("stride_frequency", stride_frequency)
+    closure = _checks.choice("closure", closure, ("solve", "constraint"))
+    angles, foot_front, x_torques = split_decision(m, x)
+    torques = dict(DEFAULT_TORQUES)
+    if x_torques is not None:
+        torques = x_torques
+    elif active_torques is not None:
+        torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
+    for j, gval in torques.items():
+        if abs(gval) > TORQUE_LIMIT + 1e-12:
+            raise PinospineError(f"active torque {j} = {gval} N*m is outside the +-{TORQUE_LIMIT:g} N*m bound")
+    if force_limit is not None:
+        force_limit = _checks.positive("force_limit", force_limit)
+    decision = np.asarray(x, dtype=float).copy()
+    geo = stride_geometry(m, speed, sf, angles, foot_front)
+    common = dict(model=m.name, kind=m.kind, coordinates=m.coordinates, joints=m.joints, speed=speed,
+                  stride_frequency=sf, active_torques=torques)
+    metrics = {"durations": geo.durations, "apex_height": geo.apex_height, "foot_front": geo.foot_front,
+               "foot_rear": geo.foot_rear}
+    if geo.violations:
+        return GaitResult(decision=decision, complete=False, violations=geo.violations, phases={}, transitions={},
+                          total_work=math.nan, cost_of_transport=math.nan, selection_objective=math.nan,
+                          metrics=metrics, **common)
+    sl = speed / sf
+    cfg = geo.configs
+    stance_torque = {"2": {"hip_front": torques["hip_front"]}, "4": {"hip_rear": torques["hip_rear"]}}
+    fps: dict[str, FixedPoint] = {}
+    viol: list[Violation] = []
+
+    def solve(label, q_start, q_end, guess=None):
+        return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
+                                 torques=stance_torque.get(label), table=table)
+
+    # phases independent of the apex pitch
+    for label, a, b in (("2", cfg["2"], cfg["3"]), ("3", cfg["3"], cfg["4"]), ("4", cfg["4"], cfg["1a"])):
+        fps[label] = solve(label, a, b)
+    # the extended flight, with the mid-flight closure
+    shift = np.zeros(m.n)
+    shift[0] = sl
+    mom_scale = m.total_mass * speed * 0.3  # m * v * a (kg*m^2/s)
+
+    def extended(delta, guesses=(None, None)):
+        a1b = _rotate_apex(m, angles["1b"], delta)
+        q1b = np.concatenate([np.array([0.0, geo.apex_height]) - _offsets(m, a1b)[0], a1b])
+        f1b = solve("1b", q1b, cfg["2"], guesses[0])
+        f1a = solve("1a", cfg["1a"], q1b + shift, guesses[1])
+        if not (f1b.converged and f1a.converged):
+            return q1b, f1b, f1a, math.nan
+        dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
+        return q1b, f1b, f1a, dl
+
+    delta = 0.0
+    q1b, f1b, f1a, dl = extended(0.0)
+    if closure == "solve" and math.isfinite(dl):
+        pin.ccrba(m.pin_model, m.pin_data, m.cmap.to_pin(q1b), np.zeros(m.n))
+        inertia = m.pin_data.Ig.inertia[1, 1]
+        slope = -inertia * (1.0 / geo.durations["1a"] + 1.0 / geo.durations["1b"])
+        d_prev, dl_prev = 0.0, dl
+        d_new = -dl / slope
+        for _ in range(10):
+            q_n, f1b_n, f1a_n, dl_n = extended(d_new, (f1b.qd0, f1a.qd0))
+            if not math.isfinite(dl_n):
+                break
+            q1b, f1b, f1a, dl, delta = q_n, f1b_n, f1a_n, dl_n, d_new
+            if abs(dl) <= 1e-9 * max(mom_scale, 1.0):
+                break
+            if dl_n != dl_prev:
+                slope = (dl_n - dl_prev) / (d_new - d_prev)
+            d_prev, dl_prev = d_new, dl_n
+            d_new = d_new - dl_n / slope
+    fps["1b"], fps["1a"] = f1b, f1a
+    cfg = dict(cfg)
+    cfg["1b"] = q1b
+    decision_out = decision.copy()
+    decision_out[: 1 if m.kind == "rigid" else 2] = q1b[2: 3 if m.kind == "rigid" else 4]
+    metrics["apex_pitch_correction"] = delta
+    for label in PHASE_LABELS:
+        if not fps[label].converged:
+            viol.append(Violation("fixed_point", label, fps[label].residual, TOLERANCE))
+    if viol:
+        phases = {lab: PhaseResult(lab, PHASE_KIND[lab], geo.durations[lab], stance_torque.get(lab, {}),
+                                   cfg[lab], fps[lab].qd0, fps[lab].q1, fps[lab].qd1, fps[lab])
+                  for lab in PHASE_LABELS}
+        metrics["fixed_point_reasons"] = {lab: fps[lab].reason for lab in PHASE_LABELS if not fps[lab].converged}
+        return GaitResult(decision=decision_out, complete=False, violations=viol, phases=phases, transitions={},
+                          total_work=math.nan, cost_of_transport=math.nan, selection_objective=math.nan,
+                          metrics=metrics, **common)
+    return _assemble(m, geo, cfg, fps, stance_torque, decision_out, common, metrics, sl, dl, mom_scale,
+                     samples_per_step, force_limit)
+
+
+def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl, mom_scale, samples_per_step,
+              force_limit) -> GaitResult:
+    viol: list[Violation] = []
+    shift = np.zeros(m.n)
+    shift[0] = sl
+    phases: dict[str, PhaseResult] = {}
+    for label in PHASE_LABELS:
+        fp = fps[label]
+        tr = simulate_phase(m, PHASE_KIND[label], cfg[label], fp.qd0, geo.durations[label],
+                            stance_torque.get(label), samples_per_step=samples_per_step)
+        phases[label] = PhaseResult(label, PHASE_KIND[label], geo.durations[label], stance_torque.get(label, {}),
+                                    cfg[label], fp.qd0, tr.q[-1], tr.qd[-1], fp, tr)
+    # ------------------------------------------------ path constraints
+    for label, p in phases.items():
+        tr = p.trajectory
+        stance_foot = {"2": "front", "4": "rear"}.get(label)
+        heights = {f: np.array([m.feet(q)[f][1] for q in tr.q]) for f in ("rear", "front") if f != stance_foot}
+        for f, z in heights.items():
+            zz = z[1:-1] if label in ("1b", "3") and f == {"1b": "front", "3": "rear"}[label] else z
+            zmin = float(np.min(zz)) if len(zz) else 0.0
+            if zmin < -GROUND_TOLERANCE:
+                viol.append(Violation("swing_foot_clearance", f"{label}:{f}", zmin, 0.0))
+        if stance_foot:
+            fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
+            if fz.min() < 0.0:
+                viol.append(Violation("stance_force_compressive", label, float(fz.min()), 0.0))
+            ratio = _friction_ratio(fx, fz)
+            if ratio > FRICTION:
+                viol.append(Violation("stance_friction", label, ratio, FRICTION))
+    # ------------------------------------------------ transitions
+    links = {"1b2": ("1b", "2", cfg["2"]), "23": ("2", "3", cfg["3"]), "34": ("3", "4", cfg["4"]),
+             "41a": ("4", "1a", cfg["1a"]), "1a1b": ("1a", "1b", cfg["1b"] + shift)}
+    transitions: dict[str, TransitionResult] = {}
+    for label, (before, after, q) in links.items():
+        foot = TRANSITION_FOOT[label]
+        qd_b, qd_a = phases[before].qd1, phases[after].qd0
+        if foot is None:
+            try:
+                imp = m.transition_impulses(q, qd_b, qd_a, None, tolerance=CLOSURE_TOLERANCE * mom_scale)
+            except ImpulseError:
+                imp = m.transition_impulses(q, qd_b, qd_a, None, tolerance=math.inf)
+        else:
+            imp = m.transition_impulses(q, qd_b, qd_a, foot)
+        ke_b, ke_a = m.kinetic_energy_by_body(q, qd_b), m.kinetic_energy_by_body(q, qd_a)
+        by_body = {b: (ke_a[b][0] - ke_b[b][0], ke_a[b][1] - ke_b[b][1]) for b in ke_b}
+        dke = float(sum(t + r for t, r in by_body.values()))
+        work = _impulse_work(m, q, qd_b, qd_a, imp, foot)
+        transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke, by_body, work)
+        if foot is not None:
+            ix, iz = float(imp.force[0]), float(imp.force[1])
+            if iz < 0.0:
+                viol.append(Violation("impulse_compressive", label, iz, 0.0))
+            if abs(ix) > FRICTION * max(iz, 0.0) and iz >= 0.0:
+                viol.append(Violation("impulse_friction", label, abs(ix) / max(iz, 1e-12), FRICTION))
+            if abs(imp.ankle) > ANKLE_IMPULSE_LIMIT:
+                viol.append(Violation("ankle_impulse", label, abs(imp.ankle), ANKLE_IMPULSE_LIMIT))
+            mag = math.hypot(ix, iz)
+            if force_limit is not None and mag > force_limit:
+                viol.append(Violation("impulse_magnitude", label, mag, force_limit))
+            vf_b = m.foot_velocity(q, qd_b, foot)
+            vf_a = m.foot_velocity(q, qd_a, foot)
+            if label in ("1b2", "34") and vf_b[1] > 1e-9:
+                viol.append(Violation("touchdown_direction", label, float(vf_b[1]), 0.0))
+            if label in ("23", "41a") and vf_a[1] < -1e-9:
+                viol.append(Violation("liftoff_direction", label, float(vf_a[1]), 0.0))
+    vx_td = float(m.foot_velocity(cfg["2"], phases["1b"].qd1, "front")[0])
+    if abs(vx_td) > TOUCHDOWN_FOOT_SPEED:
+        viol.append(Violation("touchdown_foot_velocity", "1b2", abs(vx_td), TOUCHDOWN_FOOT_SPEED))
+    closure_rel = abs(dl) / mom_scale
+    if not closure_rel <= CLOSURE_TOLERANCE:
+        viol.append(Violation("midflight_closure", "1a1b", closure_rel, CLOSURE_TOLERANCE))
+    # ------------------------------------------------ energetics (eqs. 3.11-3.12)
+    stance_dke = {lab: m.kinetic_energy(phases[lab].q1, phases[lab].qd1) - m.kinetic_energy(phases[lab].q0,
+                                                                                             phases[lab].qd0)
+                  for lab in ("2", "4")}
+    parts = {lab: abs(t.kinetic_energy_change) for lab, t in transitions.items()}
+    parts.update({lab: abs(v) for lab, v in stance_dke.items()})
+    total_work = float(sum(parts.values()))
+    weight = m.total_mass * GRAVITY
+    cot = total_work / (weight * sl)
+    sm = selection_objective(transitions, stance_torque, geo.durations)
+    metrics.update(_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl, closure_rel,
+                            stance_torque))
+    return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
+                      total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
+                      **common)
+
+
+def _friction_ratio(fx: np.ndarray, fz: np.ndarray) -> float:
+    """Largest |Fx| / Fz where the force is compressive (capped at 1e3; 0 if never compressive)."""
+    ok = fz > 1e-6
+    if not np.any(ok):
+        return 0.0
+    return float(min(np.max(np.abs(fx[ok]) / fz[ok]), 1e3))
+
+
+def _impulse_work(m, q, qd_b, qd_a, imp: TransitionImpulses, foot) -> dict[str, float]:
+    """Work of each impulse over the jump: impulse x mean of the before/after rates it acts on
+    (exact for an impulse: velocities change linearly in time during it). Sums to the jump's
+    kinetic-energy change."""
+    mean = 0.5 * (qd_b + qd_a)
+    out = {}
+    for j, value in imp.joints.items():
+        out[j] = float(value * (m.torque_vector({j: 1.0}) @ mean))
+    if foot is not None:
+        out["foot_force"] = float(imp.force @ (m.foot_jacobian(q, foot) @ mean))
+        c = m.coordinates
+        lower = c.index("alpha1" if foot == "rear" else "alpha4")
+        torso = c.index("theta") if m.kind == "rigid" else c.index("theta1" if foot == "rear" else "theta2")
+        out["ankle"] = float(imp.ankle * (mean[lower] + mean[torso]))
+    return out
+
+
+def selection_objective(transitions: dict[str, TransitionResult], stance_torque: dict, durations: dict) -> float:
+    """The gait-selection objective SM of eq. 3.10 (§3.2.6.1), step weights as in the text.
+
+    SM = sum I_G^2 (joint and ankle impulses, all transitions) + sum c1 (I_Fx^2 + I_Fz^2)
+    + sum c2 |I_Fx / I_Fz| + c3 |min I_Fz| + sum (G t_stance)^2, with c1 = 0.1 if
+    I_Fx^2 + I_Fz^2 < 50^2 else 0.5; c2 = 0.1 if the ratio is < 0.65 else 500; c3 = 1e3 when a
+    vertical impulse is negative, else 0. Interpretations (docs/formulation.md): the friction
+    term uses |I_Fx| / max(I_Fz, 1e-3) capped at 1e3, and c3 multiplies the magnitude of the
+    most negative vertical impulse so that the penalty ranks gaits by how tensile they are.
+    """
+    sm = 0.0
+    min_iz = math.inf
+    for t in transitions.values():
+        sm += sum(v * v for v in t.impulses.joints.values())
+        if t.foot is None:
+            continue
+        sm += t.impulses.ankle ** 2
+        ix, iz = float(t.impulses.force[0]), float(t.impulses.force[1])
+        sq = ix * ix + iz * iz
+        sm += (0.1 if sq < 50.0 ** 2 else 0.5) * sq
+        ratio = min(abs(ix) / max(iz, 1e-3), 1e3)
+        sm += (0.1 if ratio < FRICTION else 500.0) * ratio
+        min_iz = min(min_iz, iz)
+    if min_iz < 0.0:
+        sm += 1e3 * abs(min_iz)
+    for lab, tq in stance_torque.items():
+        for g in tq.values():
+            sm += (g * durations[lab]) ** 2
+    return float(sm)
+
+
+def _metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl, closure_rel, stance_torque):
+    period = sum(geo.durations.values())
+    stance_time = geo.durations["2"] + geo.durations["4"]
+    impulses = {lab: (None if t.impulses.force is None else _list(t.impulses.force)) for lab, t in transitions.items()}
+    vert = [(float(t.impulses.force[1]), lab) for lab, t in transitions.items() if t.impulses.force is not None]
+    max_vert = max(vert, key=lambda p: abs(p[0]))
+    torques = [(abs(v), j, lab) for lab, t in transitions.items() for j, v in t.impulses.joints.items()]
+    torques += [(abs(t.impulses.ankle), "ankle", lab) for lab, t in transitions.items() if t.impulses.ankle is not None]
+    max_tq = max(torques)
+    force_mag = {lab: math.hypot(*t.impulses.force) for lab, t in transitions.items() if t.impulses.force is not None}
+    stance_work = {}
+    for lab, tq in stance_torque.items():
+        ((j, g),) = tq.items()
+        c = m.coordinates.index("alpha2" if j == "hip_rear" else "alpha3")
+        stance_work[lab] = {j: float(g * (phases[lab].q1[c] - phases[lab].q0[c]))}
+    return {
+        # the fixed point's end state (shooting grid) against the dense re-simulation (grid
+        # samples_per_step times finer): an estimate of the integration error per phase
+        "integration_error_estimate": {lab: float(max(np.max(np.abs(p.fixed_point.q1 - p.q1)),
+                                                      np.max(np.abs(p.fixed_point.qd1 - p.qd1)) * p.duration))
+                                       for lab, p in phases.items()},
+        "period": period, "stance_fraction": stance_time / period, "flight_fraction": 1.0 - stance_time / period,
+        "impulse_forces": impulses, "impulse_force_magnitude": force_mag,
+        "max_impulse_force_magnitude": max(force_mag.values()),
+        "max_vertical_impulse": {"value": max_vert[0], "where": max_vert[1]},
+        "max_impulsive_torque": {"value": max_tq[0], "joint": max_tq[1], "where": max_tq[2]},
+        "stance_kinetic_energy_change": stance_dke,
+        "work_shares": {lab: (v / total_work if total_work > 0 else math.nan) for lab, v in parts.items()},
+        "work_parts": parts,
+        "stance_active_work": stance_work,
+        "touchdown_front_foot_vx": vx_td,
+        "touchdown_ten_percent_rule": bool(abs(vx_td) <= 0.1 * abs(phases["1b"].qd1[0])),
+        "midflight_angular_momentum_mismatch": dl, "midflight_closure_relative": closure_rel,
+        "min_stance_vertical_force": {lab: float(phases[lab].trajectory.ground_force[:, 1].min())
+                                      for lab in ("2", "4")},
+        "max_stance_friction_ratio": {lab: _friction_ratio(*phases[lab].trajectory.ground_force.T)
+                                      for lab in ("2", "4")},
+    }
+
+
+# ------------------------------------------------------------------------------ loading
+@dataclass(frozen=True, eq=False)
+class LoadedGait:
+    """A gait read back from its JSON document (:func:`load_gait`): the document as ``data``
+    and its arrays as numpy arrays under ``phases`` / ``transitions`` (keyed by label)."""
+
+    data: dict
+    phases: dict[str, dict]
+    transitions: dict[str, dict]
+
+    def __getattr__(self, name):
+        try:
+            return self.data[name]
+        except KeyError as exc:
+            raise AttributeError(name) from exc
+
+
+def load_gait(source: str | Path | dict) -> LoadedGait:
+    """Read a gait JSON document (path, JSON text or dict) written by :meth:`GaitResult.to_json`."""
+    if isinstance(source, dict):
+        data = source
+    else:
+        text = None
+        if isinstance(source, Path) or (isinstance(source, str) and not source.lstrip().startswith("{")):
+            try:
+                text = Path(source).read_text()
+            except OSError as exc:
+                raise PinospineError(f"source: cannot read gait file {str(source)!r}: {exc.strerror or exc}") from exc
+        else:
+            text = source
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise PinospineError(f"source: not a JSON gait document ({exc})") from exc
+    if data.get("schema") != SCHEMA:
+        raise PinospineError(f"source: expected schema {SCHEMA!r}, got {data.get('schema')!r}")
+    arr = ("q0", "qd0", "q1", "qd1", "q", "qd_before", "qd_after")
+    phases = {p["label"]: {k: (np.asarray(v) if k in arr else v) for k, v in p.items()} for p in data["phases"]}
+    transitions = {t["label"]: {k: (np.asarray(v) if k in arr else v) for k, v in t.items()}
+                   for t in data["transitions"]}
+    return LoadedGait(data, phases, transitions)

@@ -1,0 +1,179 @@
+"""The cyclic stride: end to end, JSON re-checked by an independent integrator, bookkeeping laws."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from reference import lagrange
+from scipy.integrate import solve_ivp
+
+import pinospine as ps
+
+REFERENCE_POINT = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
+
+
+@pytest.fixture(scope="module", params=["rigid", "articulated"])
+def seed_gait(request):
+    m = ps.load_model(request.param)
+    speed, sf = REFERENCE_POINT[request.param]
+    g = ps.evaluate_gait(m, speed, sf, ps.default_seed(m, speed, sf), table=False)
+    return m, g
+
+
+def ref_model(kind):
+    return lagrange.get_model(kind, 0.4625 / 8) if kind == "articulated" else lagrange.get_model("rigid")
+
+
+def test_seed_evaluates_end_to_end(seed_gait):
+    m, g = seed_gait
+    assert g.complete
+    assert list(g.phases) == ["1b", "2", "3", "4", "1a"]
+    assert list(g.transitions) == ["1b2", "23", "34", "41a", "1a1b"]
+    assert all(p.fixed_point.converged for p in g.phases.values())
+    assert math.isfinite(g.cost_of_transport) and g.cost_of_transport > 0
+    assert math.isfinite(g.selection_objective)
+    # the seed is far from feasible (as the formulation probe found): its reasons are reported
+    assert not g.feasible and g.violations
+    assert all(v.where and math.isfinite(v.value) for v in g.violations)
+
+
+def test_schema_and_round_trip(seed_gait, tmp_path):
+    m, g = seed_gait
+    path = tmp_path / "gait.json"
+    g.to_json(path)
+    doc = json.loads(path.read_text())
+    for key in ("schema", "model", "coordinates", "joints", "speed", "stride_frequency", "stride_length", "decision",
+                "feasible", "violations", "phases", "transitions", "total_work", "cost_of_transport",
+                "selection_objective"):
+        assert key in doc, key
+    assert doc["schema"] == "pinospine.gait/1"
+    assert doc["coordinates"] == list(m.coordinates) and doc["joints"] == list(m.joints)
+    assert [p["label"] for p in doc["phases"]] == ["1b", "2", "3", "4", "1a"]
+    assert [p["kind"] for p in doc["phases"]] == ["flight", "front_stance", "flight", "rear_stance", "flight"]
+    assert [t["label"] for t in doc["transitions"]] == ["1b2", "23", "34", "41a", "1a1b"]
+    assert [t["foot"] for t in doc["transitions"]] == ["front", "front", "rear", "rear", None]
+    for v in doc["violations"]:
+        assert set(v) >= {"name", "where", "value", "bound"}
+    loaded = ps.load_gait(path)
+    assert loaded.cost_of_transport == pytest.approx(g.cost_of_transport, rel=1e-15)
+    np.testing.assert_array_equal(loaded.phases["2"]["qd0"], g.phases["2"].qd0)
+
+
+def test_json_rechecks_with_independent_integrator(seed_gait, tmp_path):
+    """From the JSON alone: integrate every phase with scipy on the sympy equations of motion,
+    rebuild every transition's jump from its impulses, recompute the work and the CoT."""
+    m, g = seed_gait
+    doc = json.loads(g.to_json())
+    ref = ref_model(doc["kind"])
+    n = len(doc["coordinates"])
+    for p in doc["phases"]:
+        q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
+        tq = p["torques"]
+        if p["kind"] == "flight":
+            def rhs(_t, x, tq=tq):
+                return np.concatenate([x[n:], ref.flight_acceleration(x[:n], x[n:], tq)])
+        else:
+            foot = "front" if p["kind"] == "front_stance" else "rear"
+
+            def rhs(_t, x, tq=tq, foot=foot):
+                return np.concatenate([x[n:], ref.stance_acceleration(x[:n], x[n:], foot, tq)[0]])
+        sol = solve_ivp(rhs, (0.0, p["duration"]), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12,
+                        atol=1e-12)
+        np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=1e-8, err_msg=p["label"])
+        np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=1e-6, err_msg=p["label"])
+    total = 0.0
+    for t in doc["transitions"]:
+        q = np.array(t["q"])
+        dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
+        M = ref.mass_matrix(q)
+        gen = ref.generalized_torques(t["impulses"]["joints"])
+        if t["foot"] is not None:
+            gen = gen + ref.foot_jacobian(q, t["foot"]).T @ np.array(t["impulses"]["force"])
+            lower = "alpha1" if t["foot"] == "rear" else "alpha4"
+            torso = "theta" if doc["kind"] == "rigid" else ("theta1" if t["foot"] == "rear" else "theta2")
+            col = np.zeros(n)
+            col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
+            gen = gen + col * t["impulses"]["ankle"]
+        np.testing.assert_allclose(gen, M @ dqd, atol=1e-7, err_msg=t["label"])
+        dke = ref.kinetic_energy(q, np.array(t["qd_after"])) - ref.kinetic_energy(q, np.array(t["qd_before"]))
+        assert dke == pytest.approx(t["kinetic_energy_change"], abs=1e-8)
+        total += abs(dke)
+    for p in doc["phases"]:
+        if p["kind"] != "flight":
+            total += abs(ref.kinetic_energy(np.array(p["q1"]), np.array(p["qd1"]))
+                         - ref.kinetic_energy(np.array(p["q0"]), np.array(p["qd0"])))
+    assert total == pytest.approx(doc["total_work"], rel=1e-9)
+    assert total / (24.0 * 9.81 * doc["stride_length"]) == pytest.approx(doc["cost_of_transport"], rel=1e-9)
+
+
+def test_bookkeeping_laws(seed_gait):
+    m, g = seed_gait
+    durations = [p.duration for p in g.phases.values()]
+    assert all(d > 0 for d in durations)
+    assert sum(durations) == pytest.approx(1.0 / g.stride_frequency, abs=1e-12)
+    start, end = g.phases["1b"].q0, g.phases["1a"].q1
+    assert end[0] - start[0] == pytest.approx(g.stride_length, abs=1e-9)
+    np.testing.assert_allclose(end[1:], start[1:], atol=1e-9)
+    # kinetic energy closes over the cycle: transitions + stances + flights sum to zero
+    dke = sum(t.kinetic_energy_change for t in g.transitions.values())
+    dke += sum(m.kinetic_energy(p.q1, p.qd1) - m.kinetic_energy(p.q0, p.qd0) for p in g.phases.values())
+    assert abs(dke) < 1e-7
+    assert m.potential_energy(end) == pytest.approx(m.potential_energy(start), abs=1e-8)
+    # consecutive phases meet at their transitions
+    for label, (before, after) in {"1b2": ("1b", "2"), "23": ("2", "3"), "34": ("3", "4"), "41a": ("4", "1a")}.items():
+        t = g.transitions[label]
+        np.testing.assert_allclose(t.q, g.phases[before].q1, atol=1e-9)
+        np.testing.assert_allclose(t.q, g.phases[after].q0, atol=1e-12)
+        np.testing.assert_array_equal(t.qd_before, g.phases[before].qd1)
+        np.testing.assert_array_equal(t.qd_after, g.phases[after].qd0)
+    # mid-flight: joint impulses only, momentum unchanged
+    mid = g.transitions["1a1b"]
+    assert mid.impulses.force is None and mid.impulses.ankle is None
+    np.testing.assert_allclose(m.momentum(mid.q, mid.qd_after), m.momentum(mid.q, mid.qd_before), atol=1e-7)
+    # the work split by impulse adds up to each jump's kinetic-energy change
+    for t in g.transitions.values():
+        assert sum(t.work_by_joint.values()) == pytest.approx(t.kinetic_energy_change, abs=1e-8)
+        body = sum(a + b for a, b in t.energy_by_body.values())
+        assert body == pytest.approx(t.kinetic_energy_change, abs=1e-9)
+    shares = g.metrics["work_shares"]
+    assert sum(shares.values()) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_same_input_same_result(seed_gait):
+    m, g = seed_gait
+    again = ps.evaluate_gait(m, g.speed, g.stride_frequency, g.decision, table=False)
+    assert again.cost_of_transport == pytest.approx(g.cost_of_transport, rel=1e-9)
+
+
+def test_infeasible_input_is_a_result_not_a_crash():
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    x[-1] = -1.0  # front foot behind the apex: the descending flight would go backwards
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False)
+    assert not g.complete and not g.feasible
+    assert any(v.name == "duration" and v.where == "1b" for v in g.violations)
+    assert g.violation_measure > 0
+    json.loads(g.to_json())  # still serialisable
+
+
+def test_bad_decision_vectors():
+    m = ps.load_model("rigid")
+    with pytest.raises(ps.PinospineError, match="x must have 26"):
+        ps.evaluate_gait(m, 7.5, 1.5, np.zeros(5))
+    x = ps.default_seed(m)
+    x[3] = np.nan
+    with pytest.raises(ps.PinospineError, match="finite"):
+        ps.evaluate_gait(m, 7.5, 1.5, x)
+    with pytest.raises(ps.PinospineError, match="speed"):
+        ps.evaluate_gait(m, -1.0, 1.5, ps.default_seed(m))
+    with pytest.raises(ps.PinospineError, match="active torque"):
+        ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m), active_torques={"hip_rear": 80.0})
+
+
+def test_decision_names():
+    assert len(ps.decision_names(ps.load_model("rigid"))) == 26
+    names = ps.decision_names(ps.load_model("articulated"), with_torques=True)
+    assert len(names) == 33 and names[0] == "1b.theta1" and names[30] == "foot_front"
