@@ -12,11 +12,19 @@ from .fixed_points import FixedPoint, FixedPointTable, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import PHASES, Trajectory, simulate_phase
+from .search import SearchResult, search_gait
+from .store import ResultStore
+from .sweep import SweepReport, sweep
 
 __version__ = "0.1.0"
 
 __all__ = [
     "COORDINATES",
+    "ResultStore",
+    "SearchResult",
+    "SweepReport",
+    "search_gait",
+    "sweep",
     "GaitResult",
     "Violation",
     "decision_bounds",

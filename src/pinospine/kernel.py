@@ -130,6 +130,9 @@ class PythonKernel:
         A, b = self.method.A, self.method.b
         s = len(b)
         sensitivities = Phi is not None
+        if sensitivities:
+            dK2 = dK.reshape(s, 2 * n * n)  # stage derivatives as rows: one BLAS call per combination
+            Jf = np.zeros((n, 2 * n))  # [d a/d q, d a/d v] of the current stage
         for _ in range(n_steps):
             for i in range(s):
                 a_i = A[i, :i]
@@ -139,14 +142,16 @@ class PythonKernel:
                 if sensitivities:
                     dab(model, data, q, v, tau)
                     K[i, n:] = data.ddq
-                    dX = Phi + h * np.tensordot(a_i, dK[:i], 1) if i else Phi
+                    dX = Phi + (h * (a_i @ dK2[:i])).reshape(2 * n, n) if i else Phi
+                    Jf[:, :n] = data.ddq_dq
+                    Jf[:, n:] = data.ddq_dv
                     dK[i, :n] = dX[n:]
-                    dK[i, n:] = data.ddq_dq @ dX[:n] + data.ddq_dv @ dX[n:]
+                    dK[i, n:] = Jf @ dX
                 else:
                     K[i, n:] = aba(model, data, q, v, tau)
             x = x + h * (b @ K)
             if sensitivities:
-                Phi = Phi + h * np.tensordot(b, dK, 1)
+                Phi = Phi + (h * (b @ dK2)).reshape(2 * n, n)
         return x, Phi
 
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,

@@ -1,0 +1,304 @@
+"""The ``pinospine`` command: a thin layer over the Python API.
+
+``pinospine demo`` (the README's main job), ``info``, ``search``, ``sweep``, ``show``,
+``export``, ``bench``. Bad arguments exit with status 2 and one line on stderr; nothing stored
+is touched.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+from .errors import PinospineError
+
+DEFAULT_DB = "results.sqlite"
+
+
+def _finite(text: str, name: str, positive: bool = True) -> float:
+    try:
+        v = float(text)
+    except ValueError as exc:
+        raise PinospineError(f"--{name} must be a number, got {text!r}") from exc
+    if not math.isfinite(v) or (positive and v <= 0):
+        raise PinospineError(f"--{name} must be a positive finite number, got {text!r}")
+    return v
+
+
+def _budget(text):
+    if text is None:
+        return None
+    if text.isdigit():
+        return int(text)
+    return text
+
+
+def _fmt(v, spec=".3f"):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    return format(v, spec) if isinstance(v, float) else str(v)
+
+
+def _table(rows: list[list[str]], header: list[str]) -> str:
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows, strict=True)]
+    lines = ["  ".join(str(h).rjust(w) for h, w in zip(header, widths, strict=True))]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(str(c).rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- commands
+def cmd_info(args) -> int:
+    import numpy as np
+
+    import pinospine as ps
+
+    for name in args.model:
+        m = ps.load_model(name)
+        print(f"{m!r}  coordinates {', '.join(m.coordinates)}  joints {', '.join(m.joints)}")
+        rows = [[b, _fmt(p["mass"], "g"), _fmt(p["inertia"], "g"), _fmt(p["com_offset"], "g")]
+                for b, p in m.parameters().items()]
+        print(_table(rows, ["body", "mass kg", "I kg*m^2", "COM offset m"]))
+        q = np.zeros(m.n)
+        q[1] = 0.6
+        qd = np.zeros(m.n)
+        qd[0] = 7.5
+        qdd = m.flight_acceleration(q, qd)
+        com_acc = (m.com(q + 1e-4 * qd + 0.5e-8 * qdd) - 2 * m.com(q) + m.com(q - 1e-4 * qd + 0.5e-8 * qdd)) / 1e-8
+        q_st = q.copy()
+        q_st[1] -= m.feet(q)["rear"][1]
+        _, force = m.stance_acceleration(q_st, np.zeros(m.n), "rear")
+        print("dynamics sanity (legs straight down, torso level, x' = 7.5 m/s):")
+        print(_table([
+            ["flight COM acceleration z (m/s^2)", _fmt(float(com_acc[1]), ".4f"), "-9.81 (free fall)"],
+            ["total mass (kg)", _fmt(m.total_mass, ".4f"), "24"],
+            ["rear stance at rest: ground force Fz (N)", _fmt(float(force[1]), ".3f"),
+             "< 24 g = 235.44 (the free front leg falls)"],
+            ["potential energy at z = 0.6 (J)", _fmt(m.potential_energy(q), ".3f"), "M g z_com"],
+            ["kinetic energy at 7.5 m/s (J)", _fmt(m.kinetic_energy(q, qd), ".3f"), "0.5 M v^2 = 675"],
+        ], ["check", "value", "expected"]))
+        print()
+    return 0
+
+
+def _summary_rows(results):
+    rows = []
+    for name, speed, sf, g in results:
+        tq = g.metrics.get("max_impulsive_torque") or {}
+        rows.append([name, _fmt(speed, "g"), _fmt(sf, "g"), _fmt(g.cost_of_transport, ".4f"),
+                     _fmt(g.metrics.get("max_impulse_force_magnitude"), ".2f"),
+                     f"{_fmt(tq.get('value'), '.2f')} ({tq.get('joint', '-')}@{tq.get('where', '-')})",
+                     "yes" if g.feasible else f"no ({len(g.violations)})"])
+    return _table(rows, ["model", "speed", "SF", "CoT", "max |I_F| N*s", "max impulsive torque N*m*s", "feasible"])
+
+
+def cmd_search(args) -> int:
+    import pinospine as ps
+    from pinospine.store import ResultStore, point_row
+
+    speed = _finite(args.speed, "speed")
+    sf = _finite(args.stride_frequency, "stride-frequency")
+    store = ResultStore(args.db) if args.db else None
+    r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
+                       optimise_torques=not args.fixed_torques, progress=not args.quiet)
+    if args.json:
+        r.best.to_json(args.json)
+    if store is not None:
+        common = dict(budget=args.budget or "quick", rng=args.rng, seed_origin=r.seed_origin, wall_time=r.wall_time)
+        store.put_point([point_row(r.stages["selection"], "selection", evaluations=r.stage_evaluations["selection"],
+                                   **common),
+                         point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
+        store.close()
+    print(_summary_rows([(args.model, speed, sf, r.best)]))
+    print(f"{r.evaluations} evaluations in {r.wall_time:.1f} s; seed: {r.seed_origin}")
+    for v in r.best.violations:
+        print(f"  violation: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    import pinospine as ps
+    from pinospine.sweep import parse_grid
+
+    models = ("rigid", "articulated") if args.model == "both" else (args.model,)
+    speeds = parse_grid(args.speeds, "--speeds") if args.speeds else None
+    freqs = parse_grid(args.stride_frequencies, "--stride-frequencies") if args.stride_frequencies else None
+    rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
+                   workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet)
+    print(f"{len(rep.done)} points computed, {len(rep.skipped)} already stored, {len(rep.failed)} failed "
+          f"({rep.wall_time:.1f} s) -> {rep.db}")
+    for pt, why in rep.failed:
+        print(f"  failed: {pt.model} {pt.speed:g} m/s {pt.stride_frequency:g}/s: {why}")
+    return 1 if rep.failed else 0
+
+
+def _open_store(path):
+    from pinospine.store import ResultStore
+
+    return ResultStore(path, readonly=True)
+
+
+def cmd_show(args) -> int:
+    with _open_store(args.db) as store:
+        rows = store.points()
+    if args.json:
+        print(json.dumps(rows, indent=1))
+        return 0
+    table = [[r["model"], _fmt(r["speed"], "g"), _fmt(r["stride_frequency"], "g"), r["stage"],
+              _fmt(r["cost_of_transport"], ".4f"), "yes" if r["feasible"] else "no",
+              _fmt(r["violation_measure"], ".3g"), _fmt(r["max_impulse_force"], ".2f"), str(r["evaluations"]),
+              _fmt(r["wall_time"], ".1f")] for r in rows]
+    print(_table(table, ["model", "speed", "SF", "stage", "CoT", "feasible", "violation", "max |I_F|", "evals",
+                         "wall s"]) if table else "no stored points")
+    return 0
+
+
+def cmd_export(args) -> int:
+    with _open_store(args.db) as store:
+        rows = store.points(with_gait=args.format == "json")
+    if args.format == "json":
+        for r in rows:
+            r["gait"] = json.loads(r["gait"])
+            r["versions"] = json.loads(r["versions"]) if r.get("versions") else None
+        text = json.dumps(rows, indent=1)
+    else:
+        buf = io.StringIO()
+        if rows:
+            w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+        text = buf.getvalue()
+    if args.out:
+        Path(args.out).write_text(text)
+    else:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    import pinospine as ps
+    from pinospine.store import ResultStore, point_row
+    from pinospine.sweep import REFERENCE
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    db = args.db or str(out / DEFAULT_DB)
+    results = []
+    with ResultStore(db) as store:
+        for name in ("rigid", "articulated"):
+            speed, sf = REFERENCE[name]
+            if not args.quiet:
+                print(f"searching {name} at {speed} m/s, {sf} strides/s (budget {args.budget}) ...", file=sys.stderr)
+            r = ps.search_gait(name, speed, sf, budget=_budget(args.budget), rng=args.rng, progress=not args.quiet)
+            common = dict(budget=args.budget, rng=args.rng, seed_origin=r.seed_origin, wall_time=r.wall_time)
+            store.put_point([point_row(r.stages["selection"], "selection",
+                                       evaluations=r.stage_evaluations["selection"], **common),
+                             point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
+            r.best.to_json(out / f"{name}_gait.json")
+            results.append((name, speed, sf, r.best))
+    print(_summary_rows(results))
+    print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json")
+    for name, _, _, g in results:
+        for v in g.violations[:6]:
+            print(f"  {name}: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    try:
+        from benchmarks.__main__ import main as bench_main
+    except ImportError as exc:
+        raise PinospineError("bench: the benchmark suite lives in the source tree; run `python -m benchmarks` "
+                             "from a checkout") from exc
+    argv = (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
+    return int(bench_main(argv) or 0)
+
+
+# ----------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pinospine", description="Planar rigid and articulated bounding quadrupeds on "
+                                "Pinocchio: gait search, sweeps, results.")
+    p.add_argument("--version", action="version", version=_version())
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="quick search at the reference point of each model (the README's main job)")
+    d.add_argument("--out", default="pinospine-demo", help="output folder (default: %(default)s)")
+    d.add_argument("--db", help="results database (default: OUT/results.sqlite)")
+    d.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
+    d.add_argument("--rng", type=int, default=0, help="random seed (default: %(default)s)")
+    d.add_argument("--quiet", action="store_true", help="no progress bars")
+    d.set_defaults(func=cmd_demo)
+
+    i = sub.add_parser("info", help="model parameters and a dynamics sanity table")
+    i.add_argument("--model", nargs="+", default=["rigid", "articulated"], help="models or URDF paths")
+    i.set_defaults(func=cmd_info)
+
+    s = sub.add_parser("search", help="search a gait at one speed and stride frequency")
+    s.add_argument("--model", default="rigid", choices=["rigid", "articulated"])
+    s.add_argument("--speed", required=True, help="m/s")
+    s.add_argument("--stride-frequency", required=True, help="strides per second")
+    s.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
+    s.add_argument("--rng", type=int, default=0)
+    s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at -60/-45 N*m")
+    s.add_argument("--json", help="write the best gait's JSON here")
+    s.add_argument("--db", help="also store the point in this results database")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_search)
+
+    w = sub.add_parser("sweep", help="speed x stride-frequency sweep into a results database")
+    w.add_argument("--model", default="both", choices=["rigid", "articulated", "both"])
+    w.add_argument("--speeds", help="start:stop:step or a comma list (default: the preset's)")
+    w.add_argument("--stride-frequencies", help="start:stop:step or a comma list (default: the preset's)")
+    w.add_argument("--preset", default="quick", choices=["quick", "paper"])
+    w.add_argument("--budget", help="quick|standard|paper|N (default: the preset's)")
+    w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
+    w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
+    w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
+    w.add_argument("--rng", type=int, default=0)
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=cmd_sweep)
+
+    sh = sub.add_parser("show", help="the stored points as a table (or JSON)")
+    sh.add_argument("--db", default=DEFAULT_DB)
+    sh.add_argument("--json", action="store_true", help="a JSON list, one object per stored row")
+    sh.set_defaults(func=cmd_show)
+
+    e = sub.add_parser("export", help="export the stored points")
+    e.add_argument("--db", default=DEFAULT_DB)
+    e.add_argument("--format", choices=["json", "csv"], default="json")
+    e.add_argument("--out", help="file to write (default: stdout)")
+    e.set_defaults(func=cmd_export)
+
+    b = sub.add_parser("bench", help="the benchmark suite (from a source checkout)")
+    b.add_argument("--quick", action="store_true")
+    b.add_argument("--json", help="write every row as JSON here")
+    b.set_defaults(func=cmd_bench)
+    return p
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"pinospine {__version__}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except PinospineError as exc:
+        print(f"pinospine: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pinospine: interrupted (finished points are stored)", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,290 @@
+"""Gait search by simulated annealing (§3.2.2-3.2.6): two stages with ``scipy.optimize.dual_annealing``.
+
+Stage 1 (``"selection"``) minimises the gait-selection objective SM (eq. 3.10) from a seed,
+with the angle bounds at +-40 deg around it for the first half of its budget and +-20 deg
+around the best point found for the second half (§3.2.5). Stage 2 (``"optimisation"``)
+minimises the cost of transport among feasible gaits within +-2.5 deg of the stage-1 best,
+the two stance torques included when ``optimise_torques``.
+
+Infeasible points are ranked, not rejected: the penalty grows with the normalised amount by
+which constraints are exceeded (:attr:`GaitResult.violation_measure`), and strides that do not
+even complete (a fixed point that fails, a negative duration) rank behind every complete one.
+So both stages move towards feasibility first and optimise within it.
+
+Reproducibility: the annealer's random generator is seeded with ``rng``, and each search uses
+its own in-memory fixed-point table (pass ``table=`` to share a persistent one — faster, but
+warm starts may then change the last digits of a result), so the same inputs and ``rng`` give
+the same result.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import dual_annealing
+
+from . import _checks
+from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed
+from .errors import PinospineError
+from .fixed_points import FixedPointTable
+from .gait import GaitResult, evaluate_gait
+from .models import load_model
+
+BUDGETS = {"quick": (300, 150), "standard": (3000, 1500), "paper": (20000, 10000)}
+INCOMPLETE = 1e9  # objective offset of strides that do not complete
+INFEASIBLE = 1e6  # objective offset of complete but infeasible strides
+
+
+def budget_split(budget) -> tuple[int, int]:
+    """Evaluations of (stage 1, stage 2) for a named budget or a total count."""
+    if isinstance(budget, str):
+        if budget not in BUDGETS:
+            raise PinospineError(f"budget must be one of {', '.join(BUDGETS)} or a positive integer; got {budget!r}")
+        return BUDGETS[budget]
+    if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 4:
+        raise PinospineError(f"budget must be one of {', '.join(BUDGETS)} or an integer >= 4; got {budget!r}")
+    first = int(round(budget * 2 / 3))
+    return first, int(budget) - first
+
+
+def penalised(g: GaitResult, value: float) -> float:
+    """Objective of a gait: ``value`` when feasible, else ranked by how infeasible it is."""
+    if not g.complete:
+        return INCOMPLETE + 1e3 * g.violation_measure
+    if not g.feasible:
+        return INFEASIBLE + 1e3 * g.violation_measure + min(value, 1e5) * 1e-3
+    return value
+
+
+@dataclass
+class SearchResult:
+    """Outcome of :func:`search_gait`.
+
+    Attributes
+    ----------
+    best : GaitResult
+        The final gait (stage 2's best, or stage 1's when stage 2 found nothing better).
+    x : ndarray
+        Its decision vector (with the two stance torques appended).
+    stages : dict
+        ``{"selection": GaitResult, "optimisation": GaitResult}``.
+    history : list of dict
+        One entry per improvement: ``stage``, ``evaluation``, ``objective``, ``feasible``,
+        ``cost_of_transport``, ``wall_time``.
+    evaluations : int
+        Gait evaluations made.
+    wall_time : float
+        s.
+    seed_origin : str
+        Which seed started stage 1 (``builtin``, ``given`` or ``neighbour``).
+    """
+
+    best: GaitResult
+    x: np.ndarray
+    stages: dict[str, GaitResult]
+    history: list[dict] = field(default_factory=list)
+    evaluations: int = 0
+    wall_time: float = 0.0
+    seed_origin: str = "builtin"
+    stage_evaluations: dict[str, int] = field(default_factory=dict)
+
+
+class _Stop(Exception):
+    pass
+
+
+class _Objective:
+    """Counts evaluations, remembers the best gait, stops at the budget."""
+
+    def __init__(self, m, speed, sf, table, value: Callable[[GaitResult], float], stage: str, budget: int,
+                 history: list, t0: float, progress, samples_per_step: int, fixed: np.ndarray | None = None,
+                 mask: np.ndarray | None = None):
+        self.m, self.speed, self.sf, self.table = m, speed, sf, table
+        self.value, self.stage, self.budget = value, stage, budget
+        self.history, self.t0, self.progress = history, t0, progress
+        self.samples = samples_per_step
+        self.fixed, self.mask = fixed, mask
+        self.count = 0
+        self.best_f = math.inf
+        self.best: GaitResult | None = None
+
+    def full(self, z: np.ndarray) -> np.ndarray:
+        if self.mask is None:
+            return z
+        x = self.fixed.copy()
+        x[self.mask] = z
+        return x
+
+    def __call__(self, z: np.ndarray) -> float:
+        if self.count >= self.budget:
+            raise _Stop
+        self.count += 1
+        g = evaluate_gait(self.m, self.speed, self.sf, self.full(np.asarray(z, dtype=float)), table=self.table,
+                          samples_per_step=self.samples)
+        f = penalised(g, self.value(g))
+        if f < self.best_f:
+            self.best_f, self.best = f, g
+            self.history.append({"stage": self.stage, "evaluation": self.count, "objective": f,
+                                 "feasible": g.feasible, "cost_of_transport": g.cost_of_transport,
+                                 "violation_measure": g.violation_measure, "wall_time": time.perf_counter() - self.t0})
+        if self.progress is not None:
+            self.progress.update(1)
+            self.progress.set_postfix_str(f"{self.stage} best {self.best_f:.4g}", refresh=False)
+        return f
+
+
+def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) -> None:
+    lo = np.array([b[0] for b in bounds])
+    hi = np.array([b[1] for b in bounds])
+    x0 = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    span = hi - lo
+    free = span > 0
+    if not np.any(free):
+        obj(x0)
+        return
+    # dual_annealing needs non-degenerate bounds; a fixed variable stays at x0
+    obj_inner = obj
+    if not np.all(free):
+        fixed = x0.copy()
+
+        def obj_inner(z):
+            x = fixed.copy()
+            x[free] = z
+            return obj(x)
+
+        bounds = [b for b, f in zip(bounds, free, strict=True) if f]
+        x0 = x0[free]
+    try:
+        dual_annealing(obj_inner, bounds, x0=x0, maxfun=maxfun, rng=rng, no_local_search=True,
+                       maxiter=10 ** 6)
+    except _Stop:
+        pass
+
+
+def search_gait(model, speed: float, stride_frequency: float, seed=None, budget="quick", rng: int = 0,
+                optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
+                active_torques: dict | None = None, samples_per_step: int = 1) -> SearchResult:
+    """Search a bounding gait at one speed and stride frequency.
+
+    Parameters
+    ----------
+    model : QuadrupedModel or str
+    speed, stride_frequency : float
+        m/s and 1/s.
+    seed : array_like, GaitResult, list of them, or None
+        Starting decision vector(s); None uses :func:`pinospine.default_seed`. With several,
+        the one with the lowest stage-1 objective starts the search.
+    budget : {"quick", "standard", "paper"} or int
+        Gait evaluations: quick 300 + 150, standard 3000 + 1500, paper 20000 + 10000, or a
+        total split 2:1 between the stages.
+    rng : int
+        Seed of the annealer's random generator.
+    optimise_torques : bool
+        Stage 2 also varies the two stance torques within +-60 N*m.
+    progress : bool
+        Show a progress bar (tqdm) on stderr.
+    table : FixedPointTable, optional
+        Shared fixed-point table (default: a private in-memory one, for reproducibility).
+    active_torques : dict, optional
+        Starting stance torques ``{"hip_rear", "hip_front"}`` (default -60, -45 N*m).
+
+    Returns
+    -------
+    SearchResult
+    """
+    m = load_model(model)
+    speed = _checks.positive("speed", speed)
+    sf = _checks.positive("stride_frequency", stride_frequency)
+    if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
+        raise PinospineError(f"rng must be an integer seed, got {rng!r}")
+    n1, n2 = budget_split(budget)
+    torques = dict(DEFAULT_TORQUES)
+    if active_torques:
+        torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
+    base = decision_size(m)
+    candidates = _seeds(m, speed, sf, seed, torques, base)
+    table = table if table is not None else FixedPointTable(None)
+    t0 = time.perf_counter()
+    history: list[dict] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n1 + n2 + len(candidates), desc=f"{m.name} {speed:g} m/s {sf:g}/s", unit="eval",
+                   leave=False)
+    try:
+        sel = _Objective(m, speed, sf, table, lambda g: g.selection_objective, "selection", n1 + len(candidates),
+                         history, t0, bar, samples_per_step)
+        scored = [(sel(x), origin, x) for origin, x in candidates]
+        _, origin, x0 = min(scored, key=lambda s: s[0])
+        gen = np.random.default_rng(rng)
+        sl = speed / sf
+        torque_idx = np.arange(base, base + 2)
+        mask = np.ones(base + 2, dtype=bool)
+        mask[torque_idx] = False  # stage 1 keeps the torques fixed (hand-tuned in §3.1.9)
+        sel.fixed, sel.mask = x0.copy(), mask
+        half = max(1, n1 // 2)
+        b40 = decision_bounds(m, x0[:base], 40.0, stride_length=sl)
+        _anneal(sel, b40, x0[mask], gen, half)
+        centre = sel.best.decision if sel.best is not None else x0
+        centre = _with_torques(centre, x0, base)
+        sel.fixed = centre.copy()
+        sel.budget = n1 + len(candidates)
+        b20 = decision_bounds(m, centre[:base], 20.0, stride_length=sl)
+        _anneal(sel, b20, centre[mask], gen, n1 - half)
+        stage1 = sel.best
+        x1 = _with_torques(stage1.decision, centre, base)
+        opt = _Objective(m, speed, sf, table, lambda g: g.cost_of_transport, "optimisation", n2, history, t0, bar,
+                         samples_per_step)
+        b25 = decision_bounds(m, x1, 2.5, foot_range=0.05, stride_length=sl)
+        if not optimise_torques:
+            b25[base] = (x1[base], x1[base])
+            b25[base + 1] = (x1[base + 1], x1[base + 1])
+        else:
+            b25[base] = (-TORQUE_LIMIT, TORQUE_LIMIT)
+            b25[base + 1] = (-TORQUE_LIMIT, TORQUE_LIMIT)
+        opt(x1)  # stage 2 starts from the stage-1 best
+        _anneal(opt, b25, x1, gen, n2)
+    finally:
+        if bar is not None:
+            bar.close()
+    stage2 = opt.best
+    # stage 2 re-scored stage 1's best with the CoT objective first, so it is never worse in
+    # that objective; the final gait is re-evaluated with dense trajectories for the record
+    best_x = _with_torques(stage2.decision, x1, base)
+    final = evaluate_gait(m, speed, sf, best_x, table=table, samples_per_step=4)
+    first = evaluate_gait(m, speed, sf, x1, table=table, samples_per_step=4)
+    return SearchResult(best=final, x=best_x, stages={"selection": first, "optimisation": final}, history=history,
+                        evaluations=sel.count + opt.count, wall_time=time.perf_counter() - t0, seed_origin=origin,
+                        stage_evaluations={"selection": sel.count, "optimisation": opt.count})
+
+
+def _with_torques(x, reference, base) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if len(x) == base + 2:
+        return x.copy()
+    return np.concatenate([x, np.asarray(reference, dtype=float)[base:base + 2]])
+
+
+def _seeds(m, speed, sf, seed, torques, base) -> list[tuple[str, np.ndarray]]:
+    tq = np.array([torques["hip_rear"], torques["hip_front"]])
+    out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share), tq]))
+           for share in (0.2, 0.5)]
+    if seed is None:
+        return out
+    items = seed if isinstance(seed, list) else [seed]
+    for item in items:
+        origin = "given"
+        if isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str):
+            origin, item = item
+        x = item.decision if isinstance(item, GaitResult) else item
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 1 or len(x) not in (base, base + 2) or not np.all(np.isfinite(x)):
+            raise PinospineError(f"seed must be a finite decision vector of {base} or {base + 2} values, got shape "
+                                 f"{x.shape}")
+        out.append((origin, _with_torques(x, tq, base) if len(x) == base + 2 else np.concatenate([x, tq])))
+    return out
