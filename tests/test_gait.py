@@ -7,8 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from reference import lagrange
-from scipy.integrate import solve_ivp
+from recheck import recheck
 
 import pinospine as ps
 
@@ -21,10 +20,6 @@ def seed_gait(request):
     speed, sf = REFERENCE_POINT[request.param]
     g = ps.evaluate_gait(m, speed, sf, ps.default_seed(m, speed, sf), table=False)
     return m, g
-
-
-def ref_model(kind):
-    return lagrange.get_model(kind, 0.4625 / 8) if kind == "articulated" else lagrange.get_model("rigid")
 
 
 def test_seed_evaluates_end_to_end(seed_gait):
@@ -62,51 +57,11 @@ def test_schema_and_round_trip(seed_gait, tmp_path):
     np.testing.assert_array_equal(loaded.phases["2"]["qd0"], g.phases["2"].qd0)
 
 
-def test_json_rechecks_with_independent_integrator(seed_gait, tmp_path):
+def test_json_rechecks_with_independent_integrator(seed_gait):
     """From the JSON alone: integrate every phase with scipy on the sympy equations of motion,
     rebuild every transition's jump from its impulses, recompute the work and the CoT."""
-    m, g = seed_gait
-    doc = json.loads(g.to_json())
-    ref = ref_model(doc["kind"])
-    n = len(doc["coordinates"])
-    for p in doc["phases"]:
-        q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
-        tq = p["torques"]
-        if p["kind"] == "flight":
-            def rhs(_t, x, tq=tq):
-                return np.concatenate([x[n:], ref.flight_acceleration(x[:n], x[n:], tq)])
-        else:
-            foot = "front" if p["kind"] == "front_stance" else "rear"
-
-            def rhs(_t, x, tq=tq, foot=foot):
-                return np.concatenate([x[n:], ref.stance_acceleration(x[:n], x[n:], foot, tq)[0]])
-        sol = solve_ivp(rhs, (0.0, p["duration"]), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12,
-                        atol=1e-12)
-        np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=1e-8, err_msg=p["label"])
-        np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=1e-6, err_msg=p["label"])
-    total = 0.0
-    for t in doc["transitions"]:
-        q = np.array(t["q"])
-        dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
-        M = ref.mass_matrix(q)
-        gen = ref.generalized_torques(t["impulses"]["joints"])
-        if t["foot"] is not None:
-            gen = gen + ref.foot_jacobian(q, t["foot"]).T @ np.array(t["impulses"]["force"])
-            lower = "alpha1" if t["foot"] == "rear" else "alpha4"
-            torso = "theta" if doc["kind"] == "rigid" else ("theta1" if t["foot"] == "rear" else "theta2")
-            col = np.zeros(n)
-            col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
-            gen = gen + col * t["impulses"]["ankle"]
-        np.testing.assert_allclose(gen, M @ dqd, atol=1e-7, err_msg=t["label"])
-        dke = ref.kinetic_energy(q, np.array(t["qd_after"])) - ref.kinetic_energy(q, np.array(t["qd_before"]))
-        assert dke == pytest.approx(t["kinetic_energy_change"], abs=1e-8)
-        total += abs(dke)
-    for p in doc["phases"]:
-        if p["kind"] != "flight":
-            total += abs(ref.kinetic_energy(np.array(p["q1"]), np.array(p["qd1"]))
-                         - ref.kinetic_energy(np.array(p["q0"]), np.array(p["qd0"])))
-    assert total == pytest.approx(doc["total_work"], rel=1e-9)
-    assert total / (24.0 * 9.81 * doc["stride_length"]) == pytest.approx(doc["cost_of_transport"], rel=1e-9)
+    _, g = seed_gait
+    recheck(json.loads(g.to_json()))
 
 
 def test_bookkeeping_laws(seed_gait):

@@ -1,0 +1,58 @@
+"""Re-check a gait JSON document independently: scipy's adaptive DOP853 on the sympy equations
+of motion (tests/reference), impulses from the reference mass matrix and Jacobians, and the
+work and cost of transport recomputed from the states alone. Used by several test modules."""
+
+from __future__ import annotations
+
+import numpy as np
+from reference import lagrange
+from scipy.integrate import solve_ivp
+
+
+def ref_model(kind):
+    return lagrange.get_model(kind, 0.4625 / 8) if kind == "articulated" else lagrange.get_model("rigid")
+
+
+def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
+    """Assert that ``doc`` is internally consistent; return the recomputed totals."""
+    ref = ref_model(doc["kind"])
+    n = len(doc["coordinates"])
+    for p in doc["phases"]:
+        q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
+        tq = p["torques"]
+        if p["kind"] == "flight":
+            def rhs(_t, x, tq=tq):
+                return np.concatenate([x[n:], ref.flight_acceleration(x[:n], x[n:], tq)])
+        else:
+            foot = "front" if p["kind"] == "front_stance" else "rear"
+
+            def rhs(_t, x, tq=tq, foot=foot):
+                return np.concatenate([x[n:], ref.stance_acceleration(x[:n], x[n:], foot, tq)[0]])
+        sol = solve_ivp(rhs, (0.0, p["duration"]), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12,
+                        atol=1e-12)
+        np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=atol_q, err_msg=p["label"])
+        np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=atol_qd, err_msg=p["label"])
+    total = 0.0
+    for t in doc["transitions"]:
+        q = np.array(t["q"])
+        dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
+        gen = ref.generalized_torques(t["impulses"]["joints"])
+        if t["foot"] is not None:
+            gen = gen + ref.foot_jacobian(q, t["foot"]).T @ np.array(t["impulses"]["force"])
+            lower = "alpha1" if t["foot"] == "rear" else "alpha4"
+            torso = "theta" if doc["kind"] == "rigid" else ("theta1" if t["foot"] == "rear" else "theta2")
+            col = np.zeros(n)
+            col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
+            gen = gen + col * t["impulses"]["ankle"]
+        np.testing.assert_allclose(gen, ref.mass_matrix(q) @ dqd, atol=1e-7, err_msg=t["label"])
+        dke = ref.kinetic_energy(q, np.array(t["qd_after"])) - ref.kinetic_energy(q, np.array(t["qd_before"]))
+        np.testing.assert_allclose(dke, t["kinetic_energy_change"], atol=1e-8)
+        total += abs(dke)
+    for p in doc["phases"]:
+        if p["kind"] != "flight":
+            total += abs(ref.kinetic_energy(np.array(p["q1"]), np.array(p["qd1"]))
+                         - ref.kinetic_energy(np.array(p["q0"]), np.array(p["qd0"])))
+    np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9)
+    cot = total / (24.0 * 9.81 * doc["stride_length"])
+    np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9)
+    return {"total_work": total, "cost_of_transport": cot}

@@ -1,0 +1,80 @@
+"""The pinospine command: help everywhere, a small search end to end, clean errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from pinospine.cli import main
+
+SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "bench"]
+
+
+def run(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "pinospine.cli", *args], capture_output=True, text=True,
+                          timeout=timeout, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+
+
+@pytest.mark.parametrize("sub", [None, *SUBCOMMANDS])
+def test_help(sub, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"] if sub is None else [sub, "--help"])
+    assert exc.value.code == 0
+    assert "usage" in capsys.readouterr().out
+
+
+def test_info(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "-9.8100" in out and "rear_torso" in out
+
+
+def test_search_store_show_export(tmp_path):
+    db, js = tmp_path / "r.sqlite", tmp_path / "g.json"
+    res = run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "6",
+              "--json", str(js), "--db", str(db), "--quiet")
+    assert res.returncode == 0, res.stderr
+    assert "CoT" in res.stdout and "feasible" in res.stdout
+    assert json.loads(js.read_text())["schema"] == "pinospine.gait/1"
+    res = run("show", "--db", str(db), "--json")
+    rows = json.loads(res.stdout)
+    assert {r["stage"] for r in rows} == {"selection", "optimisation"}
+    for r in rows:
+        assert {"model", "speed", "stride_frequency", "stage", "cost_of_transport", "feasible"} <= set(r)
+    assert "optimisation" in run("show", "--db", str(db)).stdout
+    csv = run("export", "--db", str(db), "--format", "csv").stdout
+    assert csv.splitlines()[0].startswith("model,speed,stride_frequency,stage")
+    exported = json.loads(run("export", "--db", str(db), "--format", "json").stdout)
+    assert exported[0]["gait"]["schema"] == "pinospine.gait/1"
+
+
+@pytest.mark.parametrize("args", [
+    ["search", "--model", "rigid", "--speed", "-1", "--stride-frequency", "1.5"],
+    ["search", "--model", "rigid", "--speed", "nan", "--stride-frequency", "1.5"],
+    ["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "inf"],
+    ["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "lots"],
+    ["sweep", "--speeds", "9:6:0.5"],
+    ["sweep", "--stride-frequencies", "a,b"],
+])
+def test_bad_arguments_one_clear_line(args, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("pinospine: error:")
+
+
+def test_unknown_model_and_unreadable_db(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["search", "--model", "hexapod", "--speed", "7", "--stride-frequency", "2"])
+    assert exc.value.code == 2
+    junk = tmp_path / "junk.sqlite"
+    junk.write_bytes(b"garbage" * 50)
+    before = junk.read_bytes()
+    assert main(["show", "--db", str(junk)]) == 2
+    assert "not a" in capsys.readouterr().err
+    assert junk.read_bytes() == before  # nothing stored is touched
+    assert main(["show", "--db", str(tmp_path / "none.sqlite")]) == 2
+    assert not (tmp_path / "none.sqlite").exists()

@@ -1,0 +1,103 @@
+"""Sweeps: grids, resume after kill -9, and a Dask cluster that loses a worker mid-sweep."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import pinospine as ps
+from pinospine.sweep import grid, parse_grid
+
+BIN = Path(sys.executable).parent
+
+
+def test_parse_grid():
+    assert parse_grid("6:9:0.5", "speeds") == (6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0)
+    assert parse_grid("7.0,7.5", "speeds") == (7.0, 7.5)
+    with pytest.raises(ps.PinospineError, match="speeds"):
+        parse_grid("-1,2", "speeds")
+
+
+def test_presets():
+    paper = grid(["rigid", "articulated"], preset="paper")
+    rigid = [p for p in paper if p.model == "rigid"]
+    assert {p.speed for p in rigid} == {6.0, 6.5, 7.0, 7.5, 8.0, 8.5, 9.0}
+    assert min(p.stride_frequency for p in rigid) == 0.9 and max(p.stride_frequency for p in rigid) == 3.0
+    art = [p for p in paper if p.model == "articulated"]
+    assert min(p.stride_frequency for p in art) == 2.2 and max(p.stride_frequency for p in art) == 4.5
+    assert (rigid[0].speed, rigid[0].stride_frequency) == (7.5, 1.5)  # nearest-first from the reference
+
+
+def rows(db):
+    with sqlite3.connect(db) as c:
+        return c.execute("SELECT model, speed, stride_frequency, stage FROM points").fetchall()
+
+
+def test_resume_after_kill(tmp_path):
+    db = tmp_path / "sweep.sqlite"
+    args = [str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5",
+            "--stride-frequencies", "1.5,1.8,2.1", "--budget", "6", "--workers", "1", "--db", str(db), "--quiet"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        if db.exists() and len(rows(db)) >= 2:  # the first point is committed
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    first = rows(db)
+    assert len(first) in (2, 4)  # whole points only: both stages or none
+    res = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert f"{len(first) // 2} already stored" in res.stdout
+    final = rows(db)
+    assert len(final) == len(set(final)) == 6
+    assert set(first) <= set(final)
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_dask_worker_killed_mid_sweep(tmp_path):
+    pytest.importorskip("distributed")
+    port = free_port()
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    sched = subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                              "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    workers = []
+    try:
+        time.sleep(3)
+        for _ in range(2):
+            workers.append(subprocess.Popen([str(BIN / "dask"), "worker", f"tcp://127.0.0.1:{port}", "--nthreads", "1",
+                                             "--no-nanny", "--no-dashboard", "--host", "127.0.0.1"],
+                                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+        time.sleep(5)
+        db = tmp_path / "dask.sqlite"
+        sweep = subprocess.Popen([str(BIN / "pinospine"), "sweep", "--model", "articulated", "--speeds", "7.5",
+                                  "--stride-frequencies", "3.0,3.3,3.6,3.9,4.2", "--budget", "30", "--db", str(db),
+                                  "--scheduler", f"tcp://127.0.0.1:{port}", "--quiet"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        deadline = time.time() + 120
+        while time.time() < deadline and not (db.exists() and len(rows(db)) >= 2):
+            time.sleep(0.1)  # the first point is stored: both workers are busy with the next ones
+        assert sweep.poll() is None and len(rows(db)) < 10
+        workers[0].send_signal(signal.SIGKILL)
+        out, err = sweep.communicate(timeout=900)
+        assert sweep.returncode == 0, err
+        final = rows(db)
+        assert len(final) == len(set(final)) == 10  # every point, each stored once
+    finally:
+        for p in workers + [sched]:
+            p.kill()
+            p.wait()
