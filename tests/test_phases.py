@@ -126,3 +126,32 @@ def test_bad_phase_input(model):
         ps.simulate_phase(model, "rear_stance", q, qd, 0.1)  # foot not at rest
     with pytest.raises(ps.PinospineError, match="q0"):
         ps.simulate_phase(model, "flight", q[:-1], qd, 0.1)
+
+
+def test_touchdown_event_matches_ballistic_time():
+    """A rigid body dropped level with legs locked straight hits the ground when the free-fall
+    law says: z_foot(t) = z0 - l + vz t - g t^2 / 2 (legs move with the torso when all rates
+    are equal and there is no rotation)."""
+    m = ps.load_model("rigid")
+    q0 = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    qd0 = np.array([7.5, 0.8, 0.0, 0.0, 0.0, 0.0, 0.0])
+    ev = ps.find_event(m, "flight", q0, qd0, 1.0, "rear_touchdown")
+    z0 = 1.0 - 0.6
+    t = (0.8 + np.sqrt(0.8 ** 2 + 2 * 9.81 * z0)) / 9.81
+    assert ev is not None and ev.time == pytest.approx(t, abs=1e-10)
+    assert abs(m.feet(ev.q)["rear"][1]) < 1e-9
+    assert ps.find_event(m, "flight", q0, qd0, 0.1, "rear_touchdown") is None
+    with pytest.raises(ps.PinospineError, match="cannot happen"):
+        ps.find_event(m, "flight", q0, qd0, 0.1, "liftoff")
+
+
+def test_liftoff_event(model):
+    """In a passive stance with the body falling forward the ground force eventually vanishes;
+    the event is where the simulated force crosses zero."""
+    rng = np.random.default_rng(17)
+    q0, qd0 = stance_start(model, "rear", rng)
+    ev = ps.find_event(model, "rear_stance", q0, qd0, 0.5, "liftoff")
+    assert ev is not None and 0.3 < ev.time < 0.5
+    assert abs(ev.ground_force[1]) < 1e-6
+    tr = ps.simulate_phase(model, "rear_stance", q0, qd0, ev.time, samples_per_step=8)
+    assert np.all(tr.ground_force[:-1, 1] > -1e-6)

@@ -11,7 +11,7 @@ from .errors import ImpulseError, ModelError, PinospineError
 from .fixed_points import FixedPoint, FixedPointTable, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
-from .phases import PHASES, Trajectory, simulate_phase
+from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .search import SearchResult, search_gait
 from .store import ResultStore
 from .sweep import SweepReport, sweep
@@ -20,6 +20,9 @@ __version__ = "0.1.0"
 
 __all__ = [
     "COORDINATES",
+    "EVENTS",
+    "Event",
+    "find_event",
     "ResultStore",
     "SearchResult",
     "SweepReport",

@@ -200,3 +200,74 @@ def stance_states(st: StanceModel, Q: np.ndarray, V: np.ndarray, tau: np.ndarray
         a = pin.aba(st.model, st.data, Q[i], V[i], tau)
         force[i] = st.ground_force(Q[i], V[i], a)
     return q_out, qd_out, force
+
+
+EVENTS = ("rear_touchdown", "front_touchdown", "liftoff")
+
+
+@dataclass(frozen=True, eq=False)
+class Event:
+    """The first time an event happens in a phase, and the state then (thesis coordinates)."""
+
+    name: str
+    time: float
+    q: np.ndarray
+    qd: np.ndarray
+    ground_force: np.ndarray | None
+
+
+def find_event(model, phase: str, q0, qd0, t_max: float, event: str, torques=None, *,
+               max_step: float | None = None, xtol: float = 1e-12) -> Event | None:
+    """Simulate ``phase`` from ``(q0, qd0)`` until ``event`` or ``t_max`` (s).
+
+    Events: ``"rear_touchdown"`` / ``"front_touchdown"`` (flight: that foot's height reaches
+    zero while moving down) and ``"liftoff"`` (stance: the vertical ground force reaches zero
+    while falling). The crossing is bracketed on the integration grid and refined by Brent's
+    method on re-integrations from the last grid point (to ``xtol`` s). Returns None when the
+    event does not happen before ``t_max``.
+    """
+    from scipy.optimize import brentq
+
+    phase = check_phase(phase)
+    event = _checks.choice("event", event, EVENTS)
+    if (event == "liftoff") == (phase == "flight"):
+        raise PinospineError(f"event {event!r} cannot happen in phase {phase!r}")
+    tr = simulate_phase(model, phase, q0, qd0, t_max, torques, max_step=max_step, samples_per_step=1)
+    eng = engine(model)
+    tq = _checks.torques("torques", torques, model.joints)
+    tau = eng.system_torque(phase, tq)
+
+    def value(q, force):
+        if event == "liftoff":
+            return float(force[1])
+        return float(model.feet(q)[event.split("_")[0]][1])
+
+    vals = [value(q, None if tr.ground_force is None else tr.ground_force[i]) for i, q in enumerate(tr.q)]
+    for i in range(1, len(vals)):
+        if vals[i - 1] > 0.0 >= vals[i]:
+            break
+    else:
+        return None
+    h = tr.t[i] - tr.t[i - 1]
+
+    def state_at(dt):
+        if phase == "flight":
+            cm = model.cmap
+            s = eng.kernel.shoot("flight", cm.to_pin(tr.q[i - 1]), cm.to_pin(tr.qd[i - 1]), tau, dt, 1, False)
+            return cm.from_pin(s.q1), cm.from_pin(s.v1), None
+        st = eng.stance[FOOT_OF[phase]]
+        qt, vt = st.to_tree(tr.q[i - 1], tr.qd[i - 1])
+        s = eng.kernel.shoot(phase, qt, vt, tau, dt, 1, False)
+        q, qd = st.to_thesis(s.q1, s.v1, tr.foot_point)
+        a = pin.aba(st.model, st.data, s.q1, s.v1, tau)
+        return q, qd, st.ground_force(s.q1, s.v1, a)
+
+    def f(dt):
+        if dt <= 0.0:
+            return vals[i - 1]
+        q, _, force = state_at(dt)
+        return value(q, force)
+
+    dt = brentq(f, 0.0, h, xtol=xtol)
+    q, qd, force = state_at(dt) if dt > 0 else (tr.q[i - 1], tr.qd[i - 1], None)
+    return Event(event, float(tr.t[i - 1] + dt), q, qd, force)
