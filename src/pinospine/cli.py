@@ -200,9 +200,14 @@ def cmd_demo(args) -> int:
                                        evaluations=r.stage_evaluations["selection"], **common),
                              point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
             r.best.to_json(out / f"{name}_gait.json")
+            if r.best.complete:
+                from .plots import save_gait_figures
+
+                save_gait_figures(r.best, out, prefix=f"{name}_")
             results.append((name, speed, sf, r.best))
     print(_summary_rows(results))
-    print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json")
+    print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json; figures "
+          f"{out}/<model>_{{ground_forces,energy,work_shares,stick_figures}}.png")
     for name, _, _, g in results:
         for v in g.violations[:6]:
             print(f"  {name}: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
