@@ -204,10 +204,14 @@ def cmd_demo(args) -> int:
                 from .plots import save_gait_figures
 
                 save_gait_figures(r.best, out, prefix=f"{name}_")
+                from .playback import gait_page
+
+                gait_page(r.best, out / f"{name}_playback.html")
             results.append((name, speed, sf, r.best))
     print(_summary_rows(results))
     print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json; figures "
-          f"{out}/<model>_{{ground_forces,energy,work_shares,stick_figures}}.png")
+          f"{out}/<model>_{{ground_forces,energy,work_shares,stick_figures}}.png; browser playback "
+          f"{out}/<model>_playback.html")
     for name, _, _, g in results:
         for v in g.violations[:6]:
             print(f"  {name}: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
