@@ -619,6 +619,17 @@ class LoadedGait:
             raise AttributeError(name) from exc
 
 
+def gait_document(gait) -> dict:
+    """The JSON document (with trajectories) of a GaitResult, a LoadedGait, a dict or a path."""
+    if isinstance(gait, GaitResult):
+        return gait.to_dict(trajectories=True)
+    if isinstance(gait, LoadedGait):
+        return gait.data
+    if isinstance(gait, dict):
+        return gait
+    return load_gait(gait).data
+
+
 def load_gait(source: str | Path | dict) -> LoadedGait:
     """Read a gait JSON document (path, JSON text or dict) written by :meth:`GaitResult.to_json`."""
     if isinstance(source, dict):

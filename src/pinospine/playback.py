@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .gait import GaitResult, LoadedGait, load_gait
+from .gait import gait_document
 from .models import load_model
 
 _ROT_Y_TO_Z = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])  # meshcat cylinders run along y
@@ -32,16 +32,6 @@ class _Recorder:
         import umsgpack
 
         self.commands.append(umsgpack.packb(command.lower()))
-
-
-def _doc(gait) -> dict:
-    if isinstance(gait, GaitResult):
-        return gait.to_dict(trajectories=True)
-    if isinstance(gait, LoadedGait):
-        return gait.data
-    if isinstance(gait, dict):
-        return gait
-    return load_gait(gait).data
 
 
 def stride_frames(doc: dict, fps: float = 60.0, strides: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -78,7 +68,7 @@ def gait_page(gait, path: str | Path | None = None, fps: float = 60.0, strides: 
     import meshcat.geometry as mg
     from meshcat.animation import Animation
 
-    doc = _doc(gait)
+    doc = gait_document(gait)
     m = load_model(doc["model"])
     if m.visual_model is None:
         raise ValueError(f"model {doc['model']!r} has no visual geometry")

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .gait import PHASE_LABELS, TRANSITION_LABELS, GaitResult, LoadedGait, load_gait
+from .gait import PHASE_LABELS, TRANSITION_LABELS, gait_document
 from .models import load_model
 
 
@@ -29,16 +29,6 @@ def _figure(*args, **kwargs):
     return plt.subplots(*args, **kwargs)
 
 
-def _doc(gait) -> dict:
-    if isinstance(gait, GaitResult):
-        return gait.to_dict(trajectories=True)
-    if isinstance(gait, LoadedGait):
-        return gait.data
-    if isinstance(gait, dict):
-        return gait
-    return load_gait(gait).data
-
-
 def _phase_series(doc):
     """(label, kind, t0, trajectory dict) for every phase that has a trajectory."""
     t0 = 0.0
@@ -50,7 +40,7 @@ def _phase_series(doc):
 
 def plot_ground_forces(gait):
     """Stance ground force on the foot (N) against time in the stride (cf. Figs. 3.7-3.12)."""
-    doc = _doc(gait)
+    doc = gait_document(gait)
     fig, ax = _figure(figsize=(8, 4))
     for _label, kind, t0, tr in _phase_series(doc):
         if tr.get("ground_force") is None:
@@ -71,7 +61,7 @@ def plot_ground_forces(gait):
 
 def plot_energy(gait):
     """Kinetic, potential and total energy through the stride; transitions marked."""
-    doc = _doc(gait)
+    doc = gait_document(gait)
     m = load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") else None
     fig, ax = _figure(figsize=(8, 4))
     if m is None:
@@ -96,7 +86,7 @@ def plot_energy(gait):
 
 def plot_work_shares(gait):
     """Share of each transition and stance in the total work (eq. 3.11; the fractional-energy charts)."""
-    doc = _doc(gait)
+    doc = gait_document(gait)
     parts = (doc.get("metrics") or {}).get("work_parts") or {}
     labels = [lab for lab in ("41a", "1a1b", "1b2", "2", "23", "34", "4") if lab in parts]
     values = np.array([parts[lab] for lab in labels])
@@ -113,7 +103,7 @@ def plot_work_shares(gait):
 
 def plot_stick_figures(gait):
     """The body at the start of every phase (cf. Figs. 4.1 and 4.13)."""
-    doc = _doc(gait)
+    doc = gait_document(gait)
     m = load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") else None
     fig, ax = _figure(figsize=(10, 3))
     if m is None:
