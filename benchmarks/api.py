@@ -1,0 +1,139 @@
+"""Family ``api``: every model API call next to the raw Pinocchio calls inside it.
+
+Each row times the public method (thesis coordinates in and out, input checks, coordinate
+maps) and the sequence of Pinocchio calls the method makes, fed pre-converted Pinocchio
+coordinates and a preallocated ``Data`` (``raw``); ``ratio`` = API / raw is the price of the
+Python layer. ``core`` is the method's principal Pinocchio call alone (crba, aba, the KKT
+``forwardDynamics`` with a 2-row Jacobian, ...). States come from the reference gait, so the
+stance calls get a velocity with the stance foot at rest.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .common import Row, Settings, errored, measure
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_XZ = [0, 2]
+
+
+def _cases(ref):
+    """``[(name, variant, api_fn, raw_fn, core_fn, raw_desc)]`` for one model."""
+    m = ref.model
+    md, dd = m.pin_model, m.pin_data
+    P = m.cmap.P
+    g = ref.gait
+    ph = g.phases
+    zero = np.zeros(m.n)
+    tau0 = m.cmap.pin_torque({})
+    fl_q, fl_qd = ph["3"].q0, ph["3"].qd0
+    st_q, st_qd = ph["4"].q0, ph["4"].qd0  # rear stance, foot at rest
+    st_tq = dict(ph["4"].torques)
+    st_tau = m.cmap.pin_torque(st_tq)
+    qp, vp = P @ fl_q, P @ fl_qd
+    sqp, svp = P @ st_q, P @ st_qd
+    fr = m.foot_frame["rear"]
+    ff = m.foot_frame["front"]
+    tr = g.transitions
+    # rear touchdown 34: q = cfg 4, qd before = end of 3, after = start of 4
+    t34 = tr["34"]
+    t_mid = tr["1a1b"]
+    td_q, td_qd = ph["2"].q0, ph["1b"].qd1  # front touchdown 1b2 (passive plastic impact)
+    tqp, tvp = P @ td_q, P @ td_qd
+    iqp = P @ t34.q
+    mqp = P @ t_mid.q
+    mvb, mva = P @ t_mid.qd_before, P @ t_mid.qd_after
+    jr = m.foot_joint["rear"]
+
+    def raw_stance():
+        J = pin.computeFrameJacobian(md, dd, sqp, fr, _LWA)[_XZ]
+        pin.forwardKinematics(md, dd, sqp, svp, zero)
+        gamma = pin.getFrameClassicalAcceleration(md, dd, fr, _LWA).linear[_XZ]
+        return pin.forwardDynamics(md, dd, sqp, svp, st_tau, J, gamma, 0.0)
+
+    J_st = pin.computeFrameJacobian(md, dd, sqp, fr, _LWA)[_XZ].copy()
+    pin.forwardKinematics(md, dd, sqp, svp, zero)
+    gamma_st = pin.getFrameClassicalAcceleration(md, dd, fr, _LWA).linear[_XZ].copy()
+
+    def raw_feet():
+        pin.forwardKinematics(md, dd, qp)
+        return pin.updateFramePlacement(md, dd, fr), pin.updateFramePlacement(md, dd, ff)
+
+    def raw_impulses_foot():
+        pin.crba(md, dd, iqp)
+        pin.computeJointJacobians(md, dd, iqp)
+        pin.updateFramePlacements(md, dd)
+        return pin.getFrameJacobian(md, dd, fr, _LWA), pin.getJointJacobian(md, dd, jr, _LWA)
+
+    def raw_impulses_mid():
+        pin.crba(md, dd, mqp)
+        return pin.computeCentroidalMomentum(md, dd, mqp, mvb), pin.computeCentroidalMomentum(md, dd, mqp, mva)
+
+    def raw_touchdown():
+        J = pin.computeFrameJacobian(md, dd, tqp, ff, _LWA)[_XZ]
+        return pin.impulseDynamics(md, dd, tqp, tvp, J, 0.0, 0.0)
+
+    J_td = pin.computeFrameJacobian(md, dd, tqp, ff, _LWA)[_XZ].copy()
+
+    return [
+        ("mass_matrix", None, lambda: m.mass_matrix(fl_q), lambda: pin.crba(md, dd, qp),
+         lambda: pin.crba(md, dd, qp), "crba"),
+        ("flight_acceleration", None, lambda: m.flight_acceleration(fl_q, fl_qd), lambda: pin.aba(md, dd, qp, vp, tau0),
+         lambda: pin.aba(md, dd, qp, vp, tau0), "aba"),
+        ("stance_acceleration", "rear", lambda: m.stance_acceleration(st_q, st_qd, "rear", st_tq), raw_stance,
+         lambda: pin.forwardDynamics(md, dd, sqp, svp, st_tau, J_st, gamma_st, 0.0),
+         "computeFrameJacobian + forwardKinematics(q, v, 0) + getFrameClassicalAcceleration + "
+         "forwardDynamics(KKT, 2-row J)"),
+        ("feet", None, lambda: m.feet(fl_q), raw_feet, lambda: pin.forwardKinematics(md, dd, qp),
+         "forwardKinematics + 2 x updateFramePlacement (core: forwardKinematics; framesForwardKinematics is "
+         "not used by feet())"),
+        ("com", None, lambda: m.com(fl_q), lambda: pin.centerOfMass(md, dd, qp), lambda: pin.centerOfMass(md, dd, qp),
+         "centerOfMass"),
+        ("kinetic_energy", None, lambda: m.kinetic_energy(fl_q, fl_qd),
+         lambda: pin.computeKineticEnergy(md, dd, qp, vp), lambda: pin.computeKineticEnergy(md, dd, qp, vp),
+         "computeKineticEnergy"),
+        ("transition_impulses", "rear", lambda: m.transition_impulses(t34.q, t34.qd_before, t34.qd_after, "rear"),
+         raw_impulses_foot, lambda: pin.crba(md, dd, iqp),
+         "crba + computeJointJacobians + updateFramePlacements + getFrameJacobian + getJointJacobian "
+         "(the API adds a 7x7 / 8x8 np.linalg.solve)"),
+        ("transition_impulses", "mid-flight",
+         lambda: m.transition_impulses(t_mid.q, t_mid.qd_before, t_mid.qd_after, None, tolerance=math.inf),
+         raw_impulses_mid, lambda: pin.crba(md, dd, mqp),
+         "crba + 2 x computeCentroidalMomentum (the API adds np.linalg.lstsq)"),
+        ("touchdown", "front", lambda: m.touchdown(td_q, td_qd, "front"), raw_touchdown,
+         lambda: pin.impulseDynamics(md, dd, tqp, tvp, J_td, 0.0, 0.0),
+         "computeFrameJacobian + impulseDynamics(2-row J, restitution 0)"),
+    ]
+
+
+def run(refs, settings: Settings, log=print) -> list[Row]:
+    """Rows of the ``api`` family for every reference model."""
+    rows = []
+    for ref in refs:
+        mname = ref.model.name
+        try:
+            cases = _cases(ref)
+        except Exception as exc:
+            rows.append(errored("api", "setup", exc, model=mname))
+            continue
+        for name, variant, api_fn, raw_fn, core_fn, desc in cases:
+            try:
+                t_api = measure(api_fn, settings.repeats, settings.sample_time)
+                t_raw = measure(raw_fn, settings.repeats, settings.sample_time)
+                t_core = measure(core_fn, settings.repeats, settings.sample_time)
+            except Exception as exc:
+                rows.append(errored("api", name, exc, model=mname, phase=variant))
+                continue
+            rows.append(Row("api", name, model=mname, phase=variant, seconds=t_api.median,
+                            ratio=t_api.median / t_raw.median if t_raw.median > 0 else None, ratio_desc="api / raw",
+                            notes=f"raw = {desc}",
+                            extra={"raw_s": t_raw.median, "core_s": t_core.median,
+                                   "overhead_s": t_api.median - t_raw.median, "timing": t_api.to_dict(),
+                                   "raw_timing": t_raw.to_dict()}))
+            log(f"  api {mname:11s} {name}{'[' + variant + ']' if variant else ''}: "
+                f"{t_api.median * 1e6:.2f} us vs raw {t_raw.median * 1e6:.2f} us")
+    return rows

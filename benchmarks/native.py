@@ -1,0 +1,181 @@
+"""Family ``native``: where the time goes, from py-spy's native stack samples.
+
+For a few hot-path workloads a child process (``python -m benchmarks.native --worker ...``)
+warms the workload up and then loops it inside :func:`_native_sample_loop` for a fixed time
+while ``py-spy record --native --format raw`` samples it (250 Hz). Only samples whose stack
+contains that loop are kept (imports and set-up are excluded). Each sample is attributed by
+its innermost frame:
+
+``pinocchio``
+    ``libpinocchio*``, the ``pinocchio_pywrap`` module, ``eigenpy``, ``boost_python``
+    (the algorithms and their Python binding layer);
+``numpy``
+    ``_multiarray_umath``, ``_umath_linalg``, OpenBLAS (array creation, ufunc dispatch,
+    small linear algebra);
+``compiled_kernel``
+    a pinospine extension module (the compiled kernel, when used);
+``gc``
+    CPython's cyclic garbage collector (any sample with a ``gc_collect*`` frame, whatever it
+    frees);
+``interpreter``
+    a Python frame (bytecode evaluation) or the rest of ``libpython``;
+``libc``
+    libc / libm / libstdc++ frames are attributed to the nearest enclosing frame above.
+
+``compiled`` = pinocchio + numpy + compiled_kernel: the sampled counterpart of the hotpath
+rows' ``in_compiled`` (which counts Pinocchio calls only). py-spy must be installed
+(``pip install py-spy``) and allowed to ptrace; otherwise the family is a ``skipped`` row.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+from .common import REPO, Row, Settings, skipped
+
+WORKLOADS = (("rigid", "shoot_sens", "flight"), ("rigid", "shoot", "flight"), ("rigid", "simulate_phase", "flight"),
+             ("rigid", "fp_cold", "rear_stance"), ("rigid", "evaluate_gait_warm", None),
+             ("articulated", "evaluate_gait_warm", None))
+MARKER = "_native_sample_loop"
+CATEGORIES = ("pinocchio", "numpy", "compiled_kernel", "gc", "interpreter")
+_LIB = re.compile(r"\(([^()]*)\)$")
+
+
+def _category(frame: str) -> str | None:
+    """Category of one py-spy frame, ``None`` for libc-like frames (attributed upwards)."""
+    m = _LIB.search(frame)
+    where = m.group(1) if m else ""
+    low = where.lower()
+    func = frame.split(" (")[0]
+    if ".py:" in where or where.endswith(".py") or where.startswith("<frozen"):
+        return "interpreter"
+    if "pinocchio" in low or "eigenpy" in low or "boost_python" in low or "hpp-fcl" in low or "coal" in low:
+        return "pinocchio"
+    if "_multiarray_umath" in low or "_umath_linalg" in low or "openblas" in low or "numpy" in low:
+        return "numpy"
+    if "pinospine" in low:
+        return "compiled_kernel"
+    if "libpython" in low or "python3" in low:
+        return "gc" if func.startswith("gc_") or "collect" in func else "interpreter"
+    return None
+
+
+def classify(raw_text: str) -> tuple[Counter, int]:
+    """Sample counts per category of py-spy raw (collapsed-stack) output, loop samples only."""
+    counts: Counter = Counter()
+    total = 0
+    for line in raw_text.splitlines():
+        if not line.strip() or " " not in line:
+            continue
+        stack, n = line.rsplit(" ", 1)
+        try:
+            n = int(n)
+        except ValueError:
+            continue
+        frames = stack.split(";")
+        if not any(MARKER in f for f in frames):
+            continue
+        cat = "gc" if any(f.startswith("gc_collect") for f in frames) else None
+        for frame in reversed(frames):
+            if cat is not None:
+                break
+            cat = _category(frame)
+        counts[cat or "interpreter"] += n
+        total += n
+    return counts, total
+
+
+def _native_sample_loop(fn, seconds: float) -> int:
+    t0 = time.perf_counter()
+    k = 0
+    while time.perf_counter() - t0 < seconds:
+        fn()
+        k += 1
+    return k
+
+
+def worker(model: str, name: str, phase: str | None, seconds: float) -> int:
+    from . import hotpath, problems
+
+    ref = problems.reference(model)
+    for wname, wphase, fn, _long, _info in hotpath.workloads(ref):
+        if wname == name and wphase == phase:
+            fn()
+            fn()
+            k = _native_sample_loop(fn, seconds)
+            print(f"{k} calls")
+            return 0
+    print(f"no workload {name} {phase}", file=sys.stderr)
+    return 2
+
+
+def run(settings: Settings, kernel_names: dict, log=print) -> list[Row]:
+    if settings.native_seconds <= 0:
+        reason = "quick mode (run without --quick for the py-spy breakdown)"
+        log(f"  native: skipped: {reason}")
+        return [skipped("native", "py-spy", reason)]
+    spy = shutil.which("py-spy") or (str(Path(sys.executable).parent / "py-spy")
+                                     if (Path(sys.executable).parent / "py-spy").exists() else None)
+    if spy is None:
+        reason = "py-spy is not installed (pip install py-spy)"
+        log(f"  native: skipped: {reason}")
+        return [skipped("native", "py-spy", reason)]
+    rows = []
+    for model, name, phase in WORKLOADS:
+        for kname in kernel_names.get(model, ["python"]):
+            with tempfile.TemporaryDirectory(prefix="pinospine-native-") as tmp:
+                out = Path(tmp) / "samples.txt"
+                cmd = [spy, "record", "--native", "--rate", "250", "--format", "raw", "--output", str(out), "--",
+                       sys.executable, "-m", "benchmarks.native", "--worker", "--model", model, "--name", name,
+                       "--seconds", str(settings.native_seconds)]
+                if phase:
+                    cmd += ["--phase", phase]
+                env = {**os.environ, "PINOSPINE_KERNEL": kname, "PINOSPINE_CACHE": tmp}
+                try:
+                    res = subprocess.run(cmd, capture_output=True, text=True, timeout=settings.native_seconds + 120,
+                                         cwd=str(REPO), env=env)
+                except (OSError, subprocess.SubprocessError) as exc:
+                    rows.append(skipped("native", name, f"py-spy did not run: {exc}", model=model, phase=phase,
+                                        kernel=kname))
+                    continue
+                text = out.read_text() if out.exists() else ""
+            counts, total = classify(text)
+            if res.returncode != 0 or total == 0:
+                tail = " | ".join((res.stderr or res.stdout).strip().splitlines()[-2:])
+                rows.append(skipped("native", name, f"py-spy produced no samples (exit {res.returncode}: {tail})",
+                                    model=model, phase=phase, kernel=kname))
+                continue
+            shares = {k: v / total for k, v in counts.items()}
+            compiled = sum(shares.get(k, 0.0) for k in ("pinocchio", "numpy", "compiled_kernel"))
+            rows.append(Row("native", name, model=model, phase=phase, kernel=kname, ratio=compiled,
+                            ratio_desc="sampled share in compiled code", notes="py-spy --native samples",
+                            extra={"samples": total, **{f"share_{k}": shares.get(k, 0.0) for k in CATEGORIES}}))
+            log(f"  native {model:11s} {kname:8s} {name:18s} {phase or '':12s} compiled {100 * compiled:.0f}% "
+                f"(pinocchio {100 * shares.get('pinocchio', 0):.0f}%, numpy {100 * shares.get('numpy', 0):.0f}%, "
+                f"gc {100 * shares.get('gc', 0):.0f}%, interpreter {100 * shares.get('interpreter', 0):.0f}%; "
+                f"{total} samples)")
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="py-spy worker for the native family")
+    ap.add_argument("--worker", action="store_true", required=True)
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--name", required=True)
+    ap.add_argument("--phase", default=None)
+    ap.add_argument("--seconds", type=float, default=4.0)
+    a = ap.parse_args(argv)
+    return worker(a.model, a.name, a.phase, a.seconds)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+"""Family ``search``: one gait search point, per model and available kernel.
+
+Hook: if ``pinospine.search_gait`` exists, one ``search_gait(m, speed, sf, budget=B, rng=0,
+progress=False)`` at the reference point (``B`` = the ``quick`` budget, 300 + 150 gait
+evaluations, in a full run; 12 evaluations with ``--quick``, a functional check that still
+gives evaluations per second). Reports wall time, evaluations, evaluations per second, the
+mean wall time per evaluation and the projected wall time of a 10,000-evaluation search.
+Otherwise ``skipped: <reason>``. One sample per row (a search is long and deterministic).
+"""
+
+from __future__ import annotations
+
+import time
+
+import pinospine as ps
+
+from .common import Row, Settings, errored, skipped
+from .problems import kernel_for, use_kernel
+
+
+def run(refs, kernel_names: dict, settings: Settings, log=print) -> list[Row]:
+    fn = getattr(ps, "search_gait", None)
+    if not callable(fn):
+        reason = "pinospine.search_gait does not exist yet"
+        log(f"  search: skipped: {reason}")
+        return [skipped("search", "search_gait", reason)]
+    budget = 12 if settings.quick else "quick"
+    rows = []
+    for ref in refs:
+        m = ref.model
+        for kname in kernel_names[m.name]:
+            try:
+                with use_kernel(m, kernel_for(m, kname)):
+                    t0 = time.perf_counter()
+                    r = fn(m, ref.speed, ref.stride_frequency, budget=budget, rng=0, progress=False)
+                    wall = time.perf_counter() - t0
+            except Exception as exc:
+                rows.append(errored("search", "search_gait", exc, model=m.name, kernel=kname))
+                continue
+            n = int(getattr(r, "evaluations", 0)) or None
+            per = wall / n if n else None
+            best = getattr(r, "best", None)
+            rows.append(Row("search", "search_gait", model=m.name, kernel=kname, seconds=wall,
+                            ratio=(n / wall) if n else None, ratio_desc="evaluations per second",
+                            notes=f"budget {budget!r}, rng 0, one sample",
+                            extra={"evaluations": n, "per_evaluation_s": per,
+                                   "projected_10000_s": per * 10000 if per else None,
+                                   "feasible": bool(getattr(best, "feasible", False)) if best is not None else None,
+                                   "cost_of_transport": float(best.cost_of_transport) if best is not None else None}))
+            log(f"  search {m.name:11s} {kname:8s} {wall:.1f} s, {n} evaluations, "
+                f"{(n / wall) if n else float('nan'):.1f} /s")
+    return rows
