@@ -10,9 +10,9 @@ The same problems solved the obvious way:
   ``y0 + h0 f(y0)`` (and later Runge–Kutta stages) leave the constraint manifold by ~1e-5 m/s,
   so the baseline calls the same four Pinocchio functions without that check (slightly
   *cheaper* than the API call);
-* SciPy ``solve_ivp`` RK45 at ``rtol = atol = 1e-10`` (end configuration within ~1e-11 of a
-  tight DOP853 reference on these phases; at 1e-9 the error is ~1e-10, at the limit of the
-  1e-10 target);
+* SciPy ``solve_ivp`` RK45 at ``rtol = atol = 1e-10`` (end configuration within
+  2e-12–2.3e-11 of DOP853 at 1e-13 on the six reference phases; at 1e-9 up to 1.9e-10, above
+  the 1e-10 target);
 * Newton on the end-configuration error with a forward-difference Jacobian (step
   ``sqrt(eps) * max(1, |u_j|)``, one extra integration per unknown), full steps, stopping at a
   residual of 1e-10 (the same test as ``solve_fixed_point``) or after 30 iterations. Unknowns:

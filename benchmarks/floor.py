@@ -21,8 +21,10 @@ the sensitivities) to ``OUT``.
 
 Rows: one per (model, phase kind, with/without sensitivities, our kernel), on the same shot
 as the hotpath ``shoot_sens`` / ``shoot`` rows (the reference stride's phase at its default
-step count). ``ratio`` = our median / the floor's median; ``max_dq1`` compares its end
-configuration with ours.
+step count). Our shot is re-timed right after each floor run (same statistic: median over
+samples), in 1 round with ``--quick`` and 3 alternating rounds otherwise; ``ratio`` = the
+smaller of our round medians / the smaller of the floor's (the least disturbed round of each,
+which matters on a shared machine). ``max_dq1`` compares the floor's end configuration with ours.
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ import numpy as np
 
 from pinospine.phases import engine
 
-from .common import REPO, Row, Settings, errored, skipped
+from .common import REPO, Row, Settings, errored, measure, skipped
 from .problems import PHASE_ORDER, kernel_for, systems_of
 
 CPP = REPO / "benchmarks" / "cpp"
@@ -111,8 +113,8 @@ def _run_case(binary: Path, work: Path, model_file: Path, tab_file: Path, p, sen
     state = work / "state.txt"
     _numbers(state, [len(p.sys_q0), *p.sys_q0, *p.sys_v0, *np.asarray(p.tau)])
     out = work / "floor.out"
-    calls = max(1, 4000 // max(evals, 1))
-    batches = 30 if settings.quick else 150
+    calls = max(1, 2000 // max(evals, 1))
+    batches = 15 if settings.quick else 40
     res = subprocess.run([str(binary), str(model_file), str(tab_file), str(state), str(p.n_steps), _r(p.duration),
                           str(int(sens)), str(batches), str(calls), str(out)], capture_output=True, text=True,
                          timeout=300, cwd=str(binary.parent))
@@ -159,21 +161,33 @@ def run(refs, ours: dict, kernel_names: dict, settings: Settings, log=print) -> 
                     try:
                         if not model_file.exists():
                             write_model(model_file, systems[kind])
-                        t_floor, info = _run_case(binary, work, model_file, tab_file, p, sens, settings,
-                                                  p.n_steps * method.stages)
-                        shot = kernel_for(m, "python").shoot(kind, p.sys_q0, p.sys_v0, p.tau, p.duration,
-                                                             p.n_steps, False)
-                        dq = float(np.max(np.abs(info["q1"] - shot.q1))) if info["q1"] is not None else None
+                        kernels = {k: kernel_for(m, k) for k in kernel_names[m.name]}
+                        floor_t, our_t = [], {k: [] for k in kernels}
+                        for _ in range(1 if settings.quick else 3):
+                            t_floor, info = _run_case(binary, work, model_file, tab_file, p, sens, settings,
+                                                      p.n_steps * method.stages)
+                            floor_t.append(t_floor)
+                            for kname, kern in kernels.items():
+                                def shot(kern=kern, sens=sens, kind=kind, p=p):
+                                    return kern.shoot(kind, p.sys_q0, p.sys_v0, p.tau, p.duration, p.n_steps, sens)
+                                our_t[kname].append(measure(shot, settings.repeats, settings.sample_time).median)
+                        shot1 = kernel_for(m, "python").shoot(kind, p.sys_q0, p.sys_v0, p.tau, p.duration,
+                                                              p.n_steps, False)
+                        dq = float(np.max(np.abs(info["q1"] - shot1.q1))) if info["q1"] is not None else None
                     except Exception as exc:
                         rows.append(errored("floor", name, exc, model=m.name, phase=kind))
                         continue
-                    for kname in kernel_names[m.name]:
-                        our = ours.get((m.name, name, kind, kname))
+                    t_floor = min(floor_t)
+                    for kname in kernels:
+                        our = min(our_t[kname])
                         rows.append(Row("floor", name, model=m.name, phase=kind, kernel=kname, seconds=t_floor,
-                                        ratio=our / t_floor if our and t_floor > 0 else None,
+                                        ratio=our / t_floor if t_floor > 0 else None,
                                         ratio_desc="ours / floor", notes=f"floor binary {shown}",
-                                        extra={"ours_s": our, "floor_s": t_floor, "max_dq1": dq,
-                                               "n_steps": p.n_steps, "floor_min_s": info["floor_min_s"],
+                                        extra={"ours_s": our, "floor_s": t_floor, "floor_rounds_s": floor_t,
+                                               "ours_rounds_s": our_t[kname],
+                                               "ours_hotpath_s": ours.get((m.name, name, kind, kname)),
+                                               "max_dq1": dq, "n_steps": p.n_steps,
+                                               "floor_min_s": info["floor_min_s"],
                                                "floor_mallocs_per_shoot": info["mallocs_per_shoot"]}))
                     log(f"  floor {m.name:11s} {name:10s} {kind:12s} {t_floor * 1e6:9.1f} us  |dq1| {dq}")
     if not rows:
