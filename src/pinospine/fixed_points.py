@@ -87,13 +87,24 @@ class NewtonResult:
 
 def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
            tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
-           max_backtracks: int = 8) -> NewtonResult:
-    """Damped Newton on ``q1(v0) = target`` in the system's own (Pinocchio) coordinates."""
+           max_backtracks: int = 8, probe: bool = False) -> NewtonResult:
+    """Damped Newton on ``q1(v0) = target`` in the system's own (Pinocchio) coordinates.
+
+    ``probe``: first check ``v`` with a plain shot (no Jacobian) — for guesses that are
+    probably exact already (a table hit).
+    """
     if hasattr(kernel, "newton"):
-        return kernel.newton(system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks)
+        return kernel.newton(system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe)
     v = np.array(v, dtype=float)
+    shots = 0
+    if probe:
+        shot = kernel.shoot(system, q0, v, tau, duration, n_steps, False)
+        shots += 1
+        norm = float(np.max(np.abs(shot.q1 - target)))
+        if norm <= tol:
+            return NewtonResult(v, True, norm, 0, "", shot.q1, shot.v1, shots)
     shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
-    shots = 1
+    shots += 1
     r = shot.q1 - target
     norm = float(np.max(np.abs(r)))
     it = 0
@@ -184,15 +195,17 @@ class FixedPointTable:
         self._mem[key] = (feats, vels)
         return self._mem[key]
 
-    def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3) -> list[np.ndarray]:
-        """Up to ``k`` stored ``qd0`` nearest to ``features`` (sum of squared differences)."""
+    def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
+                ) -> list[tuple[float, np.ndarray]]:
+        """Up to ``k`` stored ``(squared distance, qd0)`` nearest to ``features``."""
         with self._lock:
             feats, vels = self._load((model, phase), len(features), n)
         if len(feats) == 0:
             return []
         d2 = np.sum((feats - features) ** 2, axis=1)
-        idx = np.argsort(d2)[:k] if len(d2) > k else np.argsort(d2)
-        return [vels[i].copy() for i in idx]
+        idx = np.argpartition(d2, k)[:k] if len(d2) > k else np.arange(len(d2))
+        idx = idx[np.argsort(d2[idx])]
+        return [(float(d2[i]), vels[i].copy()) for i in idx]
 
     def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray) -> None:
         """Store an accepted fixed point (skipped if an identical key is already stored)."""
@@ -325,18 +338,24 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
 
     feats = _features(phase, q_start, q_end, duration, tau)
-    candidates: list[tuple[str, np.ndarray]] = []
+    candidates: list[tuple[str, np.ndarray, bool]] = []  # (source, guess, probably exact)
+    near = table.nearest(model.name, phase, feats, model.n) if table is not None else []
+    # an exact table hit (the same problem solved before) goes first and is checked with a
+    # plain shot before any Jacobian is computed; then the caller's guess, the rest of the table
+    for d2, g in near:
+        if d2 < 1e-24:
+            candidates.append(("table", g, True))
     if guess is not None:
-        candidates.append(("guess", guess))
-    if table is not None:
-        candidates += [("table", g) for g in table.nearest(model.name, phase, feats, model.n)]
-    candidates.append(("straight-line", straight))
+        candidates.append(("guess", guess, False))
+    candidates += [("table", g, False) for d2, g in near if d2 >= 1e-24]
+    candidates.append(("straight-line", straight, False))
     attempts = []
     total_it = 0
     shots = 0
     best = None
-    for source, cand in candidates:
-        res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter)
+    for source, cand, exact in candidates:
+        res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter,
+                     probe=exact)
         total_it += res.iterations
         shots += res.shots
         attempts.append((source, res.reason or "converged", res.residual))

@@ -183,6 +183,7 @@ class QuadrupedModel:
         self._P = self.cmap.P
         self._Pinv = self.cmap.P_inv
         self._zero = np.zeros(self.n)
+        self._lower = np.tril_indices(self.n, -1)
 
     # ------------------------------------------------------------------ input helpers
     def _q(self, q, name: str = "q") -> np.ndarray:
@@ -253,7 +254,7 @@ class QuadrupedModel:
     def mass_matrix(self, q) -> np.ndarray:
         """Mass matrix (n, n) in thesis coordinates (kg, kg*m, kg*m^2)."""
         M = pin.crba(self.pin_model, self.pin_data, self._q(q))
-        M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle only
+        M[self._lower] = M.T[self._lower]  # crba fills the upper triangle only
         return self._P.T @ M @ self._P
 
     def flight_acceleration(self, q, qd, torques=None) -> np.ndarray:
@@ -264,7 +265,7 @@ class QuadrupedModel:
     def stance_acceleration(self, q, qd, foot, torques=None) -> tuple[np.ndarray, np.ndarray]:
         """Accelerations with ``foot`` pinned to the ground, and the ground force on it.
 
-        ``qd`` must give the stance foot zero velocity (checked to 1e-6 m/s). The pin is two
+        ``qd`` must give the stance foot zero velocity (misuse beyond 1e-3 m/s raises). The pin is two
         holonomic constraints on the foot point, solved by Pinocchio's KKT contact dynamics.
 
         Returns
@@ -279,7 +280,7 @@ class QuadrupedModel:
         m, d = self.pin_model, self.pin_data
         J = self._foot_jacobian_pin(qp, foot)
         vfoot = J @ vp
-        if np.max(np.abs(vfoot)) > 1e-6:
+        if np.max(np.abs(vfoot)) > 1e-3:  # misuse; integrators' probes may sit slightly off the constraint
             raise _checks.PinospineError(f"qd moves the pinned {foot} foot at {vfoot.tolist()} m/s; a stance "
                                          "velocity must give the stance foot zero velocity")
         pin.forwardKinematics(m, d, qp, vp, self._zero)
@@ -331,7 +332,7 @@ class QuadrupedModel:
         dqd = _checks.vector("qd_after", qd_after, self.n) - _checks.vector("qd_before", qd_before, self.n)
         m, d = self.pin_model, self.pin_data
         M = pin.crba(m, d, qp)
-        M = np.triu(M) + np.triu(M, 1).T
+        M[self._lower] = M.T[self._lower]
         rhs = self._P.T @ (M @ (self._P @ dqd))
         cols = self.cmap.joint_columns
         nj = len(self.joints)
