@@ -42,3 +42,18 @@ def pinned_velocity(m, q, qd, foot):
     """Project ``qd`` onto the velocities that keep ``foot`` at rest."""
     J = m.foot_jacobian(q, foot)
     return qd - np.linalg.pinv(J) @ (J @ qd)
+
+
+@pytest.fixture(scope="session")
+def kernel():
+    """The compiled kernel module, or skip (fail when PINOSPINE_REQUIRE_KERNEL=1)."""
+    import os
+
+    from pinospine import _compiled
+
+    mod = _compiled.load()
+    if mod is None:
+        if os.environ.get("PINOSPINE_REQUIRE_KERNEL") == "1":
+            pytest.fail(f"compiled kernel required but unavailable: {_compiled.reason()}")
+        pytest.skip(f"compiled kernel unavailable: {_compiled.reason()}")
+    return mod

@@ -1,0 +1,58 @@
+"""The compiled phase kernel (``pinospine._kernel``, C++ over libpinocchio) behind the same
+interface as :class:`pinospine.kernel.PythonKernel`.
+
+Each Pinocchio system is rebuilt in C++ from its exported spec
+(:func:`pinospine.kernel_spec.model_spec`) — a Boost.Python ``pin.Model`` cannot cross into a
+nanobind module — and integrated with the same fixed-step Runge–Kutta tableau and the same
+exact discrete sensitivities; the two kernels agree to ~1e-12 (``tests/test_kernel_*.py``).
+Importing this module raises ImportError when the extension was not built (the caller then
+falls back to the pure-Python kernel with one warning).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _compiled
+from .kernel import Shot, Tableau
+from .kernel_spec import model_spec
+
+_MODULE = _compiled.load()
+if _MODULE is None:
+    raise ImportError(f"pinospine._kernel unavailable: {_compiled.reason()}")
+
+
+class CompiledKernel:
+    """Kernel with the interface of :class:`~pinospine.kernel.PythonKernel`, in C++.
+
+    Parameters
+    ----------
+    systems : dict
+        ``{name: pinocchio.Model}`` (1-DoF joints, nq == nv).
+    method : Tableau
+    """
+
+    name = "compiled"
+
+    def __init__(self, systems: dict, method: Tableau):
+        self.method = method
+        self.systems = {}
+        for key, model in systems.items():
+            self.systems[key] = _MODULE.System(model_spec(model), np.ascontiguousarray(method.A, dtype=float),
+                                               np.ascontiguousarray(method.b, dtype=float),
+                                               np.ascontiguousarray(method.c, dtype=float))
+        self.calls = 0
+
+    def shoot(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+              n_steps: int, sensitivities: bool = True) -> Shot:
+        """Integrate ``system`` from ``(q0, v0)`` for ``duration`` s in ``n_steps`` equal steps."""
+        q1, v1, dq, dv = self.systems[system].shoot(q0, v0, tau, float(duration), int(n_steps), bool(sensitivities))
+        self.calls += n_steps * self.method.stages
+        return Shot(q1, v1, dq, dv)
+
+    def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+                   n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""
+        t, Q, V = self.systems[system].trajectory(q0, v0, tau, float(duration), int(n_steps))
+        self.calls += n_steps * self.method.stages
+        return t, Q, V

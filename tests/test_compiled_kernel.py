@@ -1,0 +1,61 @@
+"""The compiled kernel agrees with the pure-Python reference kernel on the project's own
+systems (flight model, both stance trees, both models) and through the whole gait."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import pinned_velocity, random_state
+
+import pinospine as ps
+from pinospine import phases
+from pinospine.kernel import PythonKernel
+
+
+@pytest.fixture()
+def kernels(model, kernel):
+    from pinospine.compiled import CompiledKernel
+
+    eng = phases.PhaseEngine(model, kernel="python")
+    systems = {name: k[0] for name, k in eng.kernel.systems.items()}
+    return eng, PythonKernel(systems, eng.method), CompiledKernel(systems, eng.method)
+
+
+@pytest.mark.parametrize("phase", ["flight", "front_stance", "rear_stance"])
+def test_shots_agree(model, kernels, phase):
+    eng, py, cc = kernels
+    rng = np.random.default_rng(41)
+    q, qd = random_state(model, rng, spread=0.4, vscale=1.0)
+    if phase == "flight":
+        q0, v0 = model.cmap.to_pin(q), model.cmap.to_pin(qd)
+    else:
+        foot = phase.split("_")[0]
+        q0, v0 = eng.stance[foot].to_tree(q, pinned_velocity(model, q, qd, foot))
+    tau = eng.system_torque(phase, {"hip_rear": 30.0, "knee_front": -10.0})
+    for steps in (4, 17):
+        a = py.shoot(phase, q0, v0, tau, 0.08, steps, True)
+        b = cc.shoot(phase, q0, v0, tau, 0.08, steps, True)
+        for x, y in ((a.q1, b.q1), (a.v1, b.v1), (a.dq1_dv0, b.dq1_dv0), (a.dv1_dv0, b.dv1_dv0)):
+            np.testing.assert_allclose(y, x, rtol=1e-12, atol=1e-12)
+        plain = cc.shoot(phase, q0, v0, tau, 0.08, steps, False)
+        np.testing.assert_array_equal(plain.q1, b.q1)  # same trajectory with or without sensitivities
+        assert plain.dq1_dv0 is None
+    t1, Q1, V1 = py.trajectory(phase, q0, v0, tau, 0.08, 9)
+    t2, Q2, V2 = cc.trajectory(phase, q0, v0, tau, 0.08, 9)
+    np.testing.assert_allclose(t2, t1, atol=1e-15)
+    np.testing.assert_allclose(Q2, Q1, atol=1e-12)
+    np.testing.assert_allclose(V2, V1, atol=1e-11)
+
+
+def test_gait_identical_with_either_kernel(model, kernel, monkeypatch):
+    speed, sf = (7.5, 1.5) if model.kind == "rigid" else (7.5, 3.0)
+    x = ps.default_seed(model, speed, sf)
+    results = {}
+    for choice in ("python", "compiled"):
+        monkeypatch.setitem(phases._ENGINES, model, phases.PhaseEngine(model, kernel=choice))
+        results[choice] = ps.evaluate_gait(model, speed, sf, x, table=False)
+    a, b = results["python"], results["compiled"]
+    assert type(phases._ENGINES[model].kernel).__name__ == "CompiledKernel"
+    assert a.cost_of_transport == pytest.approx(b.cost_of_transport, rel=1e-9)
+    for label in a.phases:
+        np.testing.assert_allclose(b.phases[label].qd0, a.phases[label].qd0, atol=1e-8)
