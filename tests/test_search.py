@@ -27,9 +27,9 @@ def test_same_inputs_same_result(small_search):
 def test_result_structure(small_search):
     r = small_search
     assert r.evaluations == sum(r.stage_evaluations.values())
-    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 2  # + the seeds scored
+    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 3  # + the candidate seeds scored
     assert set(r.stages) == {"selection", "optimisation"}
-    assert r.seed_origin == "builtin" and len(r.x) == 33
+    assert r.seed_origin in ("builtin", "library") and len(r.x) == 33
     for stage in ("selection", "optimisation"):
         objs = [h["objective"] for h in r.history if h["stage"] == stage]
         assert objs == sorted(objs, reverse=True)  # improvements only
@@ -48,7 +48,7 @@ def test_neighbour_seed_is_used():
     m = ps.load_model("rigid")
     x = ps.default_seed(m, 7.5, 1.5, extended_share=0.1)
     r = ps.search_gait(m, 7.5, 1.5, seed=[("neighbour", x)], budget=6, rng=0, progress=False)
-    assert r.seed_origin in ("builtin", "neighbour")
+    assert r.seed_origin in ("builtin", "library", "neighbour")
 
 
 def test_penalty_ranks_infeasible_behind_feasible():

@@ -15,7 +15,10 @@ rear stance and shoulder torque in front stance (N*m, thesis sign; |G| <= 60, §
 
 from __future__ import annotations
 
+import json
 import math
+from functools import cache
+from importlib import resources
 
 import numpy as np
 
@@ -134,3 +137,29 @@ def decision_bounds(model, seed, angle_range_deg: float = 40.0, foot_range: floa
     for v in seed[base:]:
         bounds.append((-TORQUE_LIMIT, TORQUE_LIMIT) if abs(v) <= TORQUE_LIMIT else (float(v), float(v)))
     return bounds
+
+
+@cache
+def _library() -> tuple[dict, ...]:
+    text = (resources.files("pinospine") / "data" / "seeds.json").read_text()
+    return tuple(json.loads(text)["seeds"])
+
+
+def seed_library(model) -> list[dict]:
+    """Shipped seeds of ``model``'s kind: ``{"speed", "stride_frequency", "decision", ...}``.
+
+    They are decision vectors found by the project's own exploration (docs/seeding.md);
+    ``tests/test_seeds.py`` re-evaluates every one from scratch.
+    """
+    return [dict(e, decision=np.array(e["decision"], dtype=float)) for e in _library()
+            if e["model"] == model.kind and len(e["decision"]) == decision_size(model, True)]
+
+
+def library_seed(model, speed: float, stride_frequency: float) -> np.ndarray | None:
+    """The shipped seed nearest to ``(speed, stride_frequency)`` (None when there is none)."""
+    entries = seed_library(model)
+    if not entries:
+        return None
+    best = min(entries, key=lambda e: ((e["speed"] - speed) / 0.5) ** 2
+               + ((e["stride_frequency"] - stride_frequency) / 0.3) ** 2)
+    return best["decision"].copy()

@@ -423,3 +423,22 @@ def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_i
                 res.reason = f"continuation: stalled at {frac:.3f} of the duration"
                 return res, its, shots
     return found, its, shots
+
+
+def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, duration: float, torques=None,
+                    max_step: float | None = None) -> float:
+    """Largest change of the end state (system coordinates: m, rad, m/s, rad/s) when the phase
+    is integrated on a grid twice as fine as its shooting grid: an estimate of the shooting
+    grid's integration error."""
+    eng = engine(model)
+    tau = eng.system_torque(phase, _checks.torques("torques", torques, model.joints))
+    n = n_steps_for(duration, max_step, phase)
+    if phase == "flight":
+        q0s, v0s = model.cmap.to_pin(q_start), model.cmap.to_pin(qd0)
+    else:
+        q0s, v0s = eng.stance[FOOT_OF[phase]].to_tree(q_start, qd0)
+    a = eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False)
+    b = eng.kernel.shoot(phase, q0s, v0s, tau, duration, 2 * n, False)
+    with np.errstate(invalid="ignore"):
+        err = max(float(np.max(np.abs(a.q1 - b.q1))), float(np.max(np.abs(a.v1 - b.v1))))
+    return err if math.isfinite(err) else math.inf

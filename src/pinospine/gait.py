@@ -28,9 +28,9 @@ import pinocchio as pin
 from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
 from .errors import ImpulseError, PinospineError
-from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, solve_fixed_point
+from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, end_state_error, solve_fixed_point
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
-from .phases import Trajectory, simulate_phase
+from .phases import MAX_STEP, Trajectory, simulate_phase
 
 SCHEMA = "pinospine.gait/1"
 PHASE_LABELS = ("1b", "2", "3", "4", "1a")
@@ -45,6 +45,8 @@ FORCE_IMPULSE_LIMIT = 50.0  # N*s, reported; enforced only with force_limit
 TOUCHDOWN_FOOT_SPEED = 0.5  # m/s, front foot horizontal velocity at 1b2
 CLOSURE_TOLERANCE = 1e-4  # 0.01 % of the momentum scale m * v * a
 MIN_DURATION = 1e-3  # s
+ACCURACY = 1e-9  # largest integration error accepted on a phase's end state (m, rad, m/s, rad/s)
+MAX_REFINEMENTS = 4
 GROUND_TOLERANCE = 1e-6  # m
 
 
@@ -356,13 +358,29 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     fps: dict[str, FixedPoint] = {}
     viol: list[Violation] = []
 
+    steps: dict[str, float | None] = dict.fromkeys(PHASE_LABELS)  # largest RK step per phase (None: default)
+
     def solve(label, q_start, q_end, guess=None):
         return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
-                                 torques=stance_torque.get(label), table=table)
+                                 torques=stance_torque.get(label), table=table, max_step=steps[label])
+
+    def accurate(label, fp, q_start, q_end):
+        """Halve the phase's step until the fixed point's end state changes by <= ACCURACY on a
+        grid twice as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
+        for _ in range(MAX_REFINEMENTS):
+            if not fp.converged:
+                return fp
+            err = end_state_error(m, PHASE_KIND[label], q_start, fp.qd0, geo.durations[label],
+                                  stance_torque.get(label), steps[label])
+            if err <= ACCURACY:
+                return fp
+            steps[label] = 0.5 * (steps[label] or MAX_STEP[PHASE_KIND[label]])
+            fp = solve(label, q_start, q_end, fp.qd0)
+        return fp
 
     # phases independent of the apex pitch
     for label, a, b in (("2", cfg["2"], cfg["3"]), ("3", cfg["3"], cfg["4"]), ("4", cfg["4"], cfg["1a"])):
-        fps[label] = solve(label, a, b)
+        fps[label] = accurate(label, solve(label, a, b), a, b)
     # the extended flight, with the mid-flight closure
     shift = np.zeros(m.n)
     shift[0] = sl
@@ -380,6 +398,11 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
 
     delta = 0.0
     q1b, f1b, f1a, dl = extended(0.0)
+    if math.isfinite(dl):  # fix the flights' steps before the closure iterates on them
+        f1b = accurate("1b", f1b, q1b, cfg["2"])
+        f1a = accurate("1a", f1a, cfg["1a"], q1b + shift)
+        if f1b.converged and f1a.converged:
+            dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
     if closure == "solve" and math.isfinite(dl):
         pin.ccrba(m.pin_model, m.pin_data, m.cmap.to_pin(q1b), np.zeros(m.n))
         inertia = m.pin_data.Ig.inertia[1, 1]
@@ -415,11 +438,11 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                           total_work=math.nan, cost_of_transport=math.nan, selection_objective=math.nan,
                           metrics=metrics, **common)
     return _assemble(m, geo, cfg, fps, stance_torque, decision_out, common, metrics, sl, dl, mom_scale,
-                     samples_per_step, force_limit)
+                     samples_per_step, force_limit, steps)
 
 
 def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl, mom_scale, samples_per_step,
-              force_limit) -> GaitResult:
+              force_limit, steps) -> GaitResult:
     viol: list[Violation] = []
     shift = np.zeros(m.n)
     shift[0] = sl
@@ -427,9 +450,10 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     for label in PHASE_LABELS:
         fp = fps[label]
         tr = simulate_phase(m, PHASE_KIND[label], cfg[label], fp.qd0, geo.durations[label],
-                            stance_torque.get(label), samples_per_step=samples_per_step)
+                            stance_torque.get(label), max_step=steps[label], samples_per_step=samples_per_step)
         phases[label] = PhaseResult(label, PHASE_KIND[label], geo.durations[label], stance_torque.get(label, {}),
                                     cfg[label], fp.qd0, tr.q[-1], tr.qd[-1], fp, tr)
+    metrics["refined_max_step"] = {lab: h for lab, h in steps.items() if h is not None}
     # ------------------------------------------------ path constraints
     for label, p in phases.items():
         tr = p.trajectory

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 from . import _checks
-from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed
+from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed, library_seed
 from .errors import PinospineError
 from .fixed_points import FixedPointTable
 from .gait import GaitResult, evaluate_gait
@@ -80,7 +80,7 @@ class SearchResult:
     wall_time : float
         s.
     seed_origin : str
-        Which seed started stage 1 (``builtin``, ``given`` or ``neighbour``).
+        Which seed started stage 1 (``builtin``, ``library``, ``given`` or ``neighbour``).
     """
 
     best: GaitResult
@@ -167,7 +167,7 @@ def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) 
 
 def search_gait(model, speed: float, stride_frequency: float, seed=None, budget="quick", rng: int = 0,
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
-                active_torques: dict | None = None, samples_per_step: int = 1) -> SearchResult:
+                active_torques: dict | None = None, samples_per_step: int = 2) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -176,8 +176,10 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     speed, stride_frequency : float
         m/s and 1/s.
     seed : array_like, GaitResult, list of them, or None
-        Starting decision vector(s); None uses :func:`pinospine.default_seed`. With several,
-        the one with the lowest stage-1 objective starts the search.
+        Extra starting decision vector(s). The built-in symmetric seeds
+        (:func:`pinospine.default_seed`) and the nearest shipped seed of the model
+        (:func:`pinospine.decision.library_seed`) are always candidates; the candidate with the
+        lowest stage-1 objective starts the search.
     budget : {"quick", "standard", "paper"} or int
         Gait evaluations: quick 300 + 150, standard 3000 + 1500, paper 20000 + 10000, or a
         total split 2:1 between the stages.
@@ -274,6 +276,9 @@ def _seeds(m, speed, sf, seed, torques, base) -> list[tuple[str, np.ndarray]]:
     tq = np.array([torques["hip_rear"], torques["hip_front"]])
     out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share), tq]))
            for share in (0.2, 0.5)]
+    lib = library_seed(m, speed, sf)
+    if lib is not None:
+        out.append(("library", lib))
     if seed is None:
         return out
     items = seed if isinstance(seed, list) else [seed]

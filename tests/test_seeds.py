@@ -1,0 +1,34 @@
+"""Shipped seeds re-evaluate from scratch to feasible, complete strides that re-check
+independently; a quick search from them keeps feasibility and does not lose CoT."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from recheck import recheck
+
+import pinospine as ps
+from pinospine.decision import seed_library
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_library_seeds_are_feasible_from_scratch(kind):
+    m = ps.load_model(kind)
+    entries = seed_library(m)
+    assert entries
+    for e in entries:
+        g = ps.evaluate_gait(m, e["speed"], e["stride_frequency"], e["decision"], table=False, samples_per_step=4)
+        assert g.feasible == e["found_feasible"], [v.to_dict() for v in g.violations]
+        recheck(json.loads(g.to_json()))
+
+
+@pytest.mark.parametrize(("kind", "speed", "sf"), [("rigid", 7.5, 1.5), ("articulated", 7.5, 3.0)])
+def test_quick_search_finds_feasible_gait_at_reference_point(kind, speed, sf):
+    r = ps.search_gait(kind, speed, sf, budget="quick", rng=0, progress=False)
+    assert r.best.feasible, [v.to_dict() for v in r.best.violations]
+    assert r.seed_origin == "library"
+    # stage 2 starts from stage 1's best and keeps it feasible, so its CoT can only go down
+    assert r.stages["selection"].feasible
+    assert r.best.cost_of_transport <= r.stages["selection"].cost_of_transport + 1e-9
+    recheck(json.loads(r.best.to_json()))
