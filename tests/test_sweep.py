@@ -37,8 +37,11 @@ def test_presets():
 
 
 def rows(db):
-    with sqlite3.connect(db) as c:
-        return c.execute("SELECT model, speed, stride_frequency, stage FROM points").fetchall()
+    try:
+        with sqlite3.connect(db) as c:
+            return c.execute("SELECT model, speed, stride_frequency, stage FROM points").fetchall()
+    except sqlite3.OperationalError:  # the sweep is still creating the file
+        return []
 
 
 def test_resume_after_kill(tmp_path):

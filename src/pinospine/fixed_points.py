@@ -426,19 +426,30 @@ def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_i
 
 
 def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, duration: float, torques=None,
-                    max_step: float | None = None) -> float:
-    """Largest change of the end state (system coordinates: m, rad, m/s, rad/s) when the phase
+                    max_step: float | None = None, reference: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+    """Largest change of the end state (thesis coordinates: m, rad, m/s, rad/s) when the phase
     is integrated on a grid twice as fine as its shooting grid: an estimate of the shooting
-    grid's integration error."""
+    grid's integration error. ``reference``: the shooting grid's end state ``(q1, qd1)`` when
+    already known (a converged fixed point's), which saves one integration."""
     eng = engine(model)
     tau = eng.system_torque(phase, _checks.torques("torques", torques, model.joints))
     n = n_steps_for(duration, max_step, phase)
     if phase == "flight":
-        q0s, v0s = model.cmap.to_pin(q_start), model.cmap.to_pin(qd0)
+        cm = model.cmap
+        q0s, v0s = cm.to_pin(q_start), cm.to_pin(qd0)
+
+        def thesis(shot):
+            return cm.from_pin(shot.q1), cm.from_pin(shot.v1)
     else:
-        q0s, v0s = eng.stance[FOOT_OF[phase]].to_tree(q_start, qd0)
-    a = eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False)
-    b = eng.kernel.shoot(phase, q0s, v0s, tau, duration, 2 * n, False)
+        st = eng.stance[FOOT_OF[phase]]
+        q0s, v0s = st.to_tree(q_start, qd0)
+        ground = model.feet(q_start)[FOOT_OF[phase]]
+
+        def thesis(shot):
+            return st.to_thesis(shot.q1, shot.v1, ground)
+    if reference is None:
+        reference = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False))
+    fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, 2 * n, False))
     with np.errstate(invalid="ignore"):
-        err = max(float(np.max(np.abs(a.q1 - b.q1))), float(np.max(np.abs(a.v1 - b.v1))))
+        err = max(float(np.max(np.abs(reference[0] - fine[0]))), float(np.max(np.abs(reference[1] - fine[1]))))
     return err if math.isfinite(err) else math.inf

@@ -371,7 +371,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
             if not fp.converged:
                 return fp
             err = end_state_error(m, PHASE_KIND[label], q_start, fp.qd0, geo.durations[label],
-                                  stance_torque.get(label), steps[label])
+                                  stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1))
             if err <= ACCURACY:
                 return fp
             steps[label] = 0.5 * (steps[label] or MAX_STEP[PHASE_KIND[label]])
@@ -403,7 +403,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         f1a = accurate("1a", f1a, cfg["1a"], q1b + shift)
         if f1b.converged and f1a.converged:
             dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
-    if closure == "solve" and math.isfinite(dl):
+    if closure == "solve" and math.isfinite(dl) and abs(dl) > 1e-9 * max(mom_scale, 1.0):
         pin.ccrba(m.pin_model, m.pin_data, m.cmap.to_pin(q1b), np.zeros(m.n))
         inertia = m.pin_data.Ig.inertia[1, 1]
         slope = -inertia * (1.0 / geo.durations["1a"] + 1.0 / geo.durations["1b"])
@@ -458,7 +458,8 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     for label, p in phases.items():
         tr = p.trajectory
         stance_foot = {"2": "front", "4": "rear"}.get(label)
-        heights = {f: np.array([m.feet(q)[f][1] for q in tr.q]) for f in ("rear", "front") if f != stance_foot}
+        along = m.feet_along(tr.q)
+        heights = {f: along[f][:, 1] for f in ("rear", "front") if f != stance_foot}
         for f, z in heights.items():
             zz = z[1:-1] if label in ("1b", "3") and f == {"1b": "front", "3": "rear"}[label] else z
             zmin = float(np.min(zz)) if len(zz) else 0.0

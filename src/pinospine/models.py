@@ -207,6 +207,21 @@ class QuadrupedModel:
         pin.forwardKinematics(m, d, qp)
         return {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
 
+    def feet_along(self, Q: np.ndarray) -> dict[str, np.ndarray]:
+        """Foot points along a trajectory: ``{"rear": (k, 2), "front": (k, 2)}`` (m, world) for
+        configurations ``Q`` (k, n) in thesis coordinates (one lean Pinocchio loop)."""
+        Q = np.asarray(Q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != self.n or not np.all(np.isfinite(Q)):
+            raise _checks.PinospineError(f"Q must be a finite (k, {self.n}) array, got shape {Q.shape}")
+        m, d = self.pin_model, self.pin_data
+        out = {f: np.empty((len(Q), 2)) for f in FEET}
+        fr, ff = self.foot_frame["rear"], self.foot_frame["front"]
+        for i, qp in enumerate(Q @ self._P.T):
+            pin.forwardKinematics(m, d, qp)
+            out["rear"][i] = pin.updateFramePlacement(m, d, fr).translation[_XZ]
+            out["front"][i] = pin.updateFramePlacement(m, d, ff).translation[_XZ]
+        return out
+
     def points(self, q) -> dict[str, np.ndarray]:
         """Every named point ``{name: [x, z]}``: joints (``hip_rear``, ``knee_rear``, ...,
         ``spine``), feet (``foot_rear``, ``foot_front``), ``base`` (the (x, z) of q)."""

@@ -263,9 +263,11 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
                  table: FixedPointTable | None = None) -> Stance:
     """Solve one stance subproblem: a compressive stance with sane boundary states.
 
-    Dual annealing (seeded with ``rng``, started from a knee-back leg with G ~ +55 N*m) over
-    the parameters of :func:`stance_angles`, stopped at penalty 0 or after ``budget``
-    evaluations, then up to 800 more for a Nelder–Mead polish.
+    Over the parameters of :func:`stance_angles`: adaptive Nelder–Mead from the physics-built
+    start (knee behind the lower leg, G ~ +55 N*m; up to ``budget / 6`` evaluations, at most
+    300), then from its mirror branch (knee ahead, G < 0), then dual annealing seeded with
+    ``rng`` up to ``budget`` evaluations, then up to min(800, budget / 2) more for a
+    Nelder–Mead polish; every step stops at penalty 0.
 
     Parameters
     ----------
@@ -308,24 +310,30 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
 
     n = len(z0)
     span = 0.15 * (hi - lo)
-    local = min(int(budget) // 3, 400)
-    try:
-        # a local look around the physics-built start first (it is usually close), then the
-        # global annealer, then a Nelder–Mead polish of the best point
-        limit[0] = local
-        simplex = np.vstack([z0] + [z0 + span[i] * np.eye(n)[i] for i in range(n)])
-        minimize(f, z0, method="Nelder-Mead", options={"maxfev": 10 ** 9, "initial_simplex": simplex,
-                                                       "xatol": 1e-3, "fatol": 1e-6, "adaptive": True})
-    except _Done:
-        pass
+    local = min(int(budget) // 6, 300)
+    nt = 1 if m.kind == "rigid" else 2
+    ahead = z0.copy()
+    ahead[2 * nt + 2:2 * nt + 4] *= -1.0  # the other branch: knee ahead, G < 0
+    # a local look around the two physics-built starts first (usually close), then the global
+    # annealer, then a Nelder–Mead polish of the best point
+    for start in (z0, ahead):
+        if best["pen"] <= 0.0:
+            break
+        limit[0] = count[0] + local
+        simplex = np.vstack([start] + [start + span[i] * np.eye(n)[i] for i in range(n)])
+        try:
+            minimize(f, start, method="Nelder-Mead", options={"maxfev": 10 ** 9, "initial_simplex": simplex,
+                                                              "xatol": 1e-3, "fatol": 1e-6, "adaptive": True})
+        except _Done:
+            pass
     if best["pen"] > 0.0:
-        limit[0] = int(budget)
+        limit[0] = max(int(budget), count[0] + 1)
         try:
             dual_annealing(f, box, x0=best["z"], maxfun=10 ** 9, seed=rng, no_local_search=True, maxiter=10 ** 6)
         except _Done:
             pass
     if best["pen"] > 0.0:
-        limit[0] = count[0] + 800
+        limit[0] = count[0] + min(800, max(int(budget) // 2, 1))
         try:
             minimize(f, best["z"], method="Nelder-Mead", options={"maxfev": 10 ** 9, "xatol": 1e-3, "fatol": 1e-6})
         except _Done:
