@@ -9,7 +9,7 @@ import pytest
 from recheck import recheck
 
 import pinospine as ps
-from pinospine.decision import seed_library
+from pinospine.decision import library_seed, seed_library
 
 
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
@@ -28,7 +28,10 @@ def test_quick_search_finds_feasible_gait_at_reference_point(kind, speed, sf):
     r = ps.search_gait(kind, speed, sf, budget="quick", rng=0, progress=False)
     assert r.best.feasible, [v.to_dict() for v in r.best.violations]
     assert r.seed_origin == "library"
-    # stage 2 starts from stage 1's best and keeps it feasible, so its CoT can only go down
+    # stage 2 starts from stage 1's best and keeps it feasible, so its CoT can only go down;
+    # the result is never dearer than the feasible seed it started from
     assert r.stages["selection"].feasible
     assert r.best.cost_of_transport <= r.stages["selection"].cost_of_transport + 1e-9
+    start = ps.evaluate_gait(kind, speed, sf, library_seed(ps.load_model(kind), speed, sf), table=False)
+    assert r.best.cost_of_transport <= start.cost_of_transport + 1e-9
     recheck(json.loads(r.best.to_json()))

@@ -67,7 +67,8 @@ class SearchResult:
     Attributes
     ----------
     best : GaitResult
-        The final gait (stage 2's best, or stage 1's when stage 2 found nothing better).
+        The final gait: stage 2's best, or the lowest-CoT feasible gait stage 1 evaluated when
+        that is cheaper.
     x : ndarray
         Its decision vector (with the two stance torques appended).
     stages : dict
@@ -111,6 +112,7 @@ class _Objective:
         self.count = 0
         self.best_f = math.inf
         self.best: GaitResult | None = None
+        self.best_feasible_cot: GaitResult | None = None  # lowest-CoT feasible gait seen, whatever the objective
 
     def full(self, z: np.ndarray) -> np.ndarray:
         if self.mask is None:
@@ -126,6 +128,9 @@ class _Objective:
         g = evaluate_gait(self.m, self.speed, self.sf, self.full(np.asarray(z, dtype=float)), table=self.table,
                           samples_per_step=self.samples)
         f = penalised(g, self.value(g))
+        if g.feasible and (self.best_feasible_cot is None
+                           or g.cost_of_transport < self.best_feasible_cot.cost_of_transport):
+            self.best_feasible_cot = g
         if f < self.best_f:
             self.best_f, self.best = f, g
             self.history.append({"stage": self.stage, "evaluation": self.count, "objective": f,
@@ -256,7 +261,12 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
             bar.close()
     stage2 = opt.best
     # stage 2 re-scored stage 1's best with the CoT objective first, so it is never worse in
-    # that objective; the final gait is re-evaluated with dense trajectories for the record
+    # that objective. Stage 1 ranks by SM, not CoT, so a feasible gait it passed on the way may
+    # be cheaper than everything near its SM-best: the final gait is the cheaper of the two.
+    # It is re-evaluated with dense trajectories for the record.
+    passed = sel.best_feasible_cot
+    if passed is not None and penalised(passed, passed.cost_of_transport) < penalised(stage2, stage2.cost_of_transport):
+        stage2 = passed
     best_x = _with_torques(stage2.decision, x1, base)
     final = evaluate_gait(m, speed, sf, best_x, table=table, samples_per_step=4)
     first = evaluate_gait(m, speed, sf, x1, table=table, samples_per_step=4)

@@ -554,6 +554,8 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
         x = s2.best_x if found is None else found[1]
     gait = found[2] if found is not None else evaluate_gait(m, speed, sf, x, table=False)
     stages[-1]["plausibility"] = plausibility(m, gait.decision)
+    stages[-1]["returned_penalty"] = gait_penalty(m, gait)  # fresh; may exceed the stage's best
+    stages[-1]["durations"] = {lab: float(t) for lab, t in gait.metrics.get("durations", {}).items()}
     return SeedResult(x=np.asarray(x, dtype=float).copy(), gait=gait, feasible=bool(gait.feasible),
                       evaluations=total, wall_time=time.perf_counter() - t0, stages=stages)
 
