@@ -20,7 +20,7 @@ def test_stance_angles_torque_sign_follows_the_knee():
     z = np.array([0, 0, 20, 0, -50, -50, -45, -30, -45, -30, 55.0])
     a, b, g = stance_angles(m, "front", z)
     assert g == pytest.approx(55.0)  # knee behind -> G > 0
-    z[6:8] *= -1
+    z[4:6] *= -1
     assert stance_angles(m, "front", z)[2] == pytest.approx(-55.0)
     z[-1] = 90.0
     assert abs(stance_angles(m, "front", z)[2]) == pytest.approx(60.0)
