@@ -13,6 +13,7 @@ from .gait import GaitResult, Violation, evaluate_gait, load_gait
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .search import SearchResult, search_gait
+from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
 from .sweep import SweepReport, sweep
 
@@ -20,6 +21,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "COORDINATES",
+    "SeedResult",
+    "constructive_seed",
     "EVENTS",
     "Event",
     "find_event",

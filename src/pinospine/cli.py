@@ -105,7 +105,8 @@ def cmd_search(args) -> int:
     sf = _finite(args.stride_frequency, "stride-frequency")
     store = ResultStore(args.db) if args.db else None
     r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
-                       optimise_torques=not args.fixed_torques, progress=not args.quiet)
+                       optimise_torques=not args.fixed_torques, progress=not args.quiet,
+                       constructive=args.constructive)
     if args.json:
         r.best.to_json(args.json)
     if store is not None:
@@ -129,7 +130,8 @@ def cmd_sweep(args) -> int:
     speeds = parse_grid(args.speeds, "--speeds") if args.speeds else None
     freqs = parse_grid(args.stride_frequencies, "--stride-frequencies") if args.stride_frequencies else None
     rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
-                   workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet)
+                   workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
+                   constructive=args.constructive)
     print(f"{len(rep.done)} points computed, {len(rep.skipped)} already stored, {len(rep.failed)} failed "
           f"({rep.wall_time:.1f} s) -> {rep.db}")
     for pt, why in rep.failed:
@@ -253,7 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--stride-frequency", required=True, help="strides per second")
     s.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
     s.add_argument("--rng", type=int, default=0)
-    s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at -60/-45 N*m")
+    s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at their seed values")
+    s.add_argument("--constructive", action="store_true", help="also build a seed stance-first (1-3 minutes)")
     s.add_argument("--json", help="write the best gait's JSON here")
     s.add_argument("--db", help="also store the point in this results database")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -269,6 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
     w.add_argument("--rng", type=int, default=0)
+    w.add_argument("--constructive", action="store_true", help="also build every point's seed stance-first")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
 

@@ -81,7 +81,8 @@ class SearchResult:
     wall_time : float
         s.
     seed_origin : str
-        Which seed started stage 1 (``builtin``, ``library``, ``given`` or ``neighbour``).
+        Which seed started stage 1 (``builtin``, ``library``, ``constructive``, ``given`` or
+        ``neighbour``).
     """
 
     best: GaitResult
@@ -172,7 +173,8 @@ def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) 
 
 def search_gait(model, speed: float, stride_frequency: float, seed=None, budget="quick", rng: int = 0,
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
-                active_torques: dict | None = None, samples_per_step: int = 2) -> SearchResult:
+                active_torques: dict | None = None, samples_per_step: int = 2, constructive: bool = False
+                ) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -198,6 +200,9 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         Shared fixed-point table (default: a private in-memory one, for reproducibility).
     active_torques : dict, optional
         Starting stance torques ``{"hip_rear", "hip_front"}`` (default -60, -45 N*m).
+    constructive : bool
+        Also build a seed stance-first with :func:`pinospine.seeding.constructive_seed`
+        (about 1-3 minutes; finds feasible gaits where the other seeds are far from it).
 
     Returns
     -------
@@ -214,6 +219,10 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
     base = decision_size(m)
     candidates = _seeds(m, speed, sf, seed, torques, base)
+    if constructive:
+        from .seeding import constructive_seed
+
+        candidates.append(("constructive", constructive_seed(m, speed, sf, rng=int(rng)).x))
     table = table if table is not None else FixedPointTable(None)
     t0 = time.perf_counter()
     history: list[dict] = []

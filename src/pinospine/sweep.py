@@ -94,14 +94,14 @@ def _kind(name: str) -> str:
 
 
 def run_point(model: str, speed: float, stride_frequency: float, budget, rng: int, seeds: list,
-              optimise_torques: bool = True) -> list[dict]:
+              optimise_torques: bool = True, constructive: bool = False) -> list[dict]:
     """Search one point and return its store rows (runs in a worker process)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .search import search_gait
 
     t0 = time.perf_counter()
     r = search_gait(model, speed, stride_frequency, seed=seeds or None, budget=budget, rng=rng,
-                    optimise_torques=optimise_torques, progress=False)
+                    optimise_torques=optimise_torques, progress=False, constructive=constructive)
     wall = time.perf_counter() - t0
     common = dict(budget=budget, rng=rng, seed_origin=r.seed_origin, wall_time=wall)
     return [point_row(r.stages["selection"], "selection", evaluations=r.stage_evaluations["selection"], **common),
@@ -122,7 +122,8 @@ def _neighbour_seed(store: ResultStore, pt: SweepPoint) -> list:
 
 def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None, preset: str = "quick",
           budget=None, db: str | Path = "results.sqlite", workers: int | None = None, scheduler: str | None = None,
-          rng: int = 0, optimise_torques: bool = True, progress: bool = True) -> SweepReport:
+          rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool = False
+          ) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -144,6 +145,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         ``tcp://host:port`` of a Dask distributed scheduler: run there instead.
     rng : int
         Seed of every point's annealer.
+    constructive : bool
+        Also build every point's seed stance-first (:func:`pinospine.seeding.constructive_seed`;
+        minutes per point).
     """
     models = tuple(models)
     for mname in models:
@@ -168,9 +172,10 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         bar = tqdm(total=len(todo), desc="sweep", unit="point")
     try:
         if scheduler:
-            _run_dask(store, todo, budget, rng, optimise_torques, scheduler, report, bar)
+            _run_dask(store, todo, budget, rng, (optimise_torques, constructive), scheduler, report, bar)
         else:
-            _run_local(store, todo, budget, rng, optimise_torques, workers or os.cpu_count() or 1, report, bar)
+            _run_local(store, todo, budget, rng, (optimise_torques, constructive), workers or os.cpu_count() or 1,
+                       report, bar)
     finally:
         if bar is not None:
             bar.close()
@@ -190,11 +195,12 @@ def _record(store, pt, rows, report, bar):
 
 
 def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar):
+    # optimise_torques: the (optimise_torques, constructive) options passed on to run_point
     if workers == 1:
         for pt in todo:
             try:
                 rows = run_point(pt.model, pt.speed, pt.stride_frequency, budget, rng, _neighbour_seed(store, pt),
-                                 optimise_torques)
+                                 *optimise_torques)
             except Exception as exc:  # a point that crashes is reported, the sweep goes on
                 report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
                 continue
@@ -209,7 +215,7 @@ def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar)
             while queue and len(running) < workers:
                 pt = queue.pop(0)
                 fut = pool.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
-                                  _neighbour_seed(store, pt), optimise_torques)
+                                  _neighbour_seed(store, pt), *optimise_torques)
                 running[fut] = pt
             finished, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -240,7 +246,7 @@ def _run_dask(store, todo, budget, rng, optimise_torques, scheduler, report, bar
 
         def submit(pt):
             fut = client.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
-                                _neighbour_seed(store, pt), optimise_torques, retries=3, pure=False,
+                                _neighbour_seed(store, pt), *optimise_torques, retries=3, pure=False,
                                 key=f"pinospine-point-{uuid.uuid4().hex}")
             futures[fut.key] = pt
             ac.add(fut)
