@@ -319,9 +319,9 @@ class QuadrupedModel:
         for jid, body in self.body_names.items():
             inertia = m.inertias[jid]
             v = d.v[jid]
-            vcom = v.linear + np.cross(v.angular, inertia.lever)
             w = v.angular
-            out[body] = (0.5 * inertia.mass * float(vcom @ vcom), 0.5 * float(w @ (inertia.inertia @ w)))
+            rot = 0.5 * float(w @ (inertia.inertia @ w))  # about the body's centre of mass
+            out[body] = (0.5 * inertia.vtiv(v) - rot, rot)  # total = translational of the COM + rotational
         return out
 
     def momentum(self, q, qd) -> np.ndarray:

@@ -30,6 +30,8 @@ from .kernel import PythonKernel, tableau
 from .stance_models import StanceModel, build_stance_model
 
 PHASES = ("flight", "front_stance", "rear_stance")
+_XZ = [0, 2]
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 MAX_STEP = {"flight": 0.01, "front_stance": 0.0025, "rear_stance": 0.0025}  # s, default largest step
 MIN_STEPS = 4
 FOOT_OF = {"front_stance": "front", "rear_stance": "rear", "flight": None}
@@ -189,16 +191,27 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
 
 
 def stance_states(st: StanceModel, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, ground: np.ndarray):
-    """Thesis states and ground forces along a stance-tree trajectory."""
+    """Thesis states and ground forces along a stance-tree trajectory.
+
+    Per sample: ABA for the accelerations, RNEA for the force through the ankle, forward
+    kinematics for the placements and velocities the base state is read from.
+    """
     k = len(Q)
     n = st.nv + 2
+    m, d = st.model, st.data
+    fid = st.frames["base"]
     q_out = np.empty((k, n))
     qd_out = np.empty((k, n))
     force = np.empty((k, 2))
+    q_out[:, 2:] = Q @ st.S_inv.T
+    qd_out[:, 2:] = V @ st.S_inv.T
     for i in range(k):
-        q_out[i], qd_out[i] = st.to_thesis(Q[i], V[i], ground)
-        a = pin.aba(st.model, st.data, Q[i], V[i], tau)
-        force[i] = st.ground_force(Q[i], V[i], a)
+        a = pin.aba(m, d, Q[i], V[i], tau)
+        pin.rnea(m, d, Q[i], V[i], a)
+        pin.forwardKinematics(m, d, Q[i], V[i])  # placements and velocities (leaves data.f alone)
+        force[i] = (d.oMi[1].rotation @ d.f[1].linear)[_XZ]
+        q_out[i, :2] = pin.updateFramePlacement(m, d, fid).translation[_XZ] + ground
+        qd_out[i, :2] = pin.getFrameVelocity(m, d, fid, _LWA).linear[_XZ]
     return q_out, qd_out, force
 
 

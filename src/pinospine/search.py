@@ -173,7 +173,7 @@ def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) 
 
 def search_gait(model, speed: float, stride_frequency: float, seed=None, budget="quick", rng: int = 0,
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
-                active_torques: dict | None = None, samples_per_step: int = 2, constructive: bool = False
+                active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False
                 ) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
