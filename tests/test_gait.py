@@ -132,3 +132,15 @@ def test_decision_names():
     assert len(ps.decision_names(ps.load_model("rigid"))) == 26
     names = ps.decision_names(ps.load_model("articulated"), with_torques=True)
     assert len(names) == 33 and names[0] == "1b.theta1" and names[30] == "foot_front"
+
+
+def test_energy_profile(seed_gait):
+    m, g = seed_gait
+    e = g.energy_profile()
+    assert len(e["t"]) == len(e["kinetic"]) == len(e["phase"])
+    # ballistic flights conserve energy
+    for label in ("1b", "3", "1a"):
+        tot = e["total"][e["phase"] == label]
+        assert np.ptp(tot) < 1e-6
+    # the stride's energy closes: the end of 1a plus the mid-flight jump is the start of 1b
+    assert e["total"][-1] + g.transitions["1a1b"].kinetic_energy_change == pytest.approx(e["total"][0], abs=1e-6)

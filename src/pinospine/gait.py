@@ -132,6 +132,25 @@ class GaitResult:
         """Sum of the normalised constraint excesses (0 when feasible); ranks infeasible gaits."""
         return float(sum(_excess(v) for v in self.violations))
 
+    def energy_profile(self) -> dict[str, np.ndarray]:
+        """Kinetic, potential and total energy (J) through the stride on the trajectory samples:
+        ``{"t": s from the apex, "kinetic", "potential", "total", "phase": label per sample}``."""
+        m = load_model(self.model) if self.model in ("rigid", "articulated") else None
+        if m is None or not self.complete:
+            raise PinospineError("energy_profile needs a complete stride of a built-in model")
+        t, ke, pe, lab = [], [], [], []
+        t0 = 0.0
+        for label, p in self.phases.items():
+            tr = p.trajectory
+            t.append(t0 + tr.t)
+            ke.append([m.kinetic_energy(q, qd) for q, qd in zip(tr.q, tr.qd, strict=True)])
+            pe.append([m.potential_energy(q) for q in tr.q])
+            lab += [label] * len(tr.t)
+            t0 += p.duration
+        ke_a, pe_a = np.concatenate(ke), np.concatenate(pe)
+        return {"t": np.concatenate(t), "kinetic": ke_a, "potential": pe_a, "total": ke_a + pe_a,
+                "phase": np.array(lab)}
+
     def to_dict(self, trajectories: bool = True) -> dict:
         """The JSON document of CONVENTIONS §4 (plus ``metrics`` and, optionally, trajectories)."""
         phases = []
