@@ -221,11 +221,13 @@ def cmd_demo(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    if (Path.cwd() / "benchmarks" / "__main__.py").is_file() and str(Path.cwd()) not in sys.path:
+        sys.path.insert(0, str(Path.cwd()))  # a console script's sys.path does not hold the checkout
     try:
         from benchmarks.__main__ import main as bench_main
     except ImportError as exc:
-        raise PinospineError("bench: the benchmark suite lives in the source tree; run `python -m benchmarks` "
-                             "from a checkout") from exc
+        raise PinospineError("bench: the benchmark suite lives in the source tree; run `pinospine bench` or "
+                             "`python -m benchmarks` from the root of a checkout") from exc
     argv = (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
     return int(bench_main(argv) or 0)
 
