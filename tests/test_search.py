@@ -27,7 +27,7 @@ def test_same_inputs_same_result(small_search):
 def test_result_structure(small_search):
     r = small_search
     assert r.evaluations == sum(r.stage_evaluations.values())
-    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 3  # + the candidate seeds scored
+    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 4  # + the candidate seeds scored
     assert set(r.stages) == {"selection", "optimisation"}
     assert r.seed_origin in ("builtin", "library") and len(r.x) == 33
     for stage in ("selection", "optimisation"):

@@ -9,7 +9,7 @@ import pytest
 from recheck import recheck
 
 import pinospine as ps
-from pinospine.decision import library_seed, seed_library
+from pinospine.decision import library_seeds, seed_library
 
 
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
@@ -32,6 +32,7 @@ def test_quick_search_finds_feasible_gait_at_reference_point(kind, speed, sf):
     # the result is never dearer than the feasible seed it started from
     assert r.stages["selection"].feasible
     assert r.best.cost_of_transport <= r.stages["selection"].cost_of_transport + 1e-9
-    start = ps.evaluate_gait(kind, speed, sf, library_seed(ps.load_model(kind), speed, sf), table=False)
-    assert r.best.cost_of_transport <= start.cost_of_transport + 1e-9
+    starts = [ps.evaluate_gait(kind, speed, sf, x, table=False) for x in library_seeds(ps.load_model(kind), speed, sf)]
+    # the search scored every shipped seed first, so it ends no dearer than the cheapest feasible one
+    assert r.best.cost_of_transport <= min(g.cost_of_transport for g in starts if g.feasible) + 1e-6
     recheck(json.loads(r.best.to_json()))

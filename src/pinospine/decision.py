@@ -155,11 +155,20 @@ def seed_library(model) -> list[dict]:
             if e["model"] == model.kind and len(e["decision"]) == decision_size(model, True)]
 
 
-def library_seed(model, speed: float, stride_frequency: float) -> np.ndarray | None:
-    """The shipped seed nearest to ``(speed, stride_frequency)`` (None when there is none)."""
+def library_seeds(model, speed: float, stride_frequency: float) -> list[np.ndarray]:
+    """The shipped seeds at the grid point nearest to ``(speed, stride_frequency)``."""
     entries = seed_library(model)
     if not entries:
-        return None
-    best = min(entries, key=lambda e: ((e["speed"] - speed) / 0.5) ** 2
-               + ((e["stride_frequency"] - stride_frequency) / 0.3) ** 2)
-    return best["decision"].copy()
+        return []
+
+    def dist(e):
+        return ((e["speed"] - speed) / 0.5) ** 2 + ((e["stride_frequency"] - stride_frequency) / 0.3) ** 2
+
+    d0 = min(dist(e) for e in entries)
+    return [e["decision"].copy() for e in entries if dist(e) <= d0 + 1e-12]
+
+
+def library_seed(model, speed: float, stride_frequency: float) -> np.ndarray | None:
+    """The first shipped seed nearest to ``(speed, stride_frequency)`` (None when there is none)."""
+    seeds = library_seeds(model, speed, stride_frequency)
+    return seeds[0] if seeds else None

@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 from . import _checks
-from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed, library_seed
+from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed, library_seeds
 from .errors import PinospineError
 from .fixed_points import FixedPointTable
 from .gait import GaitResult, evaluate_gait
@@ -295,9 +295,7 @@ def _seeds(m, speed, sf, seed, torques, base) -> list[tuple[str, np.ndarray]]:
     tq = np.array([torques["hip_rear"], torques["hip_front"]])
     out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share), tq]))
            for share in (0.2, 0.5)]
-    lib = library_seed(m, speed, sf)
-    if lib is not None:
-        out.append(("library", lib))
+    out += [("library", x) for x in library_seeds(m, speed, sf)]
     if seed is None:
         return out
     items = seed if isinstance(seed, list) else [seed]
