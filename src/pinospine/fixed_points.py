@@ -168,6 +168,7 @@ class FixedPointTable:
         self.max_entries = max_entries
         self._mem: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
         self._lock = threading.Lock()
+        self.accuracy_checks: dict = {}  # memo of gait evaluations' integration-accuracy checks
         self._conn: sqlite3.Connection | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)

@@ -383,14 +383,26 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
                                  torques=stance_torque.get(label), table=table, max_step=steps[label])
 
+    memo = table.accuracy_checks if isinstance(table, FixedPointTable) else None
+
     def accurate(label, fp, q_start, q_end):
         """Halve the phase's step until the fixed point's end state changes by <= ACCURACY on a
         grid twice as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
         for _ in range(MAX_REFINEMENTS):
             if not fp.converged:
                 return fp
-            err = end_state_error(m, PHASE_KIND[label], q_start, fp.qd0, geo.durations[label],
-                                  stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1))
+            # the check is a deterministic function of the phase's start state, duration, torques
+            # and step: a shared table memoises it (a re-evaluated gait is not re-checked)
+            key = (m.name, PHASE_KIND[label], q_start.tobytes(), fp.qd0.tobytes(), geo.durations[label],
+                   tuple(sorted((stance_torque.get(label) or {}).items())), steps[label])
+            err = memo.get(key) if memo is not None else None
+            if err is None:
+                err = end_state_error(m, PHASE_KIND[label], q_start, fp.qd0, geo.durations[label],
+                                      stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1))
+                if memo is not None:
+                    if len(memo) > 50000:
+                        memo.clear()
+                    memo[key] = err
             if err <= ACCURACY:
                 return fp
             steps[label] = 0.5 * (steps[label] or MAX_STEP[PHASE_KIND[label]])
