@@ -59,11 +59,17 @@ def plot_ground_forces(gait):
     return fig
 
 
-def plot_energy(gait):
-    """Kinetic, potential and total energy through the stride; transitions marked."""
+def _model_figure(gait, figsize):
+    """(document, model or None for a non-built-in model, figure, axes)."""
     doc = gait_document(gait)
     m = load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") else None
-    fig, ax = _figure(figsize=(8, 4))
+    fig, ax = _figure(figsize=figsize)
+    return doc, m, fig, ax
+
+
+def plot_energy(gait):
+    """Kinetic, potential and total energy through the stride; transitions marked."""
+    doc, m, fig, ax = _model_figure(gait, (8, 4))
     if m is None:
         return fig
     for label, _kind, t0, tr in _phase_series(doc):
@@ -103,9 +109,7 @@ def plot_work_shares(gait):
 
 def plot_stick_figures(gait):
     """The body at the start of every phase (cf. Figs. 4.1 and 4.13)."""
-    doc = gait_document(gait)
-    m = load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") else None
-    fig, ax = _figure(figsize=(10, 3))
+    doc, m, fig, ax = _model_figure(gait, (10, 3))
     if m is None:
         return fig
     order = ["hip_rear", "knee_rear", "foot_rear"]
