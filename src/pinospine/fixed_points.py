@@ -93,8 +93,6 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
     ``probe``: first check ``v`` with a plain shot (no Jacobian) — for guesses that are
     probably exact already (a table hit).
     """
-    if hasattr(kernel, "newton"):
-        return kernel.newton(system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe)
     v = np.array(v, dtype=float)
     shots = 0
     if probe:

@@ -574,16 +574,12 @@ def _impulse_work(m, q, qd_b, qd_a, imp: TransitionImpulses, foot) -> dict[str, 
     """Work of each impulse over the jump: impulse x mean of the before/after rates it acts on
     (exact for an impulse: velocities change linearly in time during it). Sums to the jump's
     kinetic-energy change."""
-    mean = 0.5 * (qd_b + qd_a)
-    out = {}
-    for j, value in imp.joints.items():
-        out[j] = float(value * (m.torque_vector({j: 1.0}) @ mean))
+    rates = m.impulse_columns(q, foot).T @ (0.5 * (qd_b + qd_a))  # the rate each impulse acts on
+    nj = len(m.joints)
+    out = {j: float(imp.joints[j] * rates[i]) for i, j in enumerate(m.joints)}
     if foot is not None:
-        out["foot_force"] = float(imp.force @ (m.foot_jacobian(q, foot) @ mean))
-        c = m.coordinates
-        lower = c.index("alpha1" if foot == "rear" else "alpha4")
-        torso = c.index("theta") if m.kind == "rigid" else c.index("theta1" if foot == "rear" else "theta2")
-        out["ankle"] = float(imp.ankle * (mean[lower] + mean[torso]))
+        out["foot_force"] = float(imp.force @ rates[nj:nj + 2])
+        out["ankle"] = float(imp.ankle * rates[nj + 2])
     return out
 
 

@@ -360,15 +360,27 @@ class QuadrupedModel:
                     f"{tolerance:g})")
             sol, *_ = np.linalg.lstsq(cols, rhs, rcond=None)
             return TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, h)
-        foot = self._foot(foot)
+        B = self._impulse_columns(qp, self._foot(foot))
+        sol = np.linalg.solve(B, rhs)
+        return TransitionImpulses(dict(zip(self.joints, map(float, sol[:nj]), strict=True)),
+                                  sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
+
+    def impulse_columns(self, q, foot=None) -> np.ndarray:
+        """Generalized forces (thesis coordinates) of unit impulses at ``q``: one column per
+        joint (CONVENTIONS §2 order), then, with ``foot``, the foot force ``Fx``, ``Fz`` and the
+        ankle torque. ``columns @ impulses`` is the jump ``M(q) (qd+ - qd-)`` they produce."""
+        if foot is None:
+            _checks.vector("q", q, self.n)
+            return np.array(self.cmap.joint_columns)
+        return self._impulse_columns(self._q(q), self._foot(foot))
+
+    def _impulse_columns(self, qp: np.ndarray, foot: str) -> np.ndarray:
+        m, d = self.pin_model, self.pin_data
         pin.computeJointJacobians(m, d, qp)
         pin.updateFramePlacements(m, d)
         Jf = pin.getFrameJacobian(m, d, self.foot_frame[foot], _LWA)[_XZ] @ self._P
         ankle = self._ankle_column_pin(foot) @ self._P
-        B = np.column_stack([cols, Jf.T, ankle])
-        sol = np.linalg.solve(B, rhs)
-        return TransitionImpulses(dict(zip(self.joints, map(float, sol[:nj]), strict=True)),
-                                  sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
+        return np.column_stack([self.cmap.joint_columns, Jf.T, ankle])
 
     def touchdown(self, q, qd, foot) -> np.ndarray:
         """Velocity after a passive, perfectly plastic impact of ``foot`` (no joint impulses).
