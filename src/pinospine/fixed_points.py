@@ -21,7 +21,7 @@ import os
 import sqlite3
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -57,6 +57,14 @@ class FixedPoint:
     source : str
         Where the converging start came from: ``guess``, ``table``, ``straight-line`` or
         ``continuation``.
+    jacobian : ndarray or None
+        Derivative of the phase's end conditions with respect to the initial velocity, in
+        thesis coordinates, at the last Newton iterate where it was computed: flight
+        ``dq1/dqd0`` (n, n); stance ``d(angles1)/d(angle rates0)`` (n-2, n-2). None when the
+        fixed point was an exact table hit (no Jacobian computed).
+    jacobian_residual : float
+        The end-configuration error at that iterate (m, rad): how far from ``qd0`` the
+        Jacobian was taken (0 for :func:`refresh_jacobian`).
     """
 
     phase: str
@@ -71,6 +79,8 @@ class FixedPoint:
     duration: float
     shots: int = 0
     attempts: list = field(default_factory=list)
+    jacobian: np.ndarray | None = None
+    jacobian_residual: float = math.inf
 
 
 @dataclass
@@ -83,12 +93,26 @@ class NewtonResult:
     q1: np.ndarray
     v1: np.ndarray
     shots: int
+    jacobian: np.ndarray | None = None  # dq1/dv0 at the last Jacobian shot (system coordinates)
+    jacobian_residual: float = math.inf  # the residual where it was computed
+
+
+CHORD_CONTRACTION = 0.25  # a chord step must shrink the residual at least this much to keep its Jacobian
 
 
 def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
            tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
            max_backtracks: int = 8, probe: bool = False) -> NewtonResult:
     """Damped Newton on ``q1(v0) = target`` in the system's own (Pinocchio) coordinates.
+
+    A simplified ("chord") Newton, as in the Newton iterations of implicit Runge–Kutta codes
+    (Hairer & Wanner, Solving ODEs II, §IV.8): the Jacobian ``dq1/dv0`` comes from a shot with
+    sensitivities and is kept while the steps it gives contract the residual by at least
+    ``CHORD_CONTRACTION``; those steps are checked with plain shots, which cost 1/4-1/6 of a
+    shot with sensitivities (no ``computeABADerivatives``). When a chord step contracts too
+    little, the Jacobian is refreshed at the new iterate; when it does not decrease the
+    residual, the step is retried with a fresh Jacobian and a backtracking line search. The
+    fixed point is the same as full Newton's: both stop on the same residual test.
 
     ``probe``: first check ``v`` with a plain shot (no Jacobian) — for guesses that are
     probably exact already (a table hit).
@@ -103,14 +127,17 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
             return NewtonResult(v, True, norm, 0, "", shot.q1, shot.v1, shots)
     shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
     shots += 1
+    jac = work = shot.dq1_dv0  # jac: the last computed Jacobian; work: the one iterated with
+    fresh = True  # jac was computed at the current iterate v
     r = shot.q1 - target
     norm = float(np.max(np.abs(r)))
+    jac_norm = norm
     it = 0
     growth = 0
     prev_step = math.inf
 
     def result(ok: bool, reason: str = "") -> NewtonResult:
-        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots)
+        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots, jac, jac_norm)
 
     while True:
         if not math.isfinite(norm):
@@ -120,9 +147,33 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
         if it >= max_iter:
             return result(False, f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})")
         try:
-            dv = np.linalg.solve(shot.dq1_dv0, -r)
+            dv = np.linalg.solve(work, -r)
         except np.linalg.LinAlgError:
             return result(False, "singular Jacobian of the end configuration")
+        if not fresh:  # chord step: one plain shot
+            v_new = v + dv
+            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, False)
+            shots += 1
+            r_new = s_new.q1 - target
+            n_new = float(np.max(np.abs(r_new)))
+            if math.isfinite(n_new) and (n_new <= tol or n_new <= CHORD_CONTRACTION * norm):
+                # Broyden's rank-one update makes the kept Jacobian exact along the step taken
+                # (superlinear convergence on plain shots)
+                work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+                v, shot, r, norm = v_new, s_new, r_new, n_new
+                it += 1
+                continue
+            if math.isfinite(n_new) and n_new < norm:  # accepted, but the Jacobian is refreshed there
+                v, norm = v_new, n_new
+                it += 1
+            # fresh Jacobian at the current iterate, then a full Newton step
+            shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
+            shots += 1
+            jac, fresh = shot.dq1_dv0, True
+            work = jac
+            r = shot.q1 - target
+            norm = jac_norm = float(np.max(np.abs(r)))
+            continue
         step = float(np.max(np.abs(dv)))
         growth = growth + 1 if step > prev_step else 0
         if growth >= 3:
@@ -131,7 +182,10 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
         lam = 1.0
         for _ in range(max_backtracks):
             v_new = v + lam * dv
-            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, True)
+            # a full step is checked with a plain shot (it usually starts a run of chord steps);
+            # a damped one needs the Jacobian where it lands
+            full = lam == 1.0
+            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, not full)
             shots += 1
             r_new = s_new.q1 - target
             n_new = float(np.max(np.abs(r_new)))
@@ -140,7 +194,13 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
             lam *= 0.5
         else:
             return result(False, f"line search found no decrease (residual {norm:.2e})")
+        if full:  # Broyden's update along the step, as in the chord steps
+            work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+        else:
+            jac, jac_norm = s_new.dq1_dv0, n_new
+            work = jac
         v, shot, r, norm = v_new, s_new, r_new, n_new
+        fresh = not full
         it += 1
 
 
@@ -313,6 +373,9 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         def from_sys(v0, q1, v1):
             return cm.from_pin(v0), cm.from_pin(q1), cm.from_pin(v1)
 
+        def jac_from_sys(j):
+            return cm.P_inv @ j @ cm.P
+
         straight = (q_end - q_start) / duration
         straight[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
     else:
@@ -333,6 +396,9 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
             qd0 = st.to_thesis(q0s, v0, ground)[1]
             q1t, qd1t = st.to_thesis(q1, v1, ground)
             return qd0, q1t, qd1t
+
+        def jac_from_sys(j):
+            return st.S_inv @ j @ st.S
 
         straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
 
@@ -362,7 +428,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
             best = (source, res)
         if res.converged:
             return _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration,
-                           from_sys)
+                           from_sys, jac_from_sys)
     if continuation:
         res, its, sh = _continuation(eng.kernel, phase, q0s, target, duration, tau, to_sys(candidates[0][1]),
                                      tol, max_iter, max_step)
@@ -371,7 +437,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         attempts.append(("continuation", res.reason or "converged", res.residual))
         if res.converged:
             return _finish(model, phase, table, feats, res, "continuation", total_it, shots, attempts, duration,
-                           from_sys)
+                           from_sys, jac_from_sys)
         if math.isfinite(res.residual) and res.residual < best[1].residual:
             best = ("continuation", res)
     source, res = best
@@ -381,11 +447,27 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
                       attempts)
 
 
-def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration, from_sys):
+def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration, from_sys, jac_from_sys):
     qd0, q1, qd1 = from_sys(res.v, res.q1, res.v1)
     if table is not None:
         table.add(model.name, phase, feats, qd0)
-    return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts)
+    jac = None if res.jacobian is None else jac_from_sys(res.jacobian)
+    return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts,
+                      jac, res.jacobian_residual if jac is not None else math.inf)
+
+
+def refresh_jacobian(model, fp: FixedPoint, q_start, torques=None, max_step: float | None = None) -> FixedPoint:
+    """``fp`` with its Jacobian recomputed at ``fp.qd0`` exactly (one shot with sensitivities).
+
+    Only flights are supported (their Jacobian is in full thesis coordinates)."""
+    if fp.phase != "flight":
+        raise PinospineError(f"refresh_jacobian supports flight fixed points, got {fp.phase!r}")
+    eng = engine(model)
+    cm = model.cmap
+    tau = eng.system_torque("flight", _checks.torques("torques", torques, model.joints))
+    shot = eng.kernel.shoot("flight", cm.to_pin(np.asarray(q_start, dtype=float)), cm.to_pin(fp.qd0), tau,
+                            fp.duration, n_steps_for(fp.duration, max_step, "flight"), True)
+    return replace(fp, jacobian=cm.P_inv @ shot.dq1_dv0 @ cm.P, jacobian_residual=0.0, shots=fp.shots + 1)
 
 
 def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_iter, max_step):

@@ -28,7 +28,8 @@ import pinocchio as pin
 from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
 from .errors import ImpulseError, PinospineError
-from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, end_state_error, solve_fixed_point
+from .fixed_points import (TOLERANCE, FixedPoint, FixedPointTable, end_state_error, refresh_jacobian,
+                           solve_fixed_point)
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
 from .phases import MAX_STEP, Trajectory, simulate_phase
 
@@ -48,6 +49,7 @@ MIN_DURATION = 1e-3  # s
 ACCURACY = 1e-9  # largest integration error accepted on a phase's end state (m, rad, m/s, rad/s)
 MAX_REFINEMENTS = 4
 GROUND_TOLERANCE = 1e-6  # m
+JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was larger is refreshed for the closure
 
 
 @dataclass(frozen=True)
@@ -313,6 +315,54 @@ def _rotate_apex(model: QuadrupedModel, angles_1b: np.ndarray, delta: float) -> 
     return a
 
 
+_ROTATION = np.array([[0.0, -1.0], [1.0, 0.0]])  # d/d(eps) of a counter-clockwise rotation by eps of (x, z)
+
+
+def _rotation_generator(model: QuadrupedModel, q: np.ndarray) -> np.ndarray:
+    """``d/d eps`` of configuration ``q`` pitched as a whole by ``eps`` about its centre of mass
+    (thesis coordinates: the base point turns about the centre of mass, the torso angles grow
+    by eps, the relative leg angles stay)."""
+    r = np.zeros(model.n)
+    r[:2] = _ROTATION @ (q[:2] - model.com(q))
+    r[2: 3 if model.kind == "rigid" else 4] = 1.0
+    return r
+
+
+def _rotation_velocity(model: QuadrupedModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """``d/d eps`` of velocity ``qd`` carried along by that pitch (the base velocity relative to
+    the centre of mass's turns with the body)."""
+    w = np.zeros(model.n)
+    w[:2] = _ROTATION @ (qd[:2] - model.momentum(q, qd)[:2] / model.total_mass)
+    return w
+
+
+def _closure_tangents(model: QuadrupedModel, q_apex: np.ndarray, q_touchdown: np.ndarray, q_liftoff: np.ndarray,
+                      f1b: FixedPoint, f1a: FixedPoint):
+    """Derivatives with respect to the apex pitch delta of the mid-flight closure and of the two
+    extended flights' fixed points: ``(dDL/d delta, dqd0_1b/d delta, dqd0_1a/d delta)``, or None
+    without both Jacobians.
+
+    1a ends at the pitched apex: ``J1a dqd0_1a = rho(q_apex)`` (rho: the pitch generator). 1b
+    starts there. A flight has no external torque about its centre of mass and no internal
+    force that depends on orientation, so pitching a solution as a whole gives a solution; with
+    ``Phi`` the flight map this reads ``Phi_q rho(q0) + J w = rho(q1)`` (w: how the pitch carries
+    the velocity), whence ``dqd0_1b = w - J1b^-1 rho(q_touchdown)``. The angular momentum about
+    the centre of mass is invariant under the same pitch, so
+    ``dL_1b = -A J1b^-1 rho(q_touchdown)`` and ``dL_1a = A J1a^-1 rho(q_apex)``, with ``A x`` the
+    angular momentum of velocity ``x`` (linear in it). Checked against finite differences of
+    re-solved flights in tests/test_closure.py.
+    """
+    if f1b.jacobian is None or f1a.jacobian is None:
+        return None
+    try:
+        a = np.linalg.solve(f1b.jacobian, _rotation_generator(model, q_touchdown))
+        b = np.linalg.solve(f1a.jacobian, _rotation_generator(model, q_apex))
+    except np.linalg.LinAlgError:
+        return None
+    slope = -float(model.momentum(q_apex, a)[2]) - float(model.momentum(q_liftoff, b)[2])
+    return slope, _rotation_velocity(model, q_apex, f1b.qd0) - a, b
+
+
 # ------------------------------------------------------------------------------ evaluate
 def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torques=None, *,
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
@@ -435,22 +485,43 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         if f1b.converged and f1a.converged:
             dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
     if closure == "solve" and math.isfinite(dl) and abs(dl) > 1e-9 * max(mom_scale, 1.0):
-        pin.ccrba(m.pin_model, m.pin_data, m.cmap.to_pin(q1b), np.zeros(m.n))
-        inertia = m.pin_data.Ig.inertia[1, 1]
-        slope = -inertia * (1.0 / geo.durations["1a"] + 1.0 / geo.durations["1b"])
-        d_prev, dl_prev = 0.0, dl
-        d_new = -dl / slope
+        # Newton on the apex pitch. Its slope is exact, from the two flights' Jacobians and
+        # the flights' invariance under a whole-body pitch about the centre of mass
+        # (_closure_tangents), and so are the first-order predictions of both flights' fixed
+        # points at the new pitch, which start their Newton solves one step from convergence.
+        # Without Jacobians (exact table hits) the first slope is the rigid-body estimate
+        # -I (1/T1a + 1/T1b) and later ones secants.
+        d_prev = dl_prev = None
         for _ in range(10):
-            q_n, f1b_n, f1a_n, dl_n = extended(d_new, (f1b.qd0, f1a.qd0))
+            # the slope is only as exact as the Jacobians: one taken far from the solution (a
+            # table start) is refreshed at it first
+            if f1b.jacobian is not None and f1b.jacobian_residual > JACOBIAN_FRESH:
+                f1b = refresh_jacobian(m, f1b, q1b, max_step=steps["1b"])
+            if f1a.jacobian is not None and f1a.jacobian_residual > JACOBIAN_FRESH:
+                f1a = refresh_jacobian(m, f1a, cfg["1a"], max_step=steps["1a"])
+            tangents = _closure_tangents(m, q1b, cfg["2"], cfg["1a"], f1b, f1a)
+            if tangents is not None:
+                slope, t1b, t1a = tangents
+            else:
+                t1b = t1a = None
+                if d_prev is not None and dl != dl_prev:
+                    slope = (dl - dl_prev) / (delta - d_prev)
+                else:
+                    pin.ccrba(m.pin_model, m.pin_data, m.cmap.to_pin(q1b), np.zeros(m.n))
+                    slope = -m.pin_data.Ig.inertia[1, 1] * (1.0 / geo.durations["1a"] + 1.0 / geo.durations["1b"])
+            if not (math.isfinite(slope) and slope != 0.0):
+                break
+            d_new = delta - dl / slope
+            step = d_new - delta
+            guesses = ((f1b.qd0 + step * t1b, f1a.qd0 + step * t1a) if t1b is not None
+                       else (f1b.qd0, f1a.qd0))
+            q_n, f1b_n, f1a_n, dl_n = extended(d_new, guesses)
             if not math.isfinite(dl_n):
                 break
+            d_prev, dl_prev = delta, dl
             q1b, f1b, f1a, dl, delta = q_n, f1b_n, f1a_n, dl_n, d_new
             if abs(dl) <= 1e-9 * max(mom_scale, 1.0):
                 break
-            if dl_n != dl_prev:
-                slope = (dl_n - dl_prev) / (d_new - d_prev)
-            d_prev, dl_prev = d_new, dl_n
-            d_new = d_new - dl_n / slope
     fps["1b"], fps["1a"] = f1b, f1a
     cfg = dict(cfg)
     cfg["1b"] = q1b

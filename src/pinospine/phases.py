@@ -32,7 +32,7 @@ from .stance_models import StanceModel, build_stance_model
 PHASES = ("flight", "front_stance", "rear_stance")
 _XZ = [0, 2]
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-MAX_STEP = {"flight": 0.01, "front_stance": 0.0025, "rear_stance": 0.0025}  # s, default largest step
+MAX_STEP = {"flight": 0.02, "front_stance": 0.0025, "rear_stance": 0.0025}  # s, default largest step
 MIN_STEPS = 4
 FOOT_OF = {"front_stance": "front", "rear_stance": "rear", "flight": None}
 STANCE_FOOT_TOLERANCE = 1e-6  # m/s (velocity) and m (position) for "the foot is pinned"

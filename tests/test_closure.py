@@ -1,0 +1,109 @@
+"""The mid-flight closure's Newton on the apex pitch and the chord/Broyden fixed-point Newton.
+
+Independent checks: the closure slope and the predicted fixed points at a new apex pitch
+(derived from the flights' invariance under a whole-body pitch, gait._closure_tangents) are
+compared with central finite differences of flights re-solved from scratch; the chord Newton's
+fixed point is compared with scipy's MINPACK ``hybr`` root finder on plain shots (its own
+finite-difference Jacobian and Broyden updates)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import root
+
+import pinospine as ps
+from pinospine import gait as G
+from pinospine.decision import library_seeds, split_decision
+from pinospine.fixed_points import newton, refresh_jacobian, solve_fixed_point
+from pinospine.phases import engine, n_steps_for
+
+POINTS = {"rigid": 1.5, "articulated": 3.0}
+
+
+def _extended(m, angles, geo, sl, delta):
+    a1b = G._rotate_apex(m, angles["1b"], delta)
+    q1b = np.concatenate([np.array([0.0, geo.apex_height]) - G._offsets(m, a1b)[0], a1b])
+    shift = np.zeros(m.n)
+    shift[0] = sl
+    f1b = solve_fixed_point(m, "flight", q1b, geo.configs["2"], geo.durations["1b"], table=False)
+    f1a = solve_fixed_point(m, "flight", geo.configs["1a"], q1b + shift, geo.durations["1a"], table=False)
+    assert f1b.converged and f1a.converged
+    dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(geo.configs["1a"], f1a.qd0)[2]
+    return q1b, f1b, f1a, dl
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_closure_tangents_match_finite_differences(kind):
+    m = ps.load_model(kind)
+    sf = POINTS[kind]
+    x = library_seeds(m, 7.5, sf)[0]
+    angles, foot_front, _ = split_decision(m, x)
+    geo = G.stride_geometry(m, 7.5, sf, angles, foot_front)
+    sl = 7.5 / sf
+    q1b, f1b, f1a, _ = _extended(m, angles, geo, sl, 0.0)
+    f1b = refresh_jacobian(m, f1b, q1b)
+    f1a = refresh_jacobian(m, f1a, geo.configs["1a"])
+    slope, t1b, t1a = G._closure_tangents(m, q1b, geo.configs["2"], geo.configs["1a"], f1b, f1a)
+    h = 1e-5
+    _, b_p, a_p, dl_p = _extended(m, angles, geo, sl, h)
+    _, b_m, a_m, dl_m = _extended(m, angles, geo, sl, -h)
+    assert slope == pytest.approx((dl_p - dl_m) / (2 * h), rel=1e-6)
+    np.testing.assert_allclose(t1b, (b_p.qd0 - b_m.qd0) / (2 * h), atol=1e-5 * np.max(np.abs(t1b)))
+    np.testing.assert_allclose(t1a, (a_p.qd0 - a_m.qd0) / (2 * h), atol=1e-5 * np.max(np.abs(t1a)))
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_rotation_generator_is_the_derivative_of_the_apex_pitch(kind):
+    m = ps.load_model(kind)
+    angles = split_decision(m, library_seeds(m, 7.5, POINTS[kind])[0])[0]["1b"]
+
+    def apex(delta):
+        a = G._rotate_apex(m, angles, delta)
+        return np.concatenate([np.array([0.0, 0.5]) - G._offsets(m, a)[0], a])
+
+    h = 1e-6
+    np.testing.assert_allclose(G._rotation_generator(m, apex(0.0)), (apex(h) - apex(-h)) / (2 * h), atol=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_closure_is_solved_to_its_tolerance(kind):
+    m = ps.load_model(kind)
+    sf = POINTS[kind]
+    x = library_seeds(m, 7.5, sf)[0].copy()
+    x[0] += 0.2  # start the closure 0.2 rad from its solution
+    g = ps.evaluate_gait(m, 7.5, sf, x, table=False)
+    assert g.complete
+    assert abs(g.metrics["apex_pitch_correction"]) > 0.1
+    dl = m.momentum(g.phases["1b"].q0, g.phases["1b"].qd0)[2] - m.momentum(g.phases["1a"].q0, g.phases["1a"].qd0)[2]
+    assert abs(dl) <= 1e-9 * m.total_mass * 7.5 * 0.3
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+@pytest.mark.parametrize("phase", ["flight", "rear_stance"])
+def test_chord_newton_agrees_with_minpack(kind, phase):
+    m = ps.load_model(kind)
+    sf = POINTS[kind]
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False)
+    label = "3" if phase == "flight" else "4"
+    p = g.phases[label]
+    eng = engine(m)
+    if phase == "flight":
+        q0s, target = m.cmap.to_pin(p.q0), m.cmap.to_pin(p.q1)
+        v_exact = m.cmap.to_pin(p.qd0)
+    else:
+        st = eng.stance["rear"]
+        q0s, v_exact = st.to_tree(p.q0, p.qd0)
+        target = st.S @ p.q1[2:]
+    tau = eng.system_torque(phase, p.torques)
+    n = n_steps_for(p.duration, None, phase)
+    guess = v_exact + 0.05 * np.linspace(-1.0, 1.0, len(v_exact))
+    res = newton(eng.kernel, phase, q0s, target, p.duration, n, tau, guess)
+    assert res.converged and res.residual <= 1e-10
+
+    def f(v):
+        return eng.kernel.shoot(phase, q0s, v, tau, p.duration, n, False).q1 - target
+
+    ref = root(f, guess, method="hybr", options={"xtol": 1e-13})
+    assert ref.success and np.max(np.abs(f(ref.x))) < 1e-9
+    np.testing.assert_allclose(res.v, ref.x, atol=1e-8)
