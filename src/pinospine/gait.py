@@ -28,8 +28,7 @@ import pinocchio as pin
 from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
 from .errors import ImpulseError, PinospineError
-from .fixed_points import (TOLERANCE, FixedPoint, FixedPointTable, end_state_error, refresh_jacobian,
-                           solve_fixed_point)
+from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, end_state_error, refresh_jacobian, solve_fixed_point
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
 from .phases import MAX_STEP, Trajectory, simulate_phase
 
