@@ -212,6 +212,52 @@ def default_table_path() -> Path:
     return Path(base) / "fixed-points.sqlite"
 
 
+class _Bank:
+    """One (model, phase)'s entries in memory: preallocated arrays grown by doubling, a ring of
+    ``cap`` entries once full (the oldest is overwritten), and the squared norms of the
+    features so that a lookup is one matrix-vector product (then exact distances for the few
+    candidates it ranks first)."""
+
+    def __init__(self, nfeat: int, n: int, cap: int):
+        self.cap = max(1, int(cap))
+        size0 = min(self.cap, 256)
+        self.F = np.empty((size0, nfeat))
+        self.V = np.empty((size0, n))
+        self.norms = np.empty(size0)
+        self.size = 0
+        self.next = 0  # slot the next entry goes to once the ring is full
+
+    def append(self, f: np.ndarray, v: np.ndarray) -> None:
+        if self.size < self.cap:
+            if self.size == len(self.F):
+                grow = min(self.cap, 2 * len(self.F))
+                self.F = np.resize(self.F, (grow, self.F.shape[1]))
+                self.V = np.resize(self.V, (grow, self.V.shape[1]))
+                self.norms = np.resize(self.norms, grow)
+            i = self.size
+            self.size += 1
+        else:
+            i = self.next
+            self.next = (self.next + 1) % self.cap
+        self.F[i] = f
+        self.V[i] = v
+        self.norms[i] = float(f @ f)
+
+    def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
+        m = self.size
+        if m == 0:
+            return []
+        F = self.F[:m]
+        if m > 4 * k + 8:  # rank by |f|^2 - 2 f.x (rounding ~1e-16 |f|^2), then exact distances
+            approx = self.norms[:m] - 2.0 * (F @ x)
+            cand = np.argpartition(approx, 4 * k)[: 4 * k]
+        else:
+            cand = np.arange(m)
+        d2 = np.sum((F[cand] - x) ** 2, axis=1)
+        order = np.argsort(d2)[:k]
+        return [(float(d2[j]), self.V[cand[j]].copy()) for j in order]
+
+
 class FixedPointTable:
     """Accepted fixed points per (model, phase), nearest-first lookup, persisted in SQLite.
 
@@ -221,12 +267,13 @@ class FixedPointTable:
     processes share the file). ``path=None`` keeps the table in memory only.
     """
 
-    def __init__(self, path: str | Path | None = None, max_entries: int = 20000):
+    def __init__(self, path: str | Path | None = None, max_entries: int = 5000):
         self.path = Path(path) if path is not None else None
         self.max_entries = max_entries
-        self._mem: dict[tuple[str, str], tuple[np.ndarray, np.ndarray]] = {}
+        self._mem: dict[tuple[str, str], _Bank] = {}
         self._lock = threading.Lock()
         self.accuracy_checks: dict = {}  # memo of gait evaluations' integration-accuracy checks
+        self._closures: dict[str, _Bank] = {}  # solved apex pitches of gait evaluations (memory only)
         self._conn: sqlite3.Connection | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -238,54 +285,64 @@ class FixedPointTable:
                                "features BLOB, qd0 BLOB, created REAL)")
             self._conn.execute("CREATE INDEX IF NOT EXISTS fp_key ON fixed_points (model, phase)")
 
-    def _load(self, key: tuple[str, str], nfeat: int, n: int) -> tuple[np.ndarray, np.ndarray]:
-        if key in self._mem:
-            return self._mem[key]
-        feats = np.empty((0, nfeat))
-        vels = np.empty((0, n))
+    def _load(self, key: tuple[str, str], nfeat: int, n: int) -> _Bank:
+        bank = self._mem.get(key)
+        if bank is not None:
+            return bank
+        bank = _Bank(nfeat, n, self.max_entries)
         if self._conn is not None:
             rows = self._conn.execute("SELECT features, qd0 FROM fixed_points WHERE model=? AND phase=? "
                                       "ORDER BY created DESC LIMIT ?", (*key, self.max_entries)).fetchall()
-            good = [(np.frombuffer(f), np.frombuffer(v)) for f, v in rows
-                    if len(f) == 8 * nfeat and len(v) == 8 * n]
-            if good:
-                feats = np.array([f for f, _ in good])
-                vels = np.array([v for _, v in good])
-        self._mem[key] = (feats, vels)
-        return self._mem[key]
+            for f, v in reversed(rows):  # oldest first, so the ring overwrites the oldest
+                if len(f) == 8 * nfeat and len(v) == 8 * n:
+                    bank.append(np.frombuffer(f), np.frombuffer(v))
+        self._mem[key] = bank
+        return bank
 
     def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
                 ) -> list[tuple[float, np.ndarray]]:
         """Up to ``k`` stored ``(squared distance, qd0)`` nearest to ``features``."""
         with self._lock:
-            feats, vels = self._load((model, phase), len(features), n)
-        if len(feats) == 0:
-            return []
-        d2 = np.sum((feats - features) ** 2, axis=1)
-        idx = np.argpartition(d2, k)[:k] if len(d2) > k else np.arange(len(d2))
-        idx = idx[np.argsort(d2[idx])]
-        return [(float(d2[i]), vels[i].copy()) for i in idx]
+            bank = self._load((model, phase), len(features), n)
+            return bank.nearest(np.asarray(features, dtype=float), k)
 
-    def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray) -> None:
-        """Store an accepted fixed point (skipped if an identical key is already stored)."""
+    def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray, check: bool = True) -> None:
+        """Store an accepted fixed point (skipped if an identical key is already stored;
+        ``check=False`` when the caller knows it is not, e.g. no exact hit was found for it)."""
         features = np.ascontiguousarray(features, dtype=float)
         qd0 = np.ascontiguousarray(qd0, dtype=float)
         with self._lock:
-            feats, vels = self._load((model, phase), len(features), len(qd0))
-            if len(feats) and np.min(np.sum((feats - features) ** 2, axis=1)) < 1e-20:
+            bank = self._load((model, phase), len(features), len(qd0))
+            near = bank.nearest(features, 1) if check else None
+            if near and near[0][0] < 1e-20:
                 return
-            feats = np.vstack([feats, features])[-self.max_entries:]
-            vels = np.vstack([vels, qd0])[-self.max_entries:]
-            self._mem[(model, phase)] = (feats, vels)
+            bank.append(features, qd0)
             if self._conn is not None:
                 with self._conn:  # one transaction
                     self._conn.execute("INSERT INTO fixed_points VALUES (?, ?, ?, ?, ?)",
                                        (model, phase, features.tobytes(), qd0.tobytes(), time.time()))
 
+    def closure_guess(self, model: str, features: np.ndarray) -> float | None:
+        """Solved apex pitch (rad) of the stored stride nearest to ``features`` (see
+        :func:`pinospine.gait.evaluate_gait`), or None when there is none."""
+        with self._lock:
+            bank = self._closures.get(model)
+            near = bank.nearest(np.asarray(features, dtype=float), 1) if bank is not None else []
+        return float(near[0][1][0]) if near else None
+
+    def add_closure(self, model: str, features: np.ndarray, pitch: float) -> None:
+        """Remember the solved apex pitch (rad) of a stride with these features."""
+        features = np.ascontiguousarray(features, dtype=float)
+        with self._lock:
+            bank = self._closures.get(model)
+            if bank is None:
+                bank = self._closures[model] = _Bank(len(features), 1, self.max_entries)
+            bank.append(features, np.array([pitch]))
+
     def __len__(self) -> int:
         if self._conn is not None:
             return int(self._conn.execute("SELECT COUNT(*) FROM fixed_points").fetchone()[0])
-        return sum(len(f) for f, _ in self._mem.values())
+        return sum(b.size for b in self._mem.values())
 
     def close(self) -> None:
         if self._conn is not None:
@@ -308,12 +365,14 @@ def default_table() -> FixedPointTable:
 
 
 # ---------------------------------------------------------------------------- solve
-def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray
-              ) -> np.ndarray:
+def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray,
+              n_steps: int) -> np.ndarray:
     parts = [q_start[2:], q_end[2:]]
     if phase == "flight":
         parts.append(q_end[:2] - q_start[:2])
-    parts.append([duration])
+    # the step (s) is a feature: a fixed point of the discrete map at another step is a near
+    # neighbour, never an exact hit (they differ by the integration error, ~1e-9)
+    parts.append([duration, duration / n_steps])
     parts.append(tau * 1e-3)  # N*m scaled so 1 rad ~ 1000 N*m in the distance
     return np.concatenate(parts)
 
@@ -402,7 +461,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
 
         straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
 
-    feats = _features(phase, q_start, q_end, duration, tau)
+    feats = _features(phase, q_start, q_end, duration, tau, n_steps)
     candidates: list[tuple[str, np.ndarray, bool]] = []  # (source, guess, probably exact)
     near = table.nearest(model.name, phase, feats, model.n) if table is not None else []
     # an exact table hit (the same problem solved before) goes first and is checked with a
@@ -414,6 +473,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         candidates.append(("guess", guess, False))
     candidates += [("table", g, False) for d2, g in near if d2 >= 1e-24]
     candidates.append(("straight-line", straight, False))
+    known = any(exact for _, _, exact in candidates)
     attempts = []
     total_it = 0
     shots = 0
@@ -428,7 +488,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
             best = (source, res)
         if res.converged:
             return _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration,
-                           from_sys, jac_from_sys)
+                           from_sys, jac_from_sys, known)
     if continuation:
         res, its, sh = _continuation(eng.kernel, phase, q0s, target, duration, tau, to_sys(candidates[0][1]),
                                      tol, max_iter, max_step)
@@ -437,7 +497,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         attempts.append(("continuation", res.reason or "converged", res.residual))
         if res.converged:
             return _finish(model, phase, table, feats, res, "continuation", total_it, shots, attempts, duration,
-                           from_sys, jac_from_sys)
+                           from_sys, jac_from_sys, known)
         if math.isfinite(res.residual) and res.residual < best[1].residual:
             best = ("continuation", res)
     source, res = best
@@ -447,10 +507,11 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
                       attempts)
 
 
-def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration, from_sys, jac_from_sys):
+def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration, from_sys, jac_from_sys,
+            known: bool):
     qd0, q1, qd1 = from_sys(res.v, res.q1, res.v1)
-    if table is not None:
-        table.add(model.name, phase, feats, qd0)
+    if table is not None and not known:  # known: the table already holds these features
+        table.add(model.name, phase, feats, qd0, check=False)
     jac = None if res.jacobian is None else jac_from_sys(res.jacobian)
     return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts,
                       jac, res.jacobian_residual if jac is not None else math.inf)

@@ -28,7 +28,15 @@ import pinocchio as pin
 from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
 from .errors import ImpulseError, PinospineError
-from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, end_state_error, refresh_jacobian, solve_fixed_point
+from .fixed_points import (
+    TOLERANCE,
+    FixedPoint,
+    FixedPointTable,
+    default_table,
+    end_state_error,
+    refresh_jacobian,
+    solve_fixed_point,
+)
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
 from .phases import MAX_STEP, Trajectory, simulate_phase
 
@@ -362,6 +370,15 @@ def _closure_tangents(model: QuadrupedModel, q_apex: np.ndarray, q_touchdown: np
     return slope, _rotation_velocity(model, q_apex, f1b.qd0) - a, b
 
 
+def _closure_features(model: QuadrupedModel, x: np.ndarray, speed: float, sf: float, torques: dict) -> np.ndarray:
+    """What the solved apex pitch depends on: the decision without its whole-body apex pitch
+    (the articulated model keeps the apex spine angle), the speed, SF and the torques."""
+    k = model.n - 2
+    apex = x[1:k] if model.kind == "rigid" else np.concatenate([[x[1] - x[0]], x[2:k]])
+    return np.concatenate([apex, x[k: 5 * k + 1], [speed, sf, 1e-3 * torques["hip_rear"],
+                                                   1e-3 * torques["hip_front"]]])
+
+
 # ------------------------------------------------------------------------------ evaluate
 def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torques=None, *,
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
@@ -411,6 +428,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     if force_limit is not None:
         force_limit = _checks.positive("force_limit", force_limit)
     decision = np.asarray(x, dtype=float).copy()
+    if table is None:
+        table = default_table()
     geo = stride_geometry(m, speed, sf, angles, foot_front)
     common = dict(model=m.name, kind=m.kind, coordinates=m.coordinates, joints=m.joints, speed=speed,
                   stride_frequency=sf, active_torques=torques)
@@ -476,8 +495,20 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
         return q1b, f1b, f1a, dl
 
+    # The closure starts from the solved apex pitch of the nearest stride the table remembers
+    # (the solved pitch is a smooth function of the rest of the decision; the decision's own
+    # pitch is only a starting guess), else from the decision's.
+    closure_key = None
     delta = 0.0
-    q1b, f1b, f1a, dl = extended(0.0)
+    if closure == "solve" and isinstance(table, FixedPointTable):
+        closure_key = _closure_features(m, decision, speed, sf, torques)
+        remembered = table.closure_guess(m.name, closure_key)
+        if remembered is not None and math.isfinite(remembered) and abs(remembered - angles["1b"][0]) < 1.0:
+            delta = remembered - float(angles["1b"][0])
+    q1b, f1b, f1a, dl = extended(delta)
+    if not math.isfinite(dl) and delta != 0.0:  # the remembered pitch did not work here: the decision's
+        delta = 0.0
+        q1b, f1b, f1a, dl = extended(delta)
     if math.isfinite(dl):  # fix the flights' steps before the closure iterates on them
         f1b = accurate("1b", f1b, q1b, cfg["2"])
         f1a = accurate("1a", f1a, cfg["1a"], q1b + shift)
@@ -522,6 +553,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
             if abs(dl) <= 1e-9 * max(mom_scale, 1.0):
                 break
     fps["1b"], fps["1a"] = f1b, f1a
+    if closure_key is not None and math.isfinite(dl) and abs(dl) <= 1e-9 * max(mom_scale, 1.0):
+        table.add_closure(m.name, closure_key, float(q1b[2]))
     cfg = dict(cfg)
     cfg["1b"] = q1b
     decision_out = decision.copy()
