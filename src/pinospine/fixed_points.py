@@ -273,7 +273,7 @@ class FixedPointTable:
         self._mem: dict[tuple[str, str], _Bank] = {}
         self._lock = threading.Lock()
         self.accuracy_checks: dict = {}  # memo of gait evaluations' integration-accuracy checks
-        self._closures: dict[str, _Bank] = {}  # solved apex pitches of gait evaluations (memory only)
+        self._strides: dict[str, _Bank] = {}  # gait evaluations' stride hints (memory only)
         self._conn: sqlite3.Connection | None = None
         if self.path is not None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -322,22 +322,24 @@ class FixedPointTable:
                     self._conn.execute("INSERT INTO fixed_points VALUES (?, ?, ?, ?, ?)",
                                        (model, phase, features.tobytes(), qd0.tobytes(), time.time()))
 
-    def closure_guess(self, model: str, features: np.ndarray) -> float | None:
-        """Solved apex pitch (rad) of the stored stride nearest to ``features`` (see
-        :func:`pinospine.gait.evaluate_gait`), or None when there is none."""
+    def stride_hint(self, model: str, features: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """What :func:`pinospine.gait.evaluate_gait` remembered of the stored stride nearest to
+        ``features``: ``(squared distance, [solved apex pitch (rad), step per phase (s) x 5,
+        integration-error estimate per phase x 5])``, or None when there is none."""
         with self._lock:
-            bank = self._closures.get(model)
+            bank = self._strides.get(model)
             near = bank.nearest(np.asarray(features, dtype=float), 1) if bank is not None else []
-        return float(near[0][1][0]) if near else None
+        return near[0] if near else None
 
-    def add_closure(self, model: str, features: np.ndarray, pitch: float) -> None:
-        """Remember the solved apex pitch (rad) of a stride with these features."""
+    def add_stride_hint(self, model: str, features: np.ndarray, hint: np.ndarray) -> None:
+        """Remember a stride's hint (see :meth:`stride_hint`)."""
         features = np.ascontiguousarray(features, dtype=float)
+        hint = np.ascontiguousarray(hint, dtype=float)
         with self._lock:
-            bank = self._closures.get(model)
+            bank = self._strides.get(model)
             if bank is None:
-                bank = self._closures[model] = _Bank(len(features), 1, self.max_entries)
-            bank.append(features, np.array([pitch]))
+                bank = self._strides[model] = _Bank(len(features), len(hint), self.max_entries)
+            bank.append(features, hint)
 
     def __len__(self) -> int:
         if self._conn is not None:

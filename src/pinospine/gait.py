@@ -446,6 +446,24 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     viol: list[Violation] = []
 
     steps: dict[str, float | None] = dict.fromkeys(PHASE_LABELS)  # largest RK step per phase (None: default)
+    errors: dict[str, float] = {}  # the accepted integration-error estimate per phase
+    # Memory of the nearest stride evaluated with this table: its solved apex pitch (the
+    # closure's start) and, for the same stride re-evaluated, each phase's step, which the
+    # phase then starts at, so that refinements are not re-discovered at every evaluation (the
+    # accuracy check still decides). Steps of merely neighbouring strides are not taken, nor
+    # coarsened from the error estimates: measured, the estimates do not follow h^8 closely
+    # enough between 20 and 2.5 ms, and finer steps than needed then spread through a search.
+    closure_key = hint = None
+    if closure == "solve" and isinstance(table, FixedPointTable):
+        closure_key = _closure_features(m, decision, speed, sf, torques)
+        found = table.stride_hint(m.name, closure_key)
+        if found is not None:
+            hint = found[1]
+            same_stride = found[0] < 1e-24
+    if hint is not None and same_stride:
+        for i, label in enumerate(PHASE_LABELS):
+            h = float(hint[1 + i])
+            steps[label] = h if h < MAX_STEP[PHASE_KIND[label]] else None
 
     def solve(label, q_start, q_end, guess=None):
         return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
@@ -456,7 +474,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     def accurate(label, fp, q_start, q_end):
         """Halve the phase's step until the fixed point's end state changes by <= ACCURACY on a
         grid twice as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
-        for _ in range(MAX_REFINEMENTS):
+        for _ in range(MAX_REFINEMENTS + 1):
             if not fp.converged:
                 return fp
             # the check is a deterministic function of the phase's start state, duration, torques
@@ -472,8 +490,13 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                         memo.clear()
                     memo[key] = err
             if err <= ACCURACY:
+                errors[label] = err
                 return fp
-            steps[label] = 0.5 * (steps[label] or MAX_STEP[PHASE_KIND[label]])
+            h = steps[label] or MAX_STEP[PHASE_KIND[label]]
+            h_new = 0.5 * h
+            if h_new < MAX_STEP[PHASE_KIND[label]] * 0.5 ** MAX_REFINEMENTS - 1e-15:
+                return fp
+            steps[label] = h_new
             fp = solve(label, q_start, q_end, fp.qd0)
         return fp
 
@@ -498,13 +521,9 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     # The closure starts from the solved apex pitch of the nearest stride the table remembers
     # (the solved pitch is a smooth function of the rest of the decision; the decision's own
     # pitch is only a starting guess), else from the decision's.
-    closure_key = None
     delta = 0.0
-    if closure == "solve" and isinstance(table, FixedPointTable):
-        closure_key = _closure_features(m, decision, speed, sf, torques)
-        remembered = table.closure_guess(m.name, closure_key)
-        if remembered is not None and math.isfinite(remembered) and abs(remembered - angles["1b"][0]) < 1.0:
-            delta = remembered - float(angles["1b"][0])
+    if hint is not None and math.isfinite(hint[0]) and abs(hint[0] - angles["1b"][0]) < 1.0:
+        delta = float(hint[0]) - float(angles["1b"][0])
     q1b, f1b, f1a, dl = extended(delta)
     if not math.isfinite(dl) and delta != 0.0:  # the remembered pitch did not work here: the decision's
         delta = 0.0
@@ -553,8 +572,11 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
             if abs(dl) <= 1e-9 * max(mom_scale, 1.0):
                 break
     fps["1b"], fps["1a"] = f1b, f1a
-    if closure_key is not None and math.isfinite(dl) and abs(dl) <= 1e-9 * max(mom_scale, 1.0):
-        table.add_closure(m.name, closure_key, float(q1b[2]))
+    if (closure_key is not None and math.isfinite(dl) and abs(dl) <= 1e-9 * max(mom_scale, 1.0)
+            and len(errors) == len(PHASE_LABELS)):
+        table.add_stride_hint(m.name, closure_key, np.array(
+            [float(q1b[2])] + [steps[lab] or MAX_STEP[PHASE_KIND[lab]] for lab in PHASE_LABELS]
+            + [errors[lab] for lab in PHASE_LABELS]))
     cfg = dict(cfg)
     cfg["1b"] = q1b
     decision_out = decision.copy()
