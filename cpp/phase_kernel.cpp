@@ -30,6 +30,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <limits>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -459,6 +460,165 @@ public:
     return nb::make_tuple(std::move(T), std::move(Q), std::move(V));
   }
 
+  // Fixed point of q1(v0) = target: the chord Newton with Broyden updates of
+  // pinospine.fixed_points.newton (its reference implementation; same decisions, step by step).
+  // Returns (v, converged, residual, iterations, reason code, q1, v1, shots, jacobian or None,
+  // jacobian residual, Q, V), Q and V the states of the last shot at its n_steps + 1 grid points
+  // (at convergence: the trajectory of the fixed point on its shooting grid). Reason codes: 0 converged, 1 non-finite state, 2 iteration limit,
+  // 3 singular Jacobian, 4 diverging, 5 line search without decrease.
+  nb::tuple newton(const CRef & q0, const CRef & target, const CRef & tau, double duration, long n_steps,
+                   const CRef & v_init, double tol, int max_iter, int max_backtracks, bool probe,
+                   double contraction)
+  {
+    check_steps(duration, n_steps);
+    check_inputs(q0, v_init, tau);
+    check_len(target, "target");
+    const Index n = n_;
+    VectorXd v = v_init, v_new(n), r(n), r_new(n), dv(n), q1(n), v1(n), qs = q0, ts = tau;
+    MatrixXd jac(n, n), work(n, n);
+    // states of the last shot on its grid: the converged shot's trajectory, for the caller
+    RowMatrixXd Q(n_steps + 1, n), V(n_steps + 1, n);
+    VectorXd T(n_steps + 1);
+    bool has_jac = false, converged = false;
+    int shots = 0, it = 0, reason = 0;
+    double norm = 0.0, jac_norm = std::numeric_limits<double>::infinity();
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto shoot_at = [&](const VectorXd & vv, bool sens) {
+        load(qs, vv, ts);
+        if (sens)
+          integrate<true>(duration, n_steps, &Q, &V, &T);
+        else
+          integrate<false>(duration, n_steps, &Q, &V, &T);
+        ++shots;
+      };
+      auto maxabs = [](const VectorXd & x) {
+        double m = 0.0;
+        for (Index i = 0; i < x.size(); ++i)
+        {
+          if (!std::isfinite(x(i)))
+            return std::numeric_limits<double>::quiet_NaN();
+          m = std::max(m, std::abs(x(i)));
+        }
+        return m;
+      };
+      auto keep_state = [&]() {
+        q1 = x_.head(n);
+        v1 = x_.tail(n);
+      };
+      bool done = false;
+      if (probe)
+      {
+        shoot_at(v, false);
+        r = x_.head(n) - target;
+        norm = maxabs(r);
+        keep_state();
+        if (norm <= tol)
+          converged = done = true;
+      }
+      if (!done)
+      {
+        shoot_at(v, true);
+        jac = Phi_.topRows(n);
+        work = jac;
+        has_jac = true;
+        bool fresh = true;
+        r = x_.head(n) - target;
+        norm = jac_norm = maxabs(r);
+        keep_state();
+        int growth = 0;
+        double prev_step = std::numeric_limits<double>::infinity();
+        Eigen::PartialPivLU<MatrixXd> lu(n);
+        while (true)
+        {
+          if (!std::isfinite(norm)) { reason = 1; break; }
+          if (norm <= tol) { converged = true; break; }
+          if (it >= max_iter) { reason = 2; break; }
+          lu.compute(work);
+          // LAPACK's getrf (numpy.linalg.solve) fails on an exactly zero pivot only: the same test
+          bool singular = false;
+          for (Index i = 0; i < n; ++i)
+            if (lu.matrixLU()(i, i) == 0.0)
+              singular = true;
+          if (singular) { reason = 3; break; }
+          dv = lu.solve(-r);
+          if (!fresh)
+          {
+            v_new = v + dv;
+            shoot_at(v_new, false);
+            r_new = x_.head(n) - target;
+            const double n_new = maxabs(r_new);
+            if (std::isfinite(n_new) && (n_new <= tol || n_new <= contraction * norm))
+            {
+              work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+              v = v_new;
+              r = r_new;
+              norm = n_new;
+              keep_state();
+              ++it;
+              continue;
+            }
+            if (std::isfinite(n_new) && n_new < norm)
+            {
+              v = v_new;
+              norm = n_new;
+              ++it;
+            }
+            shoot_at(v, true);
+            jac = Phi_.topRows(n);
+            work = jac;
+            fresh = true;
+            r = x_.head(n) - target;
+            norm = jac_norm = maxabs(r);
+            keep_state();
+            continue;
+          }
+          const double step = dv.cwiseAbs().maxCoeff();
+          growth = step > prev_step ? growth + 1 : 0;
+          if (growth >= 3) { reason = 4; break; }
+          prev_step = step;
+          double lam = 1.0, n_new = 0.0;
+          bool found = false, full = true;
+          for (int b = 0; b < max_backtracks; ++b)
+          {
+            v_new = v + lam * dv;
+            full = lam == 1.0;
+            shoot_at(v_new, !full);
+            r_new = x_.head(n) - target;
+            n_new = maxabs(r_new);
+            if (std::isfinite(n_new) && (n_new < (1.0 - 1e-4 * lam) * norm || n_new <= tol))
+            {
+              found = true;
+              break;
+            }
+            lam *= 0.5;
+          }
+          if (!found) { reason = 5; break; }
+          if (full)
+            work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+          else
+          {
+            jac = Phi_.topRows(n);
+            jac_norm = n_new;
+            work = jac;
+          }
+          v = v_new;
+          r = r_new;
+          norm = n_new;
+          keep_state();
+          fresh = !full;
+          ++it;
+        }
+      }
+    }
+    nb::object J = nb::none();
+    if (has_jac)
+      J = nb::cast(jac);
+    return nb::make_tuple(std::move(v), converged, norm, it, reason, std::move(q1), std::move(v1), shots, J,
+                          jac_norm, std::move(Q), std::move(V));
+  }
+
   // Diagnostic: the same shoots timed inside C++ (no Python between calls). Returns the median
   // over batches of (wall us, thread-CPU us) per shoot.
   nb::tuple time_shoot(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
@@ -670,6 +830,11 @@ NB_MODULE(_kernel, m)
          "sensitivities"_a, "out"_a,
          "Like shoot, without allocating: writes [q1; v1] (shape (2n,)) or, with sensitivities, "
          "[[q1, dq1/dv0], [v1, dv1/dv0]] (shape (2n, n+1), C order) into out and returns it.")
+    .def("newton", &System::newton, "q0"_a, "target"_a, "tau"_a, "duration"_a, "n_steps"_a, "v0"_a,
+         "tol"_a, "max_iter"_a, "max_backtracks"_a, "probe"_a, "contraction"_a,
+         "Chord Newton with Broyden updates on q1(v0) = target (pinospine.fixed_points.newton). "
+         "Returns (v, converged, residual, iterations, reason, q1, v1, shots, jacobian, "
+         "jacobian_residual, Q, V), Q and V the last shot's states on its grid.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("aba", &System::aba, "q"_a, "v"_a, "tau"_a, "world"_a = false,

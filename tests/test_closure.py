@@ -15,7 +15,7 @@ from scipy.optimize import root
 import pinospine as ps
 from pinospine import gait as G
 from pinospine.decision import library_seeds, split_decision
-from pinospine.fixed_points import newton, refresh_jacobian, solve_fixed_point
+from pinospine.fixed_points import newton, newton_reference, refresh_jacobian, solve_fixed_point
 from pinospine.phases import engine, n_steps_for
 
 POINTS = {"rigid": 1.5, "articulated": 3.0}
@@ -107,3 +107,61 @@ def test_chord_newton_agrees_with_minpack(kind, phase):
     ref = root(f, guess, method="hybr", options={"xtol": 1e-13})
     assert ref.success and np.max(np.abs(f(ref.x))) < 1e-9
     np.testing.assert_allclose(res.v, ref.x, atol=1e-8)
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+@pytest.mark.parametrize("label", ["1b", "2", "3", "4", "1a"])
+@pytest.mark.parametrize("offset", [0.0, 0.02, 0.3, 3.0])
+def test_compiled_newton_follows_the_reference_loop(kind, label, offset):
+    """The compiled kernel's one-call Newton makes the reference loop's decisions: same
+    iterate, shot count and outcome (a far guess may fail: then with the same reason)."""
+    m = ps.load_model(kind)
+    eng = engine(m)
+    if not hasattr(eng.kernel, "newton"):
+        pytest.skip("compiled kernel not built")
+    sf = POINTS[kind]
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False)
+    p = g.phases[label]
+    phase = G.PHASE_KIND[label]
+    if phase == "flight":
+        q0s, target, v_exact = m.cmap.to_pin(p.q0), m.cmap.to_pin(p.q1), m.cmap.to_pin(p.qd0)
+    else:
+        st = eng.stance[phase.split("_")[0]]
+        q0s, v_exact = st.to_tree(p.q0, p.qd0)
+        target = st.S @ p.q1[2:]
+    tau = eng.system_torque(phase, p.torques)
+    n = n_steps_for(p.duration, g.metrics["refined_max_step"].get(label), phase)
+    guess = v_exact + offset * np.cos(np.arange(len(v_exact)))
+    for probe in (False, True):
+        fast = newton(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe)
+        ref = newton_reference(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe)
+        assert (fast.converged, fast.reason.split(" (")[0]) == (ref.converged, ref.reason.split(" (")[0])
+        assert fast.shots == ref.shots and fast.iterations == ref.iterations
+        if ref.converged:
+            assert fast.residual <= 1e-10
+        np.testing.assert_allclose(fast.v, ref.v, rtol=0, atol=1e-9 * max(1.0, np.max(np.abs(ref.v))))
+        assert (fast.jacobian is None) == (ref.jacobian is None)
+        if ref.jacobian is not None:
+            np.testing.assert_allclose(fast.jacobian, ref.jacobian, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_trajectory_on_the_shooting_grid_equals_a_re_simulation(kind):
+    """With one sample per step a gait's trajectories come from the converged shots (compiled
+    kernel); they must be what simulate_phase integrates from the fixed point."""
+    m = ps.load_model(kind)
+    sf = POINTS[kind]
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1)
+    if hasattr(engine(m).kernel, "newton"):  # else the trajectories were re-simulated anyway
+        assert all(p.fixed_point.grid_states is not None for p in g.phases.values())
+    for label, p in g.phases.items():
+        ref = ps.simulate_phase(m, p.kind, p.q0, p.qd0, p.duration, p.torques,
+                                max_step=g.metrics["refined_max_step"].get(label), samples_per_step=1)
+        tr = p.trajectory
+        assert tr.steps == ref.steps
+        np.testing.assert_allclose(tr.t, ref.t, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(tr.q, ref.q, rtol=0, atol=1e-11)
+        np.testing.assert_allclose(tr.qd, ref.qd, rtol=0, atol=1e-10)
+        if p.kind != "flight":
+            np.testing.assert_allclose(tr.ground_force, ref.ground_force, rtol=1e-9, atol=1e-8)
+            np.testing.assert_allclose(tr.foot_point, ref.foot_point, rtol=0, atol=1e-12)

@@ -18,7 +18,7 @@ def vector(name: str, value, n: int) -> np.ndarray:
         raise PinospineError(f"{name} must be a sequence of {n} numbers, got {value!r}") from exc
     if arr.shape != (n,):
         raise PinospineError(f"{name} must have shape ({n},), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise PinospineError(f"{name} must be finite, got {arr.tolist()}")
     return arr
 

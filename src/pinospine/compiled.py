@@ -50,6 +50,18 @@ class CompiledKernel:
         self.calls += n_steps * self.method.stages
         return Shot(q1, v1, dq, dv)
 
+    def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
+               tau: np.ndarray, v: np.ndarray, tol: float, max_iter: int, max_backtracks: int, probe: bool,
+               contraction: float):
+        """The whole fixed-point solve of :func:`pinospine.fixed_points.newton` in one C++ call.
+
+        Returns ``(v, converged, residual, iterations, reason_code, q1, v1, shots, jacobian,
+        jacobian_residual)``."""
+        out = self.systems[system].newton(q0, target, tau, float(duration), int(n_steps), v, float(tol),
+                                          int(max_iter), int(max_backtracks), bool(probe), float(contraction))
+        self.calls += out[7] * n_steps * self.method.stages
+        return out
+
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""

@@ -65,6 +65,10 @@ class FixedPoint:
     jacobian_residual : float
         The end-configuration error at that iterate (m, rad): how far from ``qd0`` the
         Jacobian was taken (0 for :func:`refresh_jacobian`).
+    grid_states : tuple of ndarray or None
+        ``(Q, V)``: the converged shot's states at its grid points, in the phase system's own
+        (Pinocchio) coordinates, when the compiled kernel solved it; see
+        :func:`pinospine.phases.trajectory_on_grid`.
     """
 
     phase: str
@@ -81,6 +85,7 @@ class FixedPoint:
     attempts: list = field(default_factory=list)
     jacobian: np.ndarray | None = None
     jacobian_residual: float = math.inf
+    grid_states: tuple[np.ndarray, np.ndarray] | None = None
 
 
 @dataclass
@@ -95,6 +100,7 @@ class NewtonResult:
     shots: int
     jacobian: np.ndarray | None = None  # dq1/dv0 at the last Jacobian shot (system coordinates)
     jacobian_residual: float = math.inf  # the residual where it was computed
+    grid: tuple[np.ndarray, np.ndarray] | None = None  # (Q, V) of the last shot on its grid (compiled kernel)
 
 
 CHORD_CONTRACTION = 0.25  # a chord step must shrink the residual at least this much to keep its Jacobian
@@ -116,7 +122,33 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
 
     ``probe``: first check ``v`` with a plain shot (no Jacobian) — for guesses that are
     probably exact already (a table hit).
+
+    A kernel with a ``newton`` method (the compiled one) runs the same iteration in one call;
+    this function's loop is the reference it is tested against (tests/test_closure.py).
     """
+    v = np.array(v, dtype=float)
+    fast = getattr(kernel, "newton", None)
+    if fast is not None:
+        v1_, ok, norm, it, code, q1, vend, shots, jac, jac_norm, Q, V = fast(
+            system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe, CHORD_CONTRACTION)
+        return NewtonResult(v1_, ok, norm, it, _reason(code, norm, max_iter), q1, vend, shots, jac,
+                            jac_norm if jac is not None else math.inf, (Q, V))
+    return newton_reference(kernel, system, q0, target, duration, n_steps, tau, v, tol, max_iter,
+                            max_backtracks, probe)
+
+
+def _reason(code: int, norm: float, max_iter: int) -> str:
+    return {0: "", 1: "the phase blew up (non-finite state)",
+            2: f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})",
+            3: "singular Jacobian of the end configuration",
+            4: f"diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})",
+            5: f"line search found no decrease (residual {norm:.2e})"}[int(code)]
+
+
+def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
+                     tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
+                     max_backtracks: int = 8, probe: bool = False) -> NewtonResult:
+    """The loop of :func:`newton` in Python, shot by shot through ``kernel.shoot``."""
     v = np.array(v, dtype=float)
     shots = 0
     if probe:
@@ -516,7 +548,7 @@ def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, 
         table.add(model.name, phase, feats, qd0, check=False)
     jac = None if res.jacobian is None else jac_from_sys(res.jacobian)
     return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts,
-                      jac, res.jacobian_residual if jac is not None else math.inf)
+                      jac, res.jacobian_residual if jac is not None else math.inf, res.grid)
 
 
 def refresh_jacobian(model, fp: FixedPoint, q_start, torques=None, max_step: float | None = None) -> FixedPoint:

@@ -38,7 +38,7 @@ from .fixed_points import (
     solve_fixed_point,
 )
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
-from .phases import MAX_STEP, Trajectory, simulate_phase
+from .phases import MAX_STEP, Trajectory, n_steps_for, simulate_phase, trajectory_on_grid
 
 SCHEMA = "pinospine.gait/1"
 PHASE_LABELS = ("1b", "2", "3", "4", "1a")
@@ -605,8 +605,16 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     phases: dict[str, PhaseResult] = {}
     for label in PHASE_LABELS:
         fp = fps[label]
-        tr = simulate_phase(m, PHASE_KIND[label], cfg[label], fp.qd0, geo.durations[label],
-                            stance_torque.get(label), max_step=steps[label], samples_per_step=samples_per_step)
+        kind = PHASE_KIND[label]
+        grid = fp.grid_states
+        if (samples_per_step == 1 and grid is not None
+                and len(grid[0]) == n_steps_for(geo.durations[label], steps[label], kind) + 1):
+            # the converged shot already holds the phase on its grid: no re-integration
+            tr = trajectory_on_grid(m, kind, cfg[label], geo.durations[label], stance_torque.get(label),
+                                    grid[0], grid[1])
+        else:
+            tr = simulate_phase(m, kind, cfg[label], fp.qd0, geo.durations[label], stance_torque.get(label),
+                                max_step=steps[label], samples_per_step=samples_per_step)
         phases[label] = PhaseResult(label, PHASE_KIND[label], geo.durations[label], stance_torque.get(label, {}),
                                     cfg[label], fp.qd0, tr.q[-1], tr.qd[-1], fp, tr)
     metrics["refined_max_step"] = {lab: h for lab, h in steps.items() if h is not None}

@@ -190,6 +190,25 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
     return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
 
 
+def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torques: dict | None, Q: np.ndarray,
+                       V: np.ndarray) -> Trajectory:
+    """The :class:`Trajectory` of states already integrated on a phase's grid — the converged
+    shot of a fixed point (``FixedPoint.grid_states``: the phase system's coordinates, one row
+    per grid point) — as :func:`simulate_phase` with ``samples_per_step=1`` would re-integrate
+    them, without the re-integration."""
+    eng = engine(model)
+    tq = dict(torques or {})
+    steps = len(Q) - 1
+    t = duration * np.arange(steps + 1) / steps  # the kernel's grid times, as it records them
+    if phase == "flight":
+        cm = model.cmap
+        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps)
+    st = eng.stance[FOOT_OF[phase]]
+    ground = model.feet(q0)[FOOT_OF[phase]]
+    q_out, qd_out, force = stance_states(st, Q, V, eng.system_torque(phase, tq), ground)
+    return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
+
+
 def stance_states(st: StanceModel, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, ground: np.ndarray):
     """Thesis states and ground forces along a stance-tree trajectory.
 
