@@ -24,6 +24,9 @@ Rows per model and kernel (phase rows once per phase kind, on the reference stri
 ``evaluate_gait_warm`` / ``evaluate_gait_cold``
     ``ps.evaluate_gait`` at the reference point with a warm in-memory table (pre-filled by one
     evaluation) / with a fresh empty in-memory table every call.
+``evaluate_gait_warm_search``
+    The warm evaluation as the search makes it (``samples_per_step=1``: the trajectories are
+    the converged shots', path constraints checked on the shooting grid).
 
 Columns: median wall time, Runge–Kutta steps (``kernel.calls`` delta / stages), ``kernel.calls``
 delta (Pinocchio dynamics calls made by the kernel), every Pinocchio call the row makes
@@ -100,8 +103,14 @@ def workloads(ref):
     def gait_cold():
         return ps.evaluate_gait(m, ref.speed, ref.stride_frequency, ref.x, table=FixedPointTable(None))
 
+    search_table = FixedPointTable(None)
+
+    def gait_warm_search(t=search_table):
+        return ps.evaluate_gait(m, ref.speed, ref.stride_frequency, ref.x, table=t, samples_per_step=1)
+
     out += [("gait_fps_cold", None, fps_cold, True, _fps_info), ("gait_fps_warm", None, fps_warm, True, _fps_info),
             ("evaluate_gait_warm", None, gait_warm, True, _gait_info),
+            ("evaluate_gait_warm_search", None, gait_warm_search, True, _gait_info),
             ("evaluate_gait_cold", None, gait_cold, True, _gait_info)]
     return out
 
@@ -157,7 +166,7 @@ def run(refs, kernels: dict, settings: Settings, log=print) -> tuple[list[Row], 
                         c0 = kernel_calls(m)
                         result = fn()  # also fills a warm table on its first call
                         dcalls = kernel_calls(m) - c0
-                        if name in ("fp_warm", "gait_fps_warm", "evaluate_gait_warm"):
+                        if name in ("fp_warm", "gait_fps_warm", "evaluate_gait_warm", "evaluate_gait_warm_search"):
                             c0 = kernel_calls(m)
                             result = fn()
                             dcalls = kernel_calls(m) - c0

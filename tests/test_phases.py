@@ -104,7 +104,8 @@ def test_stance_matches_independent_integration(model, foot):
 
 
 def test_default_accuracy_is_converged(model):
-    """The default step (10 ms, 8th order) is converged: halving it changes the end state < 1e-11."""
+    """The default steps (20 ms flight, 2.5 ms stance, 8th order) are converged on these random phases: a
+    2.5 ms step changes the end state < 1e-11."""
     rng = np.random.default_rng(15)
     for phase in ("flight", "rear_stance", "front_stance"):
         if phase == "flight":

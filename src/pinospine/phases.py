@@ -7,10 +7,10 @@ coordinates, so the foot cannot drift — the base follows from the foot by forw
 kinematics — and optional constant active torques (e.g. ``{"hip_rear": 60}``, §3.1.9).
 
 Integration is a fixed-step 8th-order Runge–Kutta (DOP853's propagating formula) with at
-most 10 ms per step in flight and 2.5 ms in stance (at least 4 steps; stances are short and
+most 20 ms per step in flight and 2.5 ms in stance (at least 4 steps; stances are short and
 their light legs whip): the end configuration agrees with an adaptive DOP853 at rtol 1e-12
-to ~1e-11 rad on the reference phases and the seed strides (``tests/test_phases.py``,
-``docs/numerics.md``).
+to better than 1e-9 (``tests/test_phases.py``, ``docs/numerics.md``), and
+:func:`pinospine.evaluate_gait` halves a phase's step until its end state is within 1e-9.
 """
 
 from __future__ import annotations
@@ -161,7 +161,7 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
     torques : dict, optional
         Constant joint torques ``{joint: N*m}`` (thesis sign, CONVENTIONS §2).
     max_step : float, optional
-        Largest Runge–Kutta step (s); default 10 ms in flight, 2.5 ms in stance.
+        Largest Runge–Kutta step (s); default 20 ms in flight, 2.5 ms in stance.
     samples_per_step : int
         Output density: the trajectory is integrated on a grid ``samples_per_step`` times
         finer than the shooting grid, for plotting and playback.
