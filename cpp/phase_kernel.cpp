@@ -462,20 +462,34 @@ public:
 
   // Fixed point of q1(v0) = target: the chord Newton with Broyden updates of
   // pinospine.fixed_points.newton (its reference implementation; same decisions, step by step).
+  // jacobian0 (n x n or None): an approximate Jacobian to start chord steps with (a neighbouring
+  // fixed point's) instead of a first shot with sensitivities.
   // Returns (v, converged, residual, iterations, reason code, q1, v1, shots, jacobian or None,
-  // jacobian residual, Q, V), Q and V the states of the last shot at its n_steps + 1 grid points
-  // (at convergence: the trajectory of the fixed point on its shooting grid). Reason codes: 0 converged, 1 non-finite state, 2 iteration limit,
-  // 3 singular Jacobian, 4 diverging, 5 line search without decrease.
+  // jacobian residual, Q, V, working matrix or None), Q and V the states of the last shot at its
+  // n_steps + 1 grid points (at convergence: the fixed point's trajectory on its shooting grid),
+  // the working matrix the last computed Jacobian after Broyden's updates. Reason codes:
+  // 0 converged, 1 non-finite state, 2 iteration limit, 3 singular Jacobian, 4 diverging,
+  // 5 line search without decrease.
   nb::tuple newton(const CRef & q0, const CRef & target, const CRef & tau, double duration, long n_steps,
                    const CRef & v_init, double tol, int max_iter, int max_backtracks, bool probe,
-                   double contraction)
+                   double contraction, nb::object jacobian0)
   {
     check_steps(duration, n_steps);
     check_inputs(q0, v_init, tau);
     check_len(target, "target");
     const Index n = n_;
+    const bool has_j0 = !jacobian0.is_none();
+    MatrixXd J0;
+    if (has_j0)
+    {
+      J0 = nb::cast<MatrixXd>(jacobian0);
+      if (J0.rows() != n || J0.cols() != n)
+        throw nb::value_error("jacobian0 must be n x n");
+    }
     VectorXd v = v_init, v_new(n), r(n), r_new(n), dv(n), q1(n), v1(n), qs = q0, ts = tau;
     MatrixXd jac(n, n), work(n, n);
+    if (has_j0)
+      work = J0;
     // states of the last shot on its grid: the converged shot's trajectory, for the caller
     RowMatrixXd Q(n_steps + 1, n), V(n_steps + 1, n);
     VectorXd T(n_steps + 1);
@@ -508,7 +522,7 @@ public:
         v1 = x_.tail(n);
       };
       bool done = false;
-      if (probe)
+      if (probe || has_j0)
       {
         shoot_at(v, false);
         r = x_.head(n) - target;
@@ -519,14 +533,19 @@ public:
       }
       if (!done)
       {
-        shoot_at(v, true);
-        jac = Phi_.topRows(n);
-        work = jac;
-        has_jac = true;
         bool fresh = true;
-        r = x_.head(n) - target;
-        norm = jac_norm = maxabs(r);
-        keep_state();
+        if (has_j0)
+          fresh = false; // a neighbour's Jacobian (work = J0): chord steps from the start
+        else
+        {
+          shoot_at(v, true);
+          jac = Phi_.topRows(n);
+          work = jac;
+          has_jac = true;
+          r = x_.head(n) - target;
+          norm = jac_norm = maxabs(r);
+          keep_state();
+        }
         int growth = 0;
         double prev_step = std::numeric_limits<double>::infinity();
         Eigen::PartialPivLU<MatrixXd> lu(n);
@@ -551,7 +570,8 @@ public:
             const double n_new = maxabs(r_new);
             if (std::isfinite(n_new) && (n_new <= tol || n_new <= contraction * norm))
             {
-              work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+              if (n_new > tol) // not on the converging step: its residual change is mostly rounding
+                work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
               v = v_new;
               r = r_new;
               norm = n_new;
@@ -568,6 +588,7 @@ public:
             shoot_at(v, true);
             jac = Phi_.topRows(n);
             work = jac;
+            has_jac = true;
             fresh = true;
             r = x_.head(n) - target;
             norm = jac_norm = maxabs(r);
@@ -596,7 +617,10 @@ public:
           }
           if (!found) { reason = 5; break; }
           if (full)
-            work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+          {
+            if (n_new > tol)
+              work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+          }
           else
           {
             jac = Phi_.topRows(n);
@@ -612,11 +636,13 @@ public:
         }
       }
     }
-    nb::object J = nb::none();
+    nb::object J = nb::none(), W = nb::none();
     if (has_jac)
       J = nb::cast(jac);
+    if (has_jac || has_j0)
+      W = nb::cast(work);
     return nb::make_tuple(std::move(v), converged, norm, it, reason, std::move(q1), std::move(v1), shots, J,
-                          jac_norm, std::move(Q), std::move(V));
+                          jac_norm, std::move(Q), std::move(V), W);
   }
 
   // Diagnostic: the same shoots timed inside C++ (no Python between calls). Returns the median
@@ -831,10 +857,10 @@ NB_MODULE(_kernel, m)
          "Like shoot, without allocating: writes [q1; v1] (shape (2n,)) or, with sensitivities, "
          "[[q1, dq1/dv0], [v1, dv1/dv0]] (shape (2n, n+1), C order) into out and returns it.")
     .def("newton", &System::newton, "q0"_a, "target"_a, "tau"_a, "duration"_a, "n_steps"_a, "v0"_a,
-         "tol"_a, "max_iter"_a, "max_backtracks"_a, "probe"_a, "contraction"_a,
+         "tol"_a, "max_iter"_a, "max_backtracks"_a, "probe"_a, "contraction"_a, "jacobian0"_a = nb::none(),
          "Chord Newton with Broyden updates on q1(v0) = target (pinospine.fixed_points.newton). "
          "Returns (v, converged, residual, iterations, reason, q1, v1, shots, jacobian, "
-         "jacobian_residual, Q, V), Q and V the last shot's states on its grid.")
+         "jacobian_residual, Q, V, working matrix), Q and V the last shot's states on its grid.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("aba", &System::aba, "q"_a, "v"_a, "tau"_a, "world"_a = false,

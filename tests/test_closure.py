@@ -132,9 +132,12 @@ def test_compiled_newton_follows_the_reference_loop(kind, label, offset):
     tau = eng.system_torque(phase, p.torques)
     n = n_steps_for(p.duration, g.metrics["refined_max_step"].get(label), phase)
     guess = v_exact + offset * np.cos(np.arange(len(v_exact)))
-    for probe in (False, True):
-        fast = newton(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe)
-        ref = newton_reference(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe)
+    # a neighbour's Jacobian: the exact one at a point 0.05 away
+    j0 = eng.kernel.shoot(phase, q0s, v_exact + 0.05, tau, p.duration, n, True).dq1_dv0
+    for probe, jac0 in ((False, None), (True, None), (False, j0), (True, j0)):
+        fast = newton(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe, jacobian0=jac0)
+        ref = newton_reference(eng.kernel, phase, q0s, target, p.duration, n, tau, guess, probe=probe,
+                               jacobian0=jac0)
         assert (fast.converged, fast.reason.split(" (")[0]) == (ref.converged, ref.reason.split(" (")[0])
         assert fast.shots == ref.shots and fast.iterations == ref.iterations
         if ref.converged:
@@ -143,6 +146,11 @@ def test_compiled_newton_follows_the_reference_loop(kind, label, offset):
         assert (fast.jacobian is None) == (ref.jacobian is None)
         if ref.jacobian is not None:
             np.testing.assert_allclose(fast.jacobian, ref.jacobian, rtol=1e-9, atol=1e-12)
+        assert (fast.work is None) == (ref.work is None)
+        if ref.work is not None:
+            # an approximation by construction: Broyden updates on steps near convergence amplify
+            # the two loops' rounding differences (LAPACK vs Eigen LU), so only closeness is asked
+            np.testing.assert_allclose(fast.work, ref.work, rtol=0, atol=1e-3 * np.max(np.abs(ref.work)))
 
 
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])

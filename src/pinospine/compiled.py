@@ -52,13 +52,14 @@ class CompiledKernel:
 
     def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                tau: np.ndarray, v: np.ndarray, tol: float, max_iter: int, max_backtracks: int, probe: bool,
-               contraction: float):
+               contraction: float, jacobian0: np.ndarray | None = None):
         """The whole fixed-point solve of :func:`pinospine.fixed_points.newton` in one C++ call.
 
         Returns ``(v, converged, residual, iterations, reason_code, q1, v1, shots, jacobian,
-        jacobian_residual)``."""
+        jacobian_residual, Q, V, working_jacobian)``."""
         out = self.systems[system].newton(q0, target, tau, float(duration), int(n_steps), v, float(tol),
-                                          int(max_iter), int(max_backtracks), bool(probe), float(contraction))
+                                          int(max_iter), int(max_backtracks), bool(probe), float(contraction),
+                                          jacobian0)
         self.calls += out[7] * n_steps * self.method.stages
         return out
 

@@ -101,14 +101,16 @@ class NewtonResult:
     jacobian: np.ndarray | None = None  # dq1/dv0 at the last Jacobian shot (system coordinates)
     jacobian_residual: float = math.inf  # the residual where it was computed
     grid: tuple[np.ndarray, np.ndarray] | None = None  # (Q, V) of the last shot on its grid (compiled kernel)
+    work: np.ndarray | None = None  # the working (Broyden-updated) Jacobian at the end
 
 
 CHORD_CONTRACTION = 0.25  # a chord step must shrink the residual at least this much to keep its Jacobian
+NEIGHBOUR_JACOBIANS = True  # start from a table neighbour with its solve's working Jacobian
 
 
 def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
            tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
-           max_backtracks: int = 8, probe: bool = False) -> NewtonResult:
+           max_backtracks: int = 8, probe: bool = False, jacobian0: np.ndarray | None = None) -> NewtonResult:
     """Damped Newton on ``q1(v0) = target`` in the system's own (Pinocchio) coordinates.
 
     A simplified ("chord") Newton, as in the Newton iterations of implicit Runge–Kutta codes
@@ -123,18 +125,23 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
     ``probe``: first check ``v`` with a plain shot (no Jacobian) — for guesses that are
     probably exact already (a table hit).
 
+    ``jacobian0``: an approximate Jacobian (a neighbouring fixed point's working one) to start
+    with chord steps on plain shots instead of a first shot with sensitivities; the contraction
+    test replaces it by an exact one when it is not good enough.
+
     A kernel with a ``newton`` method (the compiled one) runs the same iteration in one call;
     this function's loop is the reference it is tested against (tests/test_closure.py).
     """
     v = np.array(v, dtype=float)
     fast = getattr(kernel, "newton", None)
     if fast is not None:
-        v1_, ok, norm, it, code, q1, vend, shots, jac, jac_norm, Q, V = fast(
-            system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe, CHORD_CONTRACTION)
+        v1_, ok, norm, it, code, q1, vend, shots, jac, jac_norm, Q, V, work = fast(
+            system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe, CHORD_CONTRACTION,
+            jacobian0)
         return NewtonResult(v1_, ok, norm, it, _reason(code, norm, max_iter), q1, vend, shots, jac,
-                            jac_norm if jac is not None else math.inf, (Q, V))
+                            jac_norm if jac is not None else math.inf, (Q, V), work)
     return newton_reference(kernel, system, q0, target, duration, n_steps, tau, v, tol, max_iter,
-                            max_backtracks, probe)
+                            max_backtracks, probe, jacobian0)
 
 
 def _reason(code: int, norm: float, max_iter: int) -> str:
@@ -147,29 +154,37 @@ def _reason(code: int, norm: float, max_iter: int) -> str:
 
 def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                      tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
-                     max_backtracks: int = 8, probe: bool = False) -> NewtonResult:
+                     max_backtracks: int = 8, probe: bool = False, jacobian0: np.ndarray | None = None
+                     ) -> NewtonResult:
     """The loop of :func:`newton` in Python, shot by shot through ``kernel.shoot``."""
     v = np.array(v, dtype=float)
     shots = 0
-    if probe:
+    if probe or jacobian0 is not None:
         shot = kernel.shoot(system, q0, v, tau, duration, n_steps, False)
         shots += 1
-        norm = float(np.max(np.abs(shot.q1 - target)))
+        r = shot.q1 - target
+        norm = float(np.max(np.abs(r)))
         if norm <= tol:
-            return NewtonResult(v, True, norm, 0, "", shot.q1, shot.v1, shots)
-    shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
-    shots += 1
-    jac = work = shot.dq1_dv0  # jac: the last computed Jacobian; work: the one iterated with
-    fresh = True  # jac was computed at the current iterate v
-    r = shot.q1 - target
-    norm = float(np.max(np.abs(r)))
-    jac_norm = norm
+            work = None if jacobian0 is None else np.array(jacobian0, dtype=float)
+            return NewtonResult(v, True, norm, 0, "", shot.q1, shot.v1, shots, None, math.inf, None, work)
+    if jacobian0 is not None:
+        jac, work = None, np.array(jacobian0, dtype=float)  # chord steps from the start
+        fresh = False
+        jac_norm = math.inf
+    else:
+        shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
+        shots += 1
+        jac = work = shot.dq1_dv0  # jac: the last computed Jacobian; work: the one iterated with
+        fresh = True  # jac was computed at the current iterate v
+        r = shot.q1 - target
+        norm = float(np.max(np.abs(r)))
+        jac_norm = norm
     it = 0
     growth = 0
     prev_step = math.inf
 
     def result(ok: bool, reason: str = "") -> NewtonResult:
-        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots, jac, jac_norm)
+        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots, jac, jac_norm, None, work)
 
     while True:
         if not math.isfinite(norm):
@@ -190,8 +205,10 @@ def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, du
             n_new = float(np.max(np.abs(r_new)))
             if math.isfinite(n_new) and (n_new <= tol or n_new <= CHORD_CONTRACTION * norm):
                 # Broyden's rank-one update makes the kept Jacobian exact along the step taken
-                # (superlinear convergence on plain shots)
-                work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+                # (superlinear convergence on plain shots); not on the converging step, whose
+                # residual change is mostly rounding
+                if n_new > tol:
+                    work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
                 v, shot, r, norm = v_new, s_new, r_new, n_new
                 it += 1
                 continue
@@ -227,7 +244,8 @@ def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, du
         else:
             return result(False, f"line search found no decrease (residual {norm:.2e})")
         if full:  # Broyden's update along the step, as in the chord steps
-            work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+            if n_new > tol:
+                work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
         else:
             jac, jac_norm = s_new.dq1_dv0, n_new
             work = jac
@@ -258,14 +276,20 @@ class _Bank:
         self.norms = np.empty(size0)
         self.size = 0
         self.next = 0  # slot the next entry goes to once the ring is full
+        self.J: np.ndarray | None = None  # optional per-entry matrix (memory only; NaN: none)
+        self.jshape: tuple[int, int] | None = None
 
-    def append(self, f: np.ndarray, v: np.ndarray) -> None:
+    def append(self, f: np.ndarray, v: np.ndarray, j: np.ndarray | None = None) -> None:
         if self.size < self.cap:
             if self.size == len(self.F):
                 grow = min(self.cap, 2 * len(self.F))
                 self.F = np.resize(self.F, (grow, self.F.shape[1]))
                 self.V = np.resize(self.V, (grow, self.V.shape[1]))
                 self.norms = np.resize(self.norms, grow)
+                if self.J is not None:
+                    old = self.J
+                    self.J = np.full((grow, old.shape[1]), np.nan)
+                    self.J[: len(old)] = old
             i = self.size
             self.size += 1
         else:
@@ -274,6 +298,18 @@ class _Bank:
         self.F[i] = f
         self.V[i] = v
         self.norms[i] = float(f @ f)
+        if j is not None and (self.jshape is None or j.shape == self.jshape):
+            if self.J is None:
+                self.jshape = j.shape
+                self.J = np.full((len(self.F), j.size), np.nan)
+            self.J[i] = j.ravel()
+        elif self.J is not None:
+            self.J[i] = np.nan
+
+    def matrix(self, i: int) -> np.ndarray | None:
+        if self.J is None or not np.isfinite(self.J[i, 0]):
+            return None
+        return self.J[i].reshape(self.jshape).copy()
 
     def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
         m = self.size
@@ -287,7 +323,7 @@ class _Bank:
             cand = np.arange(m)
         d2 = np.sum((F[cand] - x) ** 2, axis=1)
         order = np.argsort(d2)[:k]
-        return [(float(d2[j]), self.V[cand[j]].copy()) for j in order]
+        return [(float(d2[j]), self.V[cand[j]].copy(), int(cand[j])) for j in order]
 
 
 class FixedPointTable:
@@ -334,13 +370,21 @@ class FixedPointTable:
     def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
                 ) -> list[tuple[float, np.ndarray]]:
         """Up to ``k`` stored ``(squared distance, qd0)`` nearest to ``features``."""
+        return [(d2, v) for d2, v, _ in self.nearest_with_jacobians(model, phase, features, n, k)]
+
+    def nearest_with_jacobians(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
+                               ) -> list[tuple[float, np.ndarray, np.ndarray | None]]:
+        """Like :meth:`nearest`, each with the working Jacobian (system coordinates) its solve
+        ended with when this process solved it (None otherwise: not persisted)."""
         with self._lock:
             bank = self._load((model, phase), len(features), n)
-            return bank.nearest(np.asarray(features, dtype=float), k)
+            return [(d2, v, bank.matrix(i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k)]
 
-    def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray, check: bool = True) -> None:
+    def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray, check: bool = True,
+            jacobian: np.ndarray | None = None) -> None:
         """Store an accepted fixed point (skipped if an identical key is already stored;
-        ``check=False`` when the caller knows it is not, e.g. no exact hit was found for it)."""
+        ``check=False`` when the caller knows it is not, e.g. no exact hit was found for it),
+        with the working Jacobian of its solve (memory only) when given."""
         features = np.ascontiguousarray(features, dtype=float)
         qd0 = np.ascontiguousarray(qd0, dtype=float)
         with self._lock:
@@ -348,7 +392,7 @@ class FixedPointTable:
             near = bank.nearest(features, 1) if check else None
             if near and near[0][0] < 1e-20:
                 return
-            bank.append(features, qd0)
+            bank.append(features, qd0, None if jacobian is None else np.asarray(jacobian, dtype=float))
             if self._conn is not None:
                 with self._conn:  # one transaction
                     self._conn.execute("INSERT INTO fixed_points VALUES (?, ?, ?, ?, ?)",
@@ -361,7 +405,7 @@ class FixedPointTable:
         with self._lock:
             bank = self._strides.get(model)
             near = bank.nearest(np.asarray(features, dtype=float), 1) if bank is not None else []
-        return near[0] if near else None
+        return (near[0][0], near[0][1]) if near else None
 
     def add_stride_hint(self, model: str, features: np.ndarray, hint: np.ndarray) -> None:
         """Remember a stride's hint (see :meth:`stride_hint`)."""
@@ -496,25 +540,27 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
 
     feats = _features(phase, q_start, q_end, duration, tau, n_steps)
-    candidates: list[tuple[str, np.ndarray, bool]] = []  # (source, guess, probably exact)
-    near = table.nearest(model.name, phase, feats, model.n) if table is not None else []
+    # (source, guess, probably exact, a neighbour's working Jacobian or None)
+    candidates: list[tuple[str, np.ndarray, bool, np.ndarray | None]] = []
+    near = table.nearest_with_jacobians(model.name, phase, feats, model.n) if table is not None else []
     # an exact table hit (the same problem solved before) goes first and is checked with a
-    # plain shot before any Jacobian is computed; then the caller's guess, the rest of the table
-    for d2, g in near:
+    # plain shot before any Jacobian is computed; then the caller's guess, the rest of the
+    # table (each starting its chord steps from the Jacobian its own solve ended with)
+    for d2, g, _ in near:
         if d2 < 1e-24:
-            candidates.append(("table", g, True))
+            candidates.append(("table", g, True, None))
     if guess is not None:
-        candidates.append(("guess", guess, False))
-    candidates += [("table", g, False) for d2, g in near if d2 >= 1e-24]
-    candidates.append(("straight-line", straight, False))
-    known = any(exact for _, _, exact in candidates)
+        candidates.append(("guess", guess, False, None))
+    candidates += [("table", g, False, j) for d2, g, j in near if d2 >= 1e-24]
+    candidates.append(("straight-line", straight, False, None))
+    known = any(c[2] for c in candidates)
     attempts = []
     total_it = 0
     shots = 0
     best = None
-    for source, cand, exact in candidates:
+    for source, cand, exact, jac0 in candidates:
         res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter,
-                     probe=exact)
+                     probe=exact, jacobian0=jac0 if NEIGHBOUR_JACOBIANS else None)
         total_it += res.iterations
         shots += res.shots
         attempts.append((source, res.reason or "converged", res.residual))
@@ -545,7 +591,7 @@ def _finish(model, phase, table, feats, res, source, total_it, shots, attempts, 
             known: bool):
     qd0, q1, qd1 = from_sys(res.v, res.q1, res.v1)
     if table is not None and not known:  # known: the table already holds these features
-        table.add(model.name, phase, feats, qd0, check=False)
+        table.add(model.name, phase, feats, qd0, check=False, jacobian=res.work)
     jac = None if res.jacobian is None else jac_from_sys(res.jacobian)
     return FixedPoint(phase, True, qd0, q1, qd1, res.residual, total_it, "", source, duration, shots, attempts,
                       jac, res.jacobian_residual if jac is not None else math.inf, res.grid)

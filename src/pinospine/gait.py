@@ -538,15 +538,15 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         # the flights' invariance under a whole-body pitch about the centre of mass
         # (_closure_tangents), and so are the first-order predictions of both flights' fixed
         # points at the new pitch, which start their Newton solves one step from convergence.
-        # Without Jacobians (exact table hits) the first slope is the rigid-body estimate
-        # -I (1/T1a + 1/T1b) and later ones secants.
+        # (The rigid-body estimate -I (1/T1a + 1/T1b) and secants remain for a Jacobian that
+        # cannot be had: a singular one.)
         d_prev = dl_prev = None
         for _ in range(10):
-            # the slope is only as exact as the Jacobians: one taken far from the solution (a
-            # table start) is refreshed at it first
-            if f1b.jacobian is not None and f1b.jacobian_residual > JACOBIAN_FRESH:
+            # the slope is only as exact as the Jacobians: a missing one (the solve needed none)
+            # or one taken far from the solution is computed at the solution first
+            if f1b.jacobian is None or f1b.jacobian_residual > JACOBIAN_FRESH:
                 f1b = refresh_jacobian(m, f1b, q1b, max_step=steps["1b"])
-            if f1a.jacobian is not None and f1a.jacobian_residual > JACOBIAN_FRESH:
+            if f1a.jacobian is None or f1a.jacobian_residual > JACOBIAN_FRESH:
                 f1a = refresh_jacobian(m, f1a, cfg["1a"], max_step=steps["1a"])
             tangents = _closure_tangents(m, q1b, cfg["2"], cfg["1a"], f1b, f1a)
             if tangents is not None:
