@@ -1,7 +1,7 @@
 """Family ``sweep``: sweep throughput with 1 and 2 local workers.
 
 Hook: if ``pinospine.sweep`` exists and has a callable ``sweep``, a tiny grid (one model,
-one speed, two stride frequencies in ``--quick``, four otherwise; a small integer budget) is
+one speed, two stride frequencies in ``--quick``, eight otherwise; budget 4 / 300) is
 swept with ``workers=1`` and ``workers=2``, each in a fresh subprocess with a fresh results
 store in a temporary folder (a rerun on the same store would skip finished points), and
 points per minute are reported with the ratio ``2 workers / 1 worker``. The call's keyword
@@ -30,7 +30,7 @@ from pathlib import Path
 
 from .common import REPO, Row, Settings, skipped
 
-GRID_SFS = (1.3, 1.4, 1.5, 1.6)
+GRID_SFS = (1.5, 1.4, 1.6, 1.3, 1.7, 1.2, 1.8, 1.1)
 SPEED = 7.5
 
 
@@ -101,9 +101,12 @@ def run(settings: Settings, log=print) -> list[Row]:
     if fn is None:
         log(f"  sweep: skipped: {reason}")
         return [skipped("sweep", "throughput", reason)]
-    n_points = 2 if settings.quick else 4
-    budget = 4 if settings.quick else 60
-    timeout = 40 if settings.quick else 300
+    n_points = 2 if settings.quick else 8
+    # a throughput row needs enough points, each long enough (~5 s), that neither the pool's
+    # start-up (~1 s: spawn + import) nor the imbalance of the last points (their costs differ
+    # by 2x at the same budget: 4 points on 2 workers measured 1.6x for that reason) dominates
+    budget = 4 if settings.quick else 300
+    timeout = 40 if settings.quick else 600
     results = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory(prefix="pinospine-sweep-") as tmp:
