@@ -188,6 +188,9 @@ def run(refs, ours: dict, kernel_names: dict, settings: Settings, log=print) -> 
                     u_near = sn.solve(sn.straight_guess())["u"]
                     tn, infon = _timed(lambda s=s, u=u_near: s.solve(u), reps)
                     measured.append(("fp_near", kind, tn, infon))
+                    # our table-started row has the same start information (the neighbour's
+                    # solution; ours also keeps the neighbour's Jacobian): the same baseline
+                    measured.append(("fp_near_table", kind, tn, infon))
                 except Exception as exc:
                     rows.append(errored("baseline", "fp_near", exc, model=m.name, phase=kind))
         for name, src in (("gait_fps_cold", cold), ("gait_fps_warm", warm)):

@@ -18,6 +18,10 @@ Rows per model and kernel (phase rows once per phase kind, on the reference stri
     ``solve_fixed_point(..., guess=g, table=False)`` where ``g`` is the converged velocity of a
     neighbouring problem (every end angle + 0.01 rad): a warm start that still needs Newton
     iterations, as a table hit during a search usually does.
+``fp_near_table``
+    The same neighbour, met the way a search meets it: through a table holding only the
+    neighbour's entry as its solve left it (velocity and working Jacobian), so the Newton starts
+    with chord steps on plain shots.
 ``gait_fps_cold`` / ``gait_fps_warm``
     The stride's five fixed-point problems (the final ones, after the apex-pitch closure),
     solved one after the other, cold / warm as above.
@@ -39,7 +43,8 @@ import math
 
 import pinospine as ps
 from pinospine.fixed_points import FixedPointTable
-from pinospine.phases import engine
+from pinospine.fixed_points import _features as table_features
+from pinospine.phases import engine, n_steps_for
 
 from .common import Row, Settings, errored, measure, skipped
 from .instrument import compiled_shares
@@ -80,11 +85,20 @@ def workloads(ref):
             return ps.solve_fixed_point(m, p.kind, p.q_start, p.q_end, p.duration, guess=p.near_qd0,
                                         torques=p.torques, table=False)
 
+        near_entry = _near_table_entry(m, p) if p.near_qd0 is not None else None
+
+        def near_table(p=p, e=near_entry):
+            t = FixedPointTable(None)  # holds only the neighbour's entry, as its solve left it
+            t.add(m.name, p.kind, e[0], e[1], check=False, jacobian=e[2])
+            return ps.solve_fixed_point(m, p.kind, p.q_start, p.q_end, p.duration, torques=p.torques, table=t)
+
         out += [("shoot_sens", kind, shoot_sens, False, None), ("shoot", kind, shoot, False, None),
                 ("simulate_phase", kind, sim, False, None), ("fp_cold", kind, cold, False, _fp_info),
                 ("fp_warm", kind, warm, False, _fp_info)]
         if p.near_qd0 is not None:
             out.append(("fp_near", kind, near, False, _fp_info))
+            if near_entry is not None:
+                out.append(("fp_near_table", kind, near_table, False, _fp_info))
     gait_problems = [ref.problems[label] for label in GAIT_LABELS]
 
     def fps_cold():
@@ -113,6 +127,19 @@ def workloads(ref):
             ("evaluate_gait_warm_search", None, gait_warm_search, True, _gait_info),
             ("evaluate_gait_cold", None, gait_cold, True, _gait_info)]
     return out
+
+
+def _near_table_entry(m, p):
+    """``(features, qd0, working Jacobian)`` of the neighbouring problem's table entry, as a
+    solve of it leaves them (the warm start a search's table gives), or None."""
+    t = FixedPointTable(None)
+    fp = ps.solve_fixed_point(m, p.kind, p.near.q_start, p.near.q_end, p.duration, torques=p.torques, table=t)
+    if not fp.converged:
+        return None
+    feats = table_features(p.kind, p.near.q_start, p.near.q_end, p.duration,
+                           engine(m).system_torque(p.kind, p.torques), n_steps_for(p.duration, None, p.kind))
+    hits = t.nearest_with_jacobians(m.name, p.kind, feats, m.n, 1)
+    return (feats, hits[0][1], hits[0][2]) if hits and hits[0][0] < 1e-24 else None
 
 
 def _fp_info(fp) -> dict:
