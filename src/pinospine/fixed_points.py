@@ -115,10 +115,10 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
 
     A simplified ("chord") Newton, as in the Newton iterations of implicit Runge–Kutta codes
     (Hairer & Wanner, Solving ODEs II, §IV.8): the Jacobian ``dq1/dv0`` comes from a shot with
-    sensitivities and is kept while the steps it gives contract the residual by at least
-    ``CHORD_CONTRACTION``; those steps are checked with plain shots, which cost 1/4-1/6 of a
-    shot with sensitivities (no ``computeABADerivatives``). When a chord step contracts too
-    little, the Jacobian is refreshed at the new iterate; when it does not decrease the
+    sensitivities and is kept — with Broyden's rank-one update after every step — while the steps
+    it gives contract the residual by at least ``CHORD_CONTRACTION``; those steps are checked with
+    plain shots, which cost about 1/3 of a shot with sensitivities (no ``computeABADerivatives``).
+    When a chord step contracts too little, the Jacobian is refreshed at the new iterate; when it does not decrease the
     residual, the step is retried with a fresh Jacobian and a backtracking line search. The
     fixed point is the same as full Newton's: both stop on the same residual test.
 
