@@ -173,3 +173,20 @@ def test_trajectory_on_the_shooting_grid_equals_a_re_simulation(kind):
         if p.kind != "flight":
             np.testing.assert_allclose(tr.ground_force, ref.ground_force, rtol=1e-9, atol=1e-8)
             np.testing.assert_allclose(tr.foot_point, ref.foot_point, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_accuracy_control_holds_every_phase_end_state(kind):
+    """The accuracy control's promise, checked against an integration 16x finer than the
+    finest step it chose: end positions within 1e-9 (m, rad) and end velocities within 1e-9 / T
+    (the velocity error that makes 1e-9 of position over the phase), with a 3x allowance for the
+    estimate being an estimate."""
+    m = ps.load_model(kind)
+    sf = POINTS[kind]
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1)
+    for label, p in g.phases.items():
+        fp = p.fixed_point
+        h = g.metrics["refined_max_step"].get(label) or (0.02 if p.kind == "flight" else 0.0025)
+        fine = ps.simulate_phase(m, p.kind, p.q0, p.qd0, p.duration, p.torques, max_step=h / 16, samples_per_step=1)
+        assert np.max(np.abs(fp.q1 - fine.q[-1])) <= 3e-9, label
+        assert np.max(np.abs(fp.qd1 - fine.qd[-1])) * p.duration <= 3e-9, label

@@ -648,11 +648,14 @@ def _continuation(kernel, phase, q0s, target, duration, tau, v_guess, tol, max_i
 
 
 def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, duration: float, torques=None,
-                    max_step: float | None = None, reference: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+                    max_step: float | None = None, reference: tuple[np.ndarray, np.ndarray] | None = None,
+                    velocity_time: float | None = None) -> float:
     """Largest change of the end state (thesis coordinates: m, rad, m/s, rad/s) when the phase
     is integrated on a grid twice as fine as its shooting grid: an estimate of the shooting
     grid's integration error. ``reference``: the shooting grid's end state ``(q1, qd1)`` when
-    already known (a converged fixed point's), which saves one integration."""
+    already known (a converged fixed point's), which saves one integration.
+    ``velocity_time`` (s): weigh the velocity change by it, i.e. count a velocity error as the
+    position error it makes over that time (the result is then in m, rad)."""
     eng = engine(model)
     tau = eng.system_torque(phase, _checks.torques("torques", torques, model.joints))
     n = n_steps_for(duration, max_step, phase)
@@ -673,5 +676,7 @@ def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, dur
         reference = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False))
     fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, 2 * n, False))
     with np.errstate(invalid="ignore"):
-        err = max(float(np.max(np.abs(reference[0] - fine[0]))), float(np.max(np.abs(reference[1] - fine[1]))))
+        w = 1.0 if velocity_time is None else float(velocity_time)
+        err = max(float(np.max(np.abs(reference[0] - fine[0]))),
+                  w * float(np.max(np.abs(reference[1] - fine[1]))))
     return err if math.isfinite(err) else math.inf

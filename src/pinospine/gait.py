@@ -53,7 +53,10 @@ FORCE_IMPULSE_LIMIT = 50.0  # N*s, reported; enforced only with force_limit
 TOUCHDOWN_FOOT_SPEED = 0.5  # m/s, front foot horizontal velocity at 1b2
 CLOSURE_TOLERANCE = 1e-4  # 0.01 % of the momentum scale m * v * a
 MIN_DURATION = 1e-3  # s
-ACCURACY = 1e-9  # largest integration error accepted on a phase's end state (m, rad, m/s, rad/s)
+# largest integration error accepted on a phase's end state (m, rad); a velocity error counts as
+# the position error it makes over the phase's duration, |dqd| * T (as in the
+# integration_error_estimate metric): 1e-9 m/s over a 0.05 s phase is 5e-11 m
+ACCURACY = 1e-9
 MAX_REFINEMENTS = 4
 GROUND_TOLERANCE = 1e-6  # m
 JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was larger is refreshed for the closure
@@ -484,7 +487,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
             err = memo.get(key) if memo is not None else None
             if err is None:
                 err = end_state_error(m, PHASE_KIND[label], q_start, fp.qd0, geo.durations[label],
-                                      stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1))
+                                      stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1),
+                                      velocity_time=geo.durations[label])
                 if memo is not None:
                     if len(memo) > 50000:
                         memo.clear()
