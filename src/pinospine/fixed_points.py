@@ -651,8 +651,10 @@ def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, dur
                     max_step: float | None = None, reference: tuple[np.ndarray, np.ndarray] | None = None,
                     velocity_time: float | None = None) -> float:
     """Largest change of the end state (thesis coordinates: m, rad, m/s, rad/s) when the phase
-    is integrated on a grid twice as fine as its shooting grid: an estimate of the shooting
-    grid's integration error. ``reference``: the shooting grid's end state ``(q1, qd1)`` when
+    is integrated on a grid 1.5 times as fine as its shooting grid (``n + ceil(n/2)`` steps for
+    ``n``): an estimate of the shooting grid's integration error — for the 8th-order method
+    ``e(h) - e(2h/3) = (1 - (2/3)^8) e(h) = 0.96 e(h)`` (a twice finer grid gives 0.996 e(h) for
+    a third more integration). ``reference``: the shooting grid's end state ``(q1, qd1)`` when
     already known (a converged fixed point's), which saves one integration.
     ``velocity_time`` (s): weigh the velocity change by it, i.e. count a velocity error as the
     position error it makes over that time (the result is then in m, rad)."""
@@ -674,7 +676,7 @@ def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, dur
             return st.to_thesis(shot.q1, shot.v1, ground)
     if reference is None:
         reference = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False))
-    fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, 2 * n, False))
+    fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n + (n + 1) // 2, False))
     with np.errstate(invalid="ignore"):
         w = 1.0 if velocity_time is None else float(velocity_time)
         err = max(float(np.max(np.abs(reference[0] - fine[0]))),

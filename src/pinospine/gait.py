@@ -476,7 +476,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
 
     def accurate(label, fp, q_start, q_end):
         """Halve the phase's step until the fixed point's end state changes by <= ACCURACY on a
-        grid twice as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
+        grid 1.5 times as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
         for _ in range(MAX_REFINEMENTS + 1):
             if not fp.converged:
                 return fp
