@@ -58,6 +58,11 @@ MIN_DURATION = 1e-3  # s
 # integration_error_estimate metric): 1e-9 m/s over a 0.05 s phase is 5e-11 m
 ACCURACY = 1e-9
 MAX_REFINEMENTS = 4
+# The largest RK step a gait's flights start at (s), twice the flight default of simulate_phase:
+# every phase's end state is checked to ACCURACY and its step halved when needed, and measured,
+# most gathered flights meet it at 40 ms (their tucked legs are slow, ~7 rad/s) while the
+# extended flights, whose legs whip at 20-70 rad/s, are refined to 5-10 ms either way.
+GAIT_FLIGHT_STEP = 0.04
 GROUND_TOLERANCE = 1e-6  # m
 JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was larger is refreshed for the closure
 
@@ -448,7 +453,9 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     fps: dict[str, FixedPoint] = {}
     viol: list[Violation] = []
 
-    steps: dict[str, float | None] = dict.fromkeys(PHASE_LABELS)  # largest RK step per phase (None: default)
+    # largest RK step per phase (None: the phase kind's default)
+    steps: dict[str, float | None] = {lab: GAIT_FLIGHT_STEP if PHASE_KIND[lab] == "flight" else None
+                                      for lab in PHASE_LABELS}
     errors: dict[str, float] = {}  # the accepted integration-error estimate per phase
     # Memory of the nearest stride evaluated with this table: its solved apex pitch (the
     # closure's start) and, for the same stride re-evaluated, each phase's step, which the
@@ -466,7 +473,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     if hint is not None and same_stride:
         for i, label in enumerate(PHASE_LABELS):
             h = float(hint[1 + i])
-            steps[label] = h if h < MAX_STEP[PHASE_KIND[label]] else None
+            steps[label] = None if h == MAX_STEP[PHASE_KIND[label]] else h
 
     def solve(label, q_start, q_end, guess=None):
         return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
