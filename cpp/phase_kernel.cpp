@@ -517,6 +517,8 @@ public:
         }
         return m;
       };
+      // Broyden's ("good") rank-one update: the working Jacobian exact along the step dv taken
+      auto broyden = [&]() { work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm()); };
       auto keep_state = [&]() {
         q1 = x_.head(n);
         v1 = x_.tail(n);
@@ -571,7 +573,7 @@ public:
             if (std::isfinite(n_new) && (n_new <= tol || n_new <= contraction * norm))
             {
               if (n_new > tol) // not on the converging step: its residual change is mostly rounding
-                work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+                broyden();
               v = v_new;
               r = r_new;
               norm = n_new;
@@ -619,7 +621,7 @@ public:
           if (full)
           {
             if (n_new > tol)
-              work.noalias() += ((r_new - r) - work * dv) * (dv.transpose() / dv.squaredNorm());
+              broyden();
           }
           else
           {

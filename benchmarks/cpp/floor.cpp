@@ -32,6 +32,8 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #ifndef PINOSPINE_FLOOR_NO_MALLOC_COUNT
@@ -277,6 +279,16 @@ int main(int argc, char ** argv)
   };
   for (int w = 0; w < std::max(3, calls); ++w)
     run(); // warm-up
+  // one batch of `calls` runs: (wall, thread-CPU) microseconds per run
+  auto batch = [&]() {
+    const double c0 = thread_cpu_us();
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int c = 0; c < calls; ++c)
+      run();
+    const auto t1 = std::chrono::steady_clock::now();
+    const double c1 = thread_cpu_us();
+    return std::make_pair(std::chrono::duration<double, std::micro>(t1 - t0).count() / calls, (c1 - c0) / calls);
+  };
   if (batches == 0)
   {
     std::string cmd;
@@ -284,14 +296,8 @@ int main(int argc, char ** argv)
     std::fflush(stdout);
     while (std::getline(std::cin, cmd) && cmd != "q")
     {
-      const double c0 = thread_cpu_us();
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int c = 0; c < calls; ++c)
-        run();
-      const auto t1 = std::chrono::steady_clock::now();
-      const double c1 = thread_cpu_us();
-      std::printf("%.4f %.4f\n", std::chrono::duration<double, std::micro>(t1 - t0).count() / calls,
-                  (c1 - c0) / calls);
+      const auto [w, c] = batch();
+      std::printf("%.4f %.4f\n", w, c);
       std::fflush(stdout);
     }
   }
@@ -302,16 +308,7 @@ int main(int argc, char ** argv)
     const long m0 = g_mallocs;
 #endif
     for (int k = 0; k < batches; ++k)
-    {
-      const double c0 = thread_cpu_us();
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int c = 0; c < calls; ++c)
-        run();
-      const auto t1 = std::chrono::steady_clock::now();
-      const double c1 = thread_cpu_us();
-      wall[size_t(k)] = std::chrono::duration<double, std::micro>(t1 - t0).count() / calls;
-      cpu[size_t(k)] = (c1 - c0) / calls;
-    }
+      std::tie(wall[size_t(k)], cpu[size_t(k)]) = batch();
 #ifdef PINOSPINE_FLOOR_COUNT_MALLOC
     const long m1 = g_mallocs;
     std::printf("mallocs_per_shoot %.3f\n", double(m1 - m0) / double(batches * calls));

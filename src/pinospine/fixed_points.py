@@ -152,6 +152,11 @@ def _reason(code: int, norm: float, max_iter: int) -> str:
             5: f"line search found no decrease (residual {norm:.2e})"}[int(code)]
 
 
+def _broyden(work: np.ndarray, dr: np.ndarray, dv: np.ndarray) -> np.ndarray:
+    """Broyden's ("good") rank-one update: the Jacobian exact along the step ``dv`` taken."""
+    return work + np.outer(dr - work @ dv, dv) / float(dv @ dv)
+
+
 def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                      tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
                      max_backtracks: int = 8, probe: bool = False, jacobian0: np.ndarray | None = None
@@ -208,7 +213,7 @@ def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, du
                 # (superlinear convergence on plain shots); not on the converging step, whose
                 # residual change is mostly rounding
                 if n_new > tol:
-                    work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+                    work = _broyden(work, r_new - r, dv)
                 v, shot, r, norm = v_new, s_new, r_new, n_new
                 it += 1
                 continue
@@ -245,7 +250,7 @@ def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, du
             return result(False, f"line search found no decrease (residual {norm:.2e})")
         if full:  # Broyden's update along the step, as in the chord steps
             if n_new > tol:
-                work = work + np.outer((r_new - r) - work @ dv, dv) / float(dv @ dv)
+                work = _broyden(work, r_new - r, dv)
         else:
             jac, jac_norm = s_new.dq1_dv0, n_new
             work = jac
@@ -400,8 +405,8 @@ class FixedPointTable:
 
     def stride_hint(self, model: str, features: np.ndarray) -> tuple[float, np.ndarray] | None:
         """What :func:`pinospine.gait.evaluate_gait` remembered of the stored stride nearest to
-        ``features``: ``(squared distance, [solved apex pitch (rad), step per phase (s) x 5,
-        integration-error estimate per phase x 5])``, or None when there is none."""
+        ``features``: ``(squared distance, [solved apex pitch (rad), step per phase (s) x 5])``,
+        or None when there is none."""
         with self._lock:
             bank = self._strides.get(model)
             near = bank.nearest(np.asarray(features, dtype=float), 1) if bank is not None else []

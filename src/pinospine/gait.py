@@ -456,7 +456,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     # largest RK step per phase (None: the phase kind's default)
     steps: dict[str, float | None] = {lab: GAIT_FLIGHT_STEP if PHASE_KIND[lab] == "flight" else None
                                       for lab in PHASE_LABELS}
-    errors: dict[str, float] = {}  # the accepted integration-error estimate per phase
+    accepted: set[str] = set()  # phases whose end state passed the accuracy check
     # Memory of the nearest stride evaluated with this table: its solved apex pitch (the
     # closure's start) and, for the same stride re-evaluated, each phase's step, which the
     # phase then starts at, so that refinements are not re-discovered at every evaluation (the
@@ -501,7 +501,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                         memo.clear()
                     memo[key] = err
             if err <= ACCURACY:
-                errors[label] = err
+                accepted.add(label)
                 return fp
             h = steps[label] or MAX_STEP[PHASE_KIND[label]]
             h_new = 0.5 * h
@@ -584,10 +584,9 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                 break
     fps["1b"], fps["1a"] = f1b, f1a
     if (closure_key is not None and math.isfinite(dl) and abs(dl) <= 1e-9 * max(mom_scale, 1.0)
-            and len(errors) == len(PHASE_LABELS)):
+            and len(accepted) == len(PHASE_LABELS)):
         table.add_stride_hint(m.name, closure_key, np.array(
-            [float(q1b[2])] + [steps[lab] or MAX_STEP[PHASE_KIND[lab]] for lab in PHASE_LABELS]
-            + [errors[lab] for lab in PHASE_LABELS]))
+            [float(q1b[2])] + [steps[lab] or MAX_STEP[PHASE_KIND[lab]] for lab in PHASE_LABELS]))
     cfg = dict(cfg)
     cfg["1b"] = q1b
     decision_out = decision.copy()

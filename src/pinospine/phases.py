@@ -181,13 +181,11 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
     if phase == "flight":
         cm = model.cmap
         t, Q, V = eng.kernel.trajectory("flight", cm.to_pin(q0), cm.to_pin(qd0), tau, duration, steps)
-        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps)
-    st = eng.stance[FOOT_OF[phase]]
+        return _trajectory(model, phase, tq, t, Q, V, None)
     ground = stance_ground_point(model, phase, q0, qd0)
-    qt, vt = st.to_tree(q0, qd0)
+    qt, vt = eng.stance[FOOT_OF[phase]].to_tree(q0, qd0)
     t, Q, V = eng.kernel.trajectory(phase, qt, vt, tau, duration, steps)
-    q_out, qd_out, force = stance_states(st, Q, V, tau, ground)
-    return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
+    return _trajectory(model, phase, tq, t, Q, V, ground)
 
 
 def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torques: dict | None, Q: np.ndarray,
@@ -196,16 +194,22 @@ def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torqu
     shot of a fixed point (``FixedPoint.grid_states``: the phase system's coordinates, one row
     per grid point) — as :func:`simulate_phase` with ``samples_per_step=1`` would re-integrate
     them, without the re-integration."""
-    eng = engine(model)
-    tq = dict(torques or {})
     steps = len(Q) - 1
     t = duration * np.arange(steps + 1) / steps  # the kernel's grid times, as it records them
+    ground = None if phase == "flight" else model.feet(q0)[FOOT_OF[phase]]
+    return _trajectory(model, phase, dict(torques or {}), t, Q, V, ground)
+
+
+def _trajectory(model, phase: str, tq: dict, t: np.ndarray, Q: np.ndarray, V: np.ndarray,
+                ground: np.ndarray | None) -> Trajectory:
+    """The :class:`Trajectory` of states ``Q, V`` at times ``t`` in the phase system's own
+    coordinates (stance: the foot pinned at ``ground``)."""
+    steps = len(t) - 1
     if phase == "flight":
         cm = model.cmap
         return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps)
-    st = eng.stance[FOOT_OF[phase]]
-    ground = model.feet(q0)[FOOT_OF[phase]]
-    q_out, qd_out, force = stance_states(st, Q, V, eng.system_torque(phase, tq), ground)
+    eng = engine(model)
+    q_out, qd_out, force = stance_states(eng.stance[FOOT_OF[phase]], Q, V, eng.system_torque(phase, tq), ground)
     return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
 
 
