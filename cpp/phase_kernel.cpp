@@ -25,6 +25,8 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -460,6 +462,79 @@ public:
     return nb::make_tuple(std::move(T), std::move(Q), std::move(V));
   }
 
+  // Outputs along a trajectory, one row per state (Q, V: k x n, the system's coordinates):
+  //   P, Pd (k x 3p): world position and world-aligned linear velocity of p points fixed to
+  //     bodies -- point r = (joint, x, y, z) is at local position (x, y, z) in that joint's
+  //     frame (a Pinocchio frame's placement translation);
+  //   F (k x 6, or None when force_joint < 0): the spatial force [linear; angular] transmitted
+  //     through joint force_joint to its body, under the accelerations ABA gives for tau
+  //     (RNEA of those accelerations), in world-aligned axes at the joint's origin.
+  // The same calls pinospine.kernel.PythonKernel.samples makes per state (aba, rnea,
+  // forwardKinematics), in one call, GIL released.
+  nb::tuple samples(const RowMatrixXd & Q, const RowMatrixXd & V, const CRef & tau, const RowMatrixXd & points,
+                    long force_joint)
+  {
+    check_len(tau, "tau");
+    if (Q.cols() != n_ || V.cols() != n_ || Q.rows() != V.rows())
+      throw nb::value_error("samples: Q and V must both be k x n");
+    if (points.cols() != 4)
+      throw nb::value_error("samples: points must be p x 4 rows (joint, x, y, z)");
+    const Index k = Q.rows(), p = points.rows();
+    std::vector<pinocchio::JointIndex> jid(static_cast<size_t>(p));
+    for (Index r = 0; r < p; ++r)
+    {
+      const double j = points(r, 0);
+      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
+        throw nb::value_error("samples: a point's joint index is not a joint of the model");
+      jid[static_cast<size_t>(r)] = static_cast<pinocchio::JointIndex>(j);
+    }
+    if (force_joint >= static_cast<long>(model_.njoints) || force_joint == 0)
+      throw nb::value_error("samples: force_joint must be a joint index >= 1, or negative for none");
+    if (!Q.allFinite() || !V.allFinite() || !tau.allFinite())
+      throw nb::value_error("samples: non-finite state or torque");
+    RowMatrixXd P(k, 3 * p), Pd(k, 3 * p), F;
+    const bool forces = force_joint > 0;
+    if (forces)
+      F.resize(k, 6);
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      VectorXd q(n_), v(n_);
+      for (Index i = 0; i < k; ++i)
+      {
+        q = Q.row(i).transpose();
+        v = V.row(i).transpose();
+        const CRef qr(q), vr(v);
+        if (forces)
+        {
+          pinocchio::aba(model_, data_, qr, vr, tau, pinocchio::Convention::LOCAL);
+          const VectorXd a = data_.ddq;
+          pinocchio::rnea(model_, data_, qr, vr, CRef(a));
+        }
+        pinocchio::forwardKinematics(model_, data_, qr, vr); // placements, velocities (data.f untouched)
+        for (Index r = 0; r < p; ++r)
+        {
+          const auto j = jid[static_cast<size_t>(r)];
+          const SE3 & M = data_.oMi[j];
+          const Eigen::Vector3d loc = points.row(r).tail<3>().transpose();
+          const auto & vj = data_.v[j];
+          P.row(i).segment<3>(3 * r) = (M.rotation() * loc + M.translation()).transpose();
+          Pd.row(i).segment<3>(3 * r) =
+            (M.rotation() * (vj.linear() + vj.angular().cross(loc))).transpose();
+        }
+        if (forces)
+        {
+          const auto j = static_cast<pinocchio::JointIndex>(force_joint);
+          const auto & R = data_.oMi[j].rotation();
+          F.row(i).head<3>() = (R * data_.f[j].linear()).transpose();
+          F.row(i).tail<3>() = (R * data_.f[j].angular()).transpose();
+        }
+      }
+    }
+    nb::object f = forces ? nb::cast(std::move(F)) : nb::none();
+    return nb::make_tuple(std::move(P), std::move(Pd), f);
+  }
+
   // Fixed point of q1(v0) = target: the chord Newton with Broyden updates of
   // pinospine.fixed_points.newton (its reference implementation; same decisions, step by step).
   // jacobian0 (n x n or None): an approximate Jacobian to start chord steps with (a neighbouring
@@ -865,6 +940,10 @@ NB_MODULE(_kernel, m)
          "jacobian_residual, Q, V, working matrix), Q and V the last shot's states on its grid.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
+    .def("samples", &System::samples, "Q"_a, "V"_a, "tau"_a, "points"_a, "force_joint"_a,
+         "Along states Q, V (k x n): world positions P and linear velocities Pd (k x 3p) of points "
+         "(p x 4 rows: joint, local x, y, z) and, for force_joint >= 1, the spatial force through "
+         "that joint under ABA accelerations, world-aligned (k x 6; else None). Returns (P, Pd, F).")
     .def("aba", &System::aba, "q"_a, "v"_a, "tau"_a, "world"_a = false,
          "pinocchio::aba on the rebuilt model (Convention LOCAL like pin.aba, or WORLD).")
     .def("crba", &System::crba, "q"_a, "world"_a = false,

@@ -59,3 +59,39 @@ def test_gait_identical_with_either_kernel(model, kernel, monkeypatch):
     assert a.cost_of_transport == pytest.approx(b.cost_of_transport, rel=1e-9)
     for label in a.phases:
         np.testing.assert_allclose(b.phases[label].qd0, a.phases[label].qd0, atol=1e-8)
+
+
+@pytest.mark.parametrize("phase", ["flight", "front_stance", "rear_stance"])
+def test_samples_agree(model, kernels, phase):
+    """Points, point velocities and the ankle force along states: one C++ loop against the Python
+    loop of the same Pinocchio calls (the flight model's composite root is three joints in C++:
+    joint indices are mapped by name)."""
+    eng, py, cc = kernels
+    eng_c = phases.PhaseEngine(model, kernel="python")
+    pts = eng_c.sample_points[phase]
+    rng = np.random.default_rng(43)
+    Q, V = [], []
+    for _ in range(7):
+        q, qd = random_state(model, rng, spread=0.4, vscale=1.0)
+        if phase == "flight":
+            Q.append(model.cmap.to_pin(q)), V.append(model.cmap.to_pin(qd))
+        else:
+            foot = phase.split("_")[0]
+            qt, vt = eng.stance[foot].to_tree(q, pinned_velocity(model, q, qd, foot))
+            Q.append(qt), V.append(vt)
+    Q, V = np.array(Q), np.array(V)
+    tau = eng.system_torque(phase, {"hip_rear": 30.0, "knee_front": -10.0})
+    for force_joint in ((-1, 1) if phase != "flight" else (-1,)):
+        a = py.samples(phase, Q, V, tau, pts, force_joint)
+        b = cc.samples(phase, Q, V, tau, pts, force_joint)
+        for x, y in zip(a, b, strict=True):
+            if x is None:
+                assert y is None
+                continue
+            np.testing.assert_allclose(y, x, rtol=1e-12, atol=1e-11)
+    with pytest.raises(ValueError, match="points"):
+        cc.samples(phase, Q, V, tau, pts[:, :3])
+    bad = pts.copy()
+    bad[0, 0] = 99
+    with pytest.raises((ValueError, IndexError)):
+        cc.samples(phase, Q, V, tau, bad)

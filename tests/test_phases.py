@@ -156,3 +156,24 @@ def test_liftoff_event(model):
     assert abs(ev.ground_force[1]) < 1e-6
     tr = ps.simulate_phase(model, "rear_stance", q0, qd0, ev.time, samples_per_step=8)
     assert np.all(tr.ground_force[:-1, 1] > -1e-6)
+
+
+@pytest.mark.parametrize("phase", ["flight", "front_stance", "rear_stance"])
+def test_trajectory_feet_and_pinned_foot(model, phase):
+    """A trajectory's feet equal the flight model's forward kinematics of its thesis states, and in
+    stance the pinned foot stays on its ground point with zero velocity (the base state is read
+    from the stance tree: this checks it from the other model)."""
+    rng = np.random.default_rng(16)
+    if phase == "flight":
+        q0, qd0 = random_state(model, rng, spread=0.3, vscale=1.0)
+    else:
+        q0, qd0 = stance_start(model, phase.split("_")[0], rng)
+    tr = ps.simulate_phase(model, phase, q0, qd0, 0.05, {"hip_rear": 20.0})
+    along = model.feet_along(tr.q)
+    for f in ("rear", "front"):
+        np.testing.assert_allclose(tr.feet[f], along[f], atol=1e-12)
+    if phase != "flight":
+        foot = phase.split("_")[0]
+        np.testing.assert_allclose(tr.feet[foot], np.tile(tr.foot_point, (len(tr.t), 1)), atol=1e-12)
+        for q, qd in zip(tr.q, tr.qd, strict=True):
+            assert np.abs(model.foot_velocity(q, qd, foot)).max() < 1e-11

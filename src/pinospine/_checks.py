@@ -12,6 +12,9 @@ from .errors import PinospineError
 
 def vector(name: str, value, n: int) -> np.ndarray:
     """Return ``value`` as a finite float vector of length ``n`` or raise naming ``name``."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,) \
+            and math.isfinite(value.sum()):  # the common case, fast (a finite sum: every entry finite)
+        return value
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:

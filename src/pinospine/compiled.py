@@ -37,10 +37,14 @@ class CompiledKernel:
     def __init__(self, systems: dict, method: Tableau):
         self.method = method
         self.systems = {}
+        self._joint_index = {}  # the Python model's joint indices -> the rebuilt model's (composites expand)
         for key, model in systems.items():
-            self.systems[key] = _MODULE.System(model_spec(model), np.ascontiguousarray(method.A, dtype=float),
-                                               np.ascontiguousarray(method.b, dtype=float),
-                                               np.ascontiguousarray(method.c, dtype=float))
+            system = _MODULE.System(model_spec(model), np.ascontiguousarray(method.A, dtype=float),
+                                    np.ascontiguousarray(method.b, dtype=float),
+                                    np.ascontiguousarray(method.c, dtype=float))
+            self.systems[key] = system
+            names = list(system.model_info()["names"])
+            self._joint_index[key] = np.array([names.index(nm) for nm in model.names], dtype=float)
         self.calls = 0
 
     def shoot(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
@@ -62,6 +66,19 @@ class CompiledKernel:
                                           jacobian0)
         self.calls += out[7] * n_steps * self.method.stages
         return out
+
+    def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
+                force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """:meth:`pinospine.kernel.PythonKernel.samples` in one C++ call (joint indices are the
+        Python model's; a composite joint's body hangs from its last sub-joint in C++)."""
+        index = self._joint_index[system]
+        pts = np.array(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 4:
+            raise ValueError(f"points must be (p, 4) rows (joint, x, y, z), got shape {pts.shape}")
+        pts[:, 0] = index[pts[:, 0].astype(int)]
+        fj = int(index[force_joint]) if force_joint > 0 else -1
+        return self.systems[system].samples(np.ascontiguousarray(Q, dtype=float), np.ascontiguousarray(V, dtype=float),
+                                            np.asarray(tau, dtype=float), pts, fj)
 
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

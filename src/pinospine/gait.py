@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
-from .errors import ImpulseError, PinospineError
+from .errors import PinospineError
 from .fixed_points import (
     TOLERANCE,
     FixedPoint,
@@ -632,7 +632,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     for label, p in phases.items():
         tr = p.trajectory
         stance_foot = {"2": "front", "4": "rear"}.get(label)
-        along = m.feet_along(tr.q)
+        along = tr.feet if tr.feet is not None else m.feet_along(tr.q)
         heights = {f: along[f][:, 1] for f in ("rear", "front") if f != stance_foot}
         for f, z in heights.items():
             zz = z[1:-1] if label in ("1b", "3") and f == {"1b": "front", "3": "rear"}[label] else z
@@ -653,17 +653,14 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     for label, (before, after, q) in links.items():
         foot = TRANSITION_FOOT[label]
         qd_b, qd_a = phases[before].qd1, phases[after].qd0
-        if foot is None:
-            try:
-                imp = m.transition_impulses(q, qd_b, qd_a, None, tolerance=CLOSURE_TOLERANCE * mom_scale)
-            except ImpulseError:
-                imp = m.transition_impulses(q, qd_b, qd_a, None, tolerance=math.inf)
-        else:
-            imp = m.transition_impulses(q, qd_b, qd_a, foot)
-        ke_b, ke_a = m.kinetic_energy_by_body(q, qd_b), m.kinetic_energy_by_body(q, qd_a)
+        # one pass over Pinocchio per jump (impulses, columns, foot velocities, energies by body);
+        # a mid-flight jump's momentum residual is a reported metric and the closure's violation
+        jump = m._jump(q, qd_b, qd_a, foot)
+        imp = jump.impulses
+        ke_b, ke_a = jump.energy_before, jump.energy_after
         by_body = {b: (ke_a[b][0] - ke_b[b][0], ke_a[b][1] - ke_b[b][1]) for b in ke_b}
         dke = float(sum(t + r for t, r in by_body.values()))
-        work = _impulse_work(m, q, qd_b, qd_a, imp, foot)
+        work = _impulse_work(m, jump, qd_b, qd_a, foot)
         transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke, by_body, work)
         if foot is not None:
             ix, iz = float(imp.force[0]), float(imp.force[1])
@@ -676,13 +673,13 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
             mag = math.hypot(ix, iz)
             if force_limit is not None and mag > force_limit:
                 viol.append(Violation("impulse_magnitude", label, mag, force_limit))
-            vf_b = m.foot_velocity(q, qd_b, foot)
-            vf_a = m.foot_velocity(q, qd_a, foot)
+            vf_b, vf_a = jump.foot_before, jump.foot_after
             if label in ("1b2", "34") and vf_b[1] > 1e-9:
                 viol.append(Violation("touchdown_direction", label, float(vf_b[1]), 0.0))
             if label in ("23", "41a") and vf_a[1] < -1e-9:
                 viol.append(Violation("liftoff_direction", label, float(vf_a[1]), 0.0))
-    vx_td = float(m.foot_velocity(cfg["2"], phases["1b"].qd1, "front")[0])
+            if label == "1b2":
+                vx_td = float(vf_b[0])
     if abs(vx_td) > TOUCHDOWN_FOOT_SPEED:
         viol.append(Violation("touchdown_foot_velocity", "1b2", abs(vx_td), TOUCHDOWN_FOOT_SPEED))
     closure_rel = abs(dl) / mom_scale
@@ -713,11 +710,12 @@ def _friction_ratio(fx: np.ndarray, fz: np.ndarray) -> float:
     return float(min(np.max(np.abs(fx[ok]) / fz[ok]), 1e3))
 
 
-def _impulse_work(m, q, qd_b, qd_a, imp: TransitionImpulses, foot) -> dict[str, float]:
+def _impulse_work(m, jump, qd_b, qd_a, foot) -> dict[str, float]:
     """Work of each impulse over the jump: impulse x mean of the before/after rates it acts on
     (exact for an impulse: velocities change linearly in time during it). Sums to the jump's
     kinetic-energy change."""
-    rates = m.impulse_columns(q, foot).T @ (0.5 * (qd_b + qd_a))  # the rate each impulse acts on
+    imp: TransitionImpulses = jump.impulses
+    rates = jump.columns.T @ (0.5 * (qd_b + qd_a))  # the rate each impulse acts on
     nj = len(m.joints)
     out = {j: float(imp.joints[j] * rates[i]) for i, j in enumerate(m.joints)}
     if foot is not None:

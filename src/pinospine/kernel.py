@@ -154,6 +154,47 @@ class PythonKernel:
                 Phi = Phi + (h * (b @ dK2)).reshape(2 * n, n)
         return x, Phi
 
+    def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
+                force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Outputs along the states ``Q, V`` (k, n) of ``system`` (its own coordinates).
+
+        Parameters
+        ----------
+        points : (p, 4) array
+            Points fixed to bodies, rows ``(joint, x, y, z)``: the local position (m) in that
+            joint's frame (a Pinocchio frame's ``placement.translation`` and ``parentJoint``).
+        force_joint : int
+            With a joint index >= 1: also the spatial force transmitted through that joint to its
+            body under the accelerations ABA gives for ``tau`` (RNEA of those accelerations).
+
+        Returns
+        -------
+        P, Pd : (k, 3p) ndarray
+            World positions (m) and world-aligned linear velocities (m/s) of the points.
+        F : (k, 6) ndarray or None
+            ``[linear (N); angular (N*m)]`` of that force in world-aligned axes at the joint.
+        """
+        model, data = self.systems[system]
+        Q, V, points = np.asarray(Q, dtype=float), np.asarray(V, dtype=float), np.asarray(points, dtype=float)
+        k, p = len(Q), len(points)
+        joints = [int(j) for j in points[:, 0]]
+        local = [points[r, 1:] for r in range(p)]
+        P, Pd = np.empty((k, 3 * p)), np.empty((k, 3 * p))
+        F = np.empty((k, 6)) if force_joint > 0 else None
+        for i in range(k):
+            if F is not None:
+                a = pin.aba(model, data, Q[i], V[i], tau)
+                pin.rnea(model, data, Q[i], V[i], a)
+            pin.forwardKinematics(model, data, Q[i], V[i])  # placements, velocities (data.f untouched)
+            for r in range(p):
+                M, v = data.oMi[joints[r]], data.v[joints[r]]
+                P[i, 3 * r:3 * r + 3] = M.rotation @ local[r] + M.translation
+                Pd[i, 3 * r:3 * r + 3] = M.rotation @ (v.linear + np.cross(v.angular, local[r]))
+            if F is not None:
+                R, f = data.oMi[force_joint].rotation, data.f[force_joint]
+                F[i, :3], F[i, 3:] = R @ f.linear, R @ f.angular
+        return P, Pd, F
+
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""

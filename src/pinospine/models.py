@@ -115,6 +115,18 @@ class TransitionImpulses:
     momentum_residual: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
+class _Jump:
+    """One velocity jump as the gait reads it (:meth:`QuadrupedModel._jump`)."""
+
+    impulses: TransitionImpulses
+    columns: np.ndarray
+    foot_before: np.ndarray | None
+    foot_after: np.ndarray | None
+    energy_before: dict[str, tuple[float, float]]
+    energy_after: dict[str, tuple[float, float]]
+
+
 class QuadrupedModel:
     """A planar virtual-leg quadruped in thesis coordinates.
 
@@ -313,16 +325,7 @@ class QuadrupedModel:
 
     def kinetic_energy_by_body(self, q, qd) -> dict[str, tuple[float, float]]:
         """Kinetic energy of every body ``{body: (translational, rotational)}`` (J)."""
-        m, d = self.pin_model, self.pin_data
-        pin.forwardKinematics(m, d, self._q(q), self._q(qd, "qd"))
-        out = {}
-        for jid, body in self.body_names.items():
-            inertia = m.inertias[jid]
-            v = d.v[jid]
-            w = v.angular
-            rot = 0.5 * float(w @ (inertia.inertia @ w))  # about the body's centre of mass
-            out[body] = (0.5 * inertia.vtiv(v) - rot, rot)  # total = translational of the COM + rotational
-        return out
+        return self._energy_by_body(self._q(q), self._q(qd, "qd"))
 
     def momentum(self, q, qd) -> np.ndarray:
         """``[Px, Pz, L]``: linear momentum (kg*m/s) and angular momentum about the centre of mass
@@ -343,27 +346,66 @@ class QuadrupedModel:
         of mass by more than ``tolerance`` (kg*m/s, kg*m^2/s) raises :class:`ImpulseError`;
         below it the least-squares joint impulses are returned with the residual.
         """
-        qp = self._q(q)
-        dqd = _checks.vector("qd_after", qd_after, self.n) - _checks.vector("qd_before", qd_before, self.n)
+        q = _checks.vector("q", q, self.n)
+        qd_b = _checks.vector("qd_before", qd_before, self.n)
+        qd_a = _checks.vector("qd_after", qd_after, self.n)
+        foot = None if foot is None else self._foot(foot)
+        jump = self._jump(q, qd_b, qd_a, foot)
+        h = jump.impulses.momentum_residual
+        if foot is None and not np.all(np.abs(h) <= tolerance):
+            raise ImpulseError(
+                "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
+                f"dPx={h[0]:.3e} kg*m/s, dPz={h[1]:.3e} kg*m/s, dL={h[2]:.3e} kg*m^2/s (tolerance "
+                f"{tolerance:g})")
+        return jump.impulses
+
+    def _jump(self, q: np.ndarray, qd_b: np.ndarray, qd_a: np.ndarray, foot: str | None) -> _Jump:
+        """Everything the gait reads at one velocity jump, from one pass over Pinocchio (inputs
+        already checked: finite (n,) thesis vectors; ``foot`` a foot name or None).
+
+        Impulses as :meth:`transition_impulses` (mid-flight: least squares, with the momentum
+        residual, never raising); ``columns`` as :meth:`impulse_columns`; the stance foot's
+        velocity before and after (m/s, world); every body's kinetic energy before and after
+        as :meth:`kinetic_energy_by_body`.
+        """
+        P = self._P
+        qp = P @ q
         m, d = self.pin_model, self.pin_data
         M = pin.crba(m, d, qp)
         M[self._lower] = M.T[self._lower]
-        rhs = self._P.T @ (M @ (self._P @ dqd))
-        cols = self.cmap.joint_columns
+        rhs = P.T @ (M @ (P @ (qd_a - qd_b)))
         nj = len(self.joints)
         if foot is None:
-            h = self.momentum(q, qd_after) - self.momentum(q, qd_before)
-            if not np.all(np.abs(h) <= tolerance):
-                raise ImpulseError(
-                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
-                    f"dPx={h[0]:.3e} kg*m/s, dPz={h[1]:.3e} kg*m/s, dL={h[2]:.3e} kg*m^2/s (tolerance "
-                    f"{tolerance:g})")
+            cols = np.array(self.cmap.joint_columns)
             sol, *_ = np.linalg.lstsq(cols, rhs, rcond=None)
-            return TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, h)
-        B = self._impulse_columns(qp, self._foot(foot))
-        sol = np.linalg.solve(B, rhs)
-        return TransitionImpulses(dict(zip(self.joints, map(float, sol[:nj]), strict=True)),
-                                  sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
+            vb, va = P @ qd_b, P @ qd_a
+            hb = pin.computeCentroidalMomentum(m, d, qp, vb)
+            hb = np.array([hb.linear[0], hb.linear[2], -hb.angular[1]])
+            ha = pin.computeCentroidalMomentum(m, d, qp, va)
+            ha = np.array([ha.linear[0], ha.linear[2], -ha.angular[1]])
+            imp = TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, ha - hb)
+            foot_b = foot_a = None
+        else:
+            cols = self._impulse_columns(qp, foot)
+            sol = np.linalg.solve(cols, rhs)
+            imp = TransitionImpulses(dict(zip(self.joints, map(float, sol[:nj]), strict=True)),
+                                     sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
+            Jf = cols[:, nj:nj + 2].T  # the foot's (2, n) Jacobian in thesis coordinates
+            foot_b, foot_a = Jf @ qd_b, Jf @ qd_a
+            vb, va = P @ qd_b, P @ qd_a
+        return _Jump(imp, cols, foot_b, foot_a, self._energy_by_body(qp, vb), self._energy_by_body(qp, va))
+
+    def _energy_by_body(self, qp: np.ndarray, vp: np.ndarray) -> dict[str, tuple[float, float]]:
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, qp, vp)
+        out = {}
+        for jid, body in self.body_names.items():
+            inertia = m.inertias[jid]
+            v = d.v[jid]
+            w = v.angular
+            rot = 0.5 * float(w @ (inertia.inertia @ w))  # about the body's centre of mass
+            out[body] = (0.5 * inertia.vtiv(v) - rot, rot)  # total = translational of the COM + rotational
+        return out
 
     def impulse_columns(self, q, foot=None) -> np.ndarray:
         """Generalized forces (thesis coordinates) of unit impulses at ``q``: one column per

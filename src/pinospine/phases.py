@@ -58,6 +58,13 @@ class PhaseEngine:
         self.method = tableau("dop853")
         choice = kernel or os.environ.get("PINOSPINE_KERNEL", "auto")
         self.kernel = make_kernel(systems, self.method, choice)
+        # points read along every trajectory (kernel.samples): per system, rows (joint, x, y, z)
+        # of the frames "base" (stance only: the thesis (x, z) point), "foot_rear", "foot_front"
+        self.sample_points = {"flight": _frame_points(model.pin_model, [model.foot_frame[f] for f in FEET])}
+        for phase in ("front_stance", "rear_stance"):
+            st = self.stance[FOOT_OF[phase]]
+            self.sample_points[phase] = _frame_points(st.model, [st.frames["base"]]
+                                                      + [st.frames[f"foot_{f}"] for f in FEET])
 
     def system_torque(self, phase: str, torques: dict[str, float]) -> np.ndarray:
         """Constant generalized torque vector of ``phase``'s system for public joint torques."""
@@ -65,6 +72,12 @@ class PhaseEngine:
         if phase == "flight":
             return m.cmap.pin_torque(torques)
         return self.stance[FOOT_OF[phase]].torque(m.torque_vector(torques))
+
+
+def _frame_points(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
+    """Rows ``(parent joint, x, y, z)`` of frames: where they sit on their joints' bodies."""
+    return np.array([[model.frames[f].parentJoint, *model.frames[f].placement.translation] for f in frame_ids],
+                    dtype=float)
 
 
 def make_kernel(systems, method, choice: str = "auto"):
@@ -113,6 +126,8 @@ class Trajectory:
         The constant joint torques applied (N*m).
     steps : int
         Runge–Kutta steps taken.
+    feet : dict
+        ``{"rear": (k, 2), "front": (k, 2)}``: the foot points (m, world) at each time.
     """
 
     phase: str
@@ -123,6 +138,7 @@ class Trajectory:
     foot_point: np.ndarray | None
     torques: dict
     steps: int
+    feet: dict[str, np.ndarray] | None = None
 
     @property
     def duration(self) -> float:
@@ -203,39 +219,31 @@ def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torqu
 def _trajectory(model, phase: str, tq: dict, t: np.ndarray, Q: np.ndarray, V: np.ndarray,
                 ground: np.ndarray | None) -> Trajectory:
     """The :class:`Trajectory` of states ``Q, V`` at times ``t`` in the phase system's own
-    coordinates (stance: the foot pinned at ``ground``)."""
+    coordinates (stance: the foot pinned at ``ground``).
+
+    The base state and ground force of a stance, and the feet of every phase, come from one
+    ``kernel.samples`` call per phase (compiled: one C++ loop; per state ABA for the
+    accelerations, RNEA for the force through the ankle, forward kinematics for the points).
+    """
     steps = len(t) - 1
+    eng = engine(model)
+    tau = eng.system_torque(phase, tq)
     if phase == "flight":
         cm = model.cmap
-        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps)
-    eng = engine(model)
-    q_out, qd_out, force = stance_states(eng.stance[FOOT_OF[phase]], Q, V, eng.system_torque(phase, tq), ground)
-    return Trajectory(phase, t, q_out, qd_out, force, ground, tq, steps)
-
-
-def stance_states(st: StanceModel, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, ground: np.ndarray):
-    """Thesis states and ground forces along a stance-tree trajectory.
-
-    Per sample: ABA for the accelerations, RNEA for the force through the ankle, forward
-    kinematics for the placements and velocities the base state is read from.
-    """
-    k = len(Q)
-    n = st.nv + 2
-    m, d = st.model, st.data
-    fid = st.frames["base"]
-    q_out = np.empty((k, n))
-    qd_out = np.empty((k, n))
-    force = np.empty((k, 2))
+        P, _, _ = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase])
+        feet = {"rear": P[:, [0, 2]], "front": P[:, [3, 5]]}
+        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps, feet)
+    st = eng.stance[FOOT_OF[phase]]
+    # the tree's origin is the stance foot's ground point; joint 1 is the ankle
+    P, Pd, F = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase], 1)
+    k, n = len(Q), st.nv + 2
+    q_out, qd_out = np.empty((k, n)), np.empty((k, n))
     q_out[:, 2:] = Q @ st.S_inv.T
     qd_out[:, 2:] = V @ st.S_inv.T
-    for i in range(k):
-        a = pin.aba(m, d, Q[i], V[i], tau)
-        pin.rnea(m, d, Q[i], V[i], a)
-        pin.forwardKinematics(m, d, Q[i], V[i])  # placements and velocities (leaves data.f alone)
-        force[i] = (d.oMi[1].rotation @ d.f[1].linear)[_XZ]
-        q_out[i, :2] = pin.updateFramePlacement(m, d, fid).translation[_XZ] + ground
-        qd_out[i, :2] = pin.getFrameVelocity(m, d, fid, _LWA).linear[_XZ]
-    return q_out, qd_out, force
+    q_out[:, :2] = P[:, [0, 2]] + ground
+    qd_out[:, :2] = Pd[:, [0, 2]]
+    feet = {"rear": P[:, [3, 5]] + ground, "front": P[:, [6, 8]] + ground}
+    return Trajectory(phase, t, q_out, qd_out, F[:, [0, 2]], ground, tq, steps, feet)
 
 
 EVENTS = ("rear_touchdown", "front_touchdown", "liftoff")
