@@ -109,8 +109,10 @@ def print_report(rows: list[Row], machine: dict, settings: Settings) -> None:
         ok = [r for r in fam["search"] if r.status == "ok"]
         if ok:
             body = [(r.model, r.kernel, _t(r.seconds), r.extra.get("evaluations", "-"), f"{r.ratio:.1f}",
-                     _t(r.extra.get("per_evaluation_s")), _t(r.extra.get("projected_10000_s")), r.notes) for r in ok]
-            print(_table(("model", "kernel", "wall", "evaluations", "eval/s", "per eval", "10k evals", "notes"), body))
+                     _t(r.extra.get("per_evaluation_s")), _t(r.extra.get("projected_10000_s")),
+                     _pct(r.extra.get("in_compiled")), r.notes) for r in ok]
+            print(_table(("model", "kernel", "wall", "evaluations", "eval/s", "per eval", "10k evals", "in_C", "notes"),
+                         body))
         print("\n".join(_others(fam["search"])))
 
     if fam.get("sweep"):

@@ -4,7 +4,10 @@ Hook: if ``pinospine.search_gait`` exists, one ``search_gait(m, speed, sf, budge
 progress=False)`` at the reference point (``B`` = the ``quick`` budget, 300 + 150 gait
 evaluations, in a full run; 12 evaluations with ``--quick``, a functional check that still
 gives evaluations per second). Reports wall time, evaluations, evaluations per second, the
-mean wall time per evaluation and the projected wall time of a 10,000-evaluation search.
+mean wall time per evaluation and the projected wall time of a 10,000-evaluation search, and,
+from a second, instrumented run of the same (deterministic) search, the share of its time in
+compiled code (``in_compiled``: Pinocchio's functions and the kernel's entry points, the method
+of :mod:`benchmarks.instrument`), every Pinocchio call and the kernel entry calls.
 Otherwise ``skipped: <reason>``. One sample per row (a search is long and deterministic).
 """
 
@@ -15,6 +18,7 @@ import time
 import pinospine as ps
 
 from .common import Row, Settings, errored, skipped
+from .instrument import time_in_compiled
 from .problems import kernel_for, use_kernel
 
 
@@ -34,6 +38,9 @@ def run(refs, kernel_names: dict, settings: Settings, log=print) -> list[Row]:
                     t0 = time.perf_counter()
                     r = fn(m, ref.speed, ref.stride_frequency, budget=budget, rng=0, progress=False)
                     wall = time.perf_counter() - t0
+                # the same search again with Pinocchio and the kernel instrumented (its own wall)
+                inst = time_in_compiled(lambda: fn(m, ref.speed, ref.stride_frequency, budget=budget, rng=0,
+                                                   progress=False), m, kernel_for(m, kname))
             except Exception as exc:
                 rows.append(errored("search", "search_gait", exc, model=m.name, kernel=kname))
                 continue
@@ -46,7 +53,10 @@ def run(refs, kernel_names: dict, settings: Settings, log=print) -> list[Row]:
                             extra={"evaluations": n, "per_evaluation_s": per,
                                    "projected_10000_s": per * 10000 if per else None,
                                    "feasible": bool(getattr(best, "feasible", False)) if best is not None else None,
-                                   "cost_of_transport": float(best.cost_of_transport) if best is not None else None}))
+                                   "cost_of_transport": float(best.cost_of_transport) if best is not None else None,
+                                   "in_compiled": inst["share"], "compiled_s": inst["seconds"],
+                                   "instrumented_wall_s": inst["wall"], "pinocchio_calls_all": inst["pinocchio_calls"],
+                                   "kernel_entry_calls": inst["kernel_entry"], "pinocchio_top": inst["top"]}))
             log(f"  search {m.name:11s} {kname:8s} {wall:.1f} s, {n} evaluations, "
-                f"{(n / wall) if n else float('nan'):.1f} /s")
+                f"{(n / wall) if n else float('nan'):.1f} /s, in_C {inst['share']:.0%}")
     return rows

@@ -117,3 +117,13 @@ def test_hooks_report_rows_or_reasons(report):
         assert rows, family
         for r in rows:
             assert r["status"] in ("ok", "skipped"), r
+
+
+def test_search_rows_report_the_compiled_share(report):
+    doc, _ = report
+    rows = [r for r in doc["rows"] if r["family"] == "search" and r["status"] == "ok"]
+    assert rows
+    for r in rows:
+        share = r["in_compiled"]
+        assert share is not None and 0.0 < share <= 1.0, r
+        assert r["pinocchio_calls_all"] > 0 and r["kernel_entry_calls"], r
