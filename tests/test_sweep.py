@@ -104,3 +104,47 @@ def test_dask_worker_killed_mid_sweep(tmp_path):
         for p in workers + [sched]:
             p.kill()
             p.wait()
+
+
+def test_schedule_takes_the_tail_longest_first():
+    from pinospine.sweep import SweepPoint, schedule
+
+    pts = grid(["rigid"], speeds=[7.5], stride_frequencies=[1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8])
+    assert [p.stride_frequency for p in pts] == [1.5, 1.4, 1.6, 1.3, 1.7, 1.2, 1.8, 1.1]  # nearest-first
+    assert schedule(pts, 1) == pts
+    # two workers: the first four keep their order, the last four go longest stride period first
+    assert [p.stride_frequency for p in schedule(pts, 2)] == [1.5, 1.4, 1.6, 1.3, 1.1, 1.2, 1.7, 1.8]
+    assert sorted(schedule(pts, 8), key=pts.index) == pts  # a permutation, whatever the worker count
+    assert [p.stride_frequency for p in schedule(pts, 8)] == [1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7, 1.8]
+    assert schedule([SweepPoint("rigid", 7.5, 1.5)], 2) == [SweepPoint("rigid", 7.5, 1.5)]
+
+
+def test_start_method_never_forks_a_threaded_process():
+    import threading
+
+    from pinospine.sweep import _start_method
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait)
+    t.start()
+    try:
+        assert _start_method() == "spawn"
+    finally:
+        stop.set()
+        t.join()
+
+
+def test_two_local_workers_store_every_point(tmp_path):
+    """A two-worker local sweep (workers forked from this process when it is single-threaded, else
+    spawned) stores every point once (two stage rows each), and the point that has no neighbour's
+    seed in either order (the longest, taken first) ends where a one-worker sweep ends it."""
+    db2, db1 = tmp_path / "two.sqlite", tmp_path / "one.sqlite"
+    kw = dict(models=["rigid"], speeds=[7.5], stride_frequencies=[1.5, 1.8, 2.1], budget=4, progress=False)
+    r2 = ps.sweep(db=db2, workers=2, **kw)
+    assert not r2.failed and len(r2.done) == 3
+    assert len(rows(db2)) == len(set(rows(db2))) == 6
+    assert {r[2] for r in rows(db2)} == {1.5, 1.8, 2.1}
+    r1 = ps.sweep(db=db1, workers=1, **kw)
+    first = {d["stride_frequency"]: d["cost_of_transport"] for d in r1.done}
+    two = {d["stride_frequency"]: d["cost_of_transport"] for d in r2.done}
+    assert two[1.5] == pytest.approx(first[1.5], rel=1e-9, nan_ok=True)  # no neighbour seed in either run

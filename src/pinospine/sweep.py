@@ -7,6 +7,14 @@ loses only its points in progress and a rerun resumes. Points are taken nearest-
 the grid's reference point, and each point is seeded with the built-in seeds plus the best
 gait of the nearest point already finished in the same store (§3.2.3: most new points came
 from a neighbour's solution).
+
+With several workers, the last ``2 x workers`` points are taken longest-first instead (a
+point's cost at a given budget grows with its stride period ``1 / SF``: measured, 3.3 s at
+1.8 /s and 6.5 s at 1.1 /s, rigid, budget 300), so that the sweep does not end on one long
+point while the other workers idle (the classic longest-processing-time rule for the tail;
+the points before it keep the nearest-first order their seeds rely on). On Linux the pool
+forks its workers from the coordinating process when that has a single thread (they start in
+~0.05 s with pinospine already imported, against ~0.8 s spawned), else it spawns them.
 """
 
 from __future__ import annotations
@@ -165,20 +173,27 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     todo = []
     for pt in points:
         (report.skipped if store.has(pt.model, pt.speed, pt.stride_frequency) else todo).append(pt)
+    nworkers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
+    pool = None
     bar = None
-    if progress and todo:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(todo), desc="sweep", unit="point")
     try:
+        if not scheduler and nworkers > 1 and len(todo) > 1:
+            # the workers start before anything else here starts a thread (the progress bar's
+            # monitor), so that they can be forked from a single-threaded process
+            pool = _start_pool(nworkers)
+        if progress and todo:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(todo), desc="sweep", unit="point")
         if scheduler:
             _run_dask(store, todo, budget, rng, (optimise_torques, constructive), scheduler, report, bar)
         else:
-            _run_local(store, todo, budget, rng, (optimise_torques, constructive), workers or os.cpu_count() or 1,
-                       report, bar)
+            _run_local(store, todo, budget, rng, (optimise_torques, constructive), nworkers, report, bar, pool)
     finally:
         if bar is not None:
             bar.close()
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
         store.close()
     report.wall_time = time.perf_counter() - t0
     return report
@@ -194,9 +209,50 @@ def _record(store, pt, rows, report, bar):
         bar.update(1)
 
 
-def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar):
-    # optimise_torques: the (optimise_torques, constructive) options passed on to run_point
-    if workers == 1:
+def schedule(points: list[SweepPoint], workers: int) -> list[SweepPoint]:
+    """The order a sweep submits ``points`` in (nearest-first, as :func:`grid` gives them) on
+    ``workers`` workers: unchanged for one worker; else the last ``2 * workers`` points
+    longest stride period first (ties: the given order)."""
+    if workers <= 1 or len(points) <= 1:
+        return list(points)
+    cut = max(0, len(points) - 2 * workers)
+    tail = sorted(points[cut:], key=lambda p: -1.0 / p.stride_frequency)  # stable: ties keep their order
+    return list(points[:cut]) + tail
+
+
+def _start_method() -> str:
+    """``fork`` on Linux from a single-threaded process (workers inherit the imported package),
+    else ``spawn`` (threads, or platforms where forking is unsafe)."""
+    import sys
+    import threading
+
+    if sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
+def _ready() -> int:
+    return os.getpid()
+
+
+def _start_pool(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose ``workers`` processes are running (one trivial task each)."""
+    import multiprocessing as mp
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(_start_method()))
+    try:
+        for fut in [pool.submit(_ready) for _ in range(workers)]:
+            fut.result()
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    return pool
+
+
+def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar, pool=None):
+    # optimise_torques: the (optimise_torques, constructive) options passed on to run_point;
+    # pool: the running process pool of `workers` processes (None: run here, one point at a time)
+    if pool is None:
         for pt in todo:
             try:
                 rows = run_point(pt.model, pt.speed, pt.stride_frequency, budget, rng, _neighbour_seed(store, pt),
@@ -206,26 +262,23 @@ def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar)
                 continue
             _record(store, pt, rows, report, bar)
         return
-    import multiprocessing as mp
-
-    queue = list(todo)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        running = {}
-        while queue or running:
-            while queue and len(running) < workers:
-                pt = queue.pop(0)
-                fut = pool.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
-                                  _neighbour_seed(store, pt), *optimise_torques)
-                running[fut] = pt
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                pt = running.pop(fut)
-                try:
-                    rows = fut.result()
-                except Exception as exc:
-                    report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
-                    continue
-                _record(store, pt, rows, report, bar)
+    queue = schedule(todo, workers)
+    running = {}
+    while queue or running:
+        while queue and len(running) < workers:
+            pt = queue.pop(0)
+            fut = pool.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
+                              _neighbour_seed(store, pt), *optimise_torques)
+            running[fut] = pt
+        finished, _ = wait(running, return_when=FIRST_COMPLETED)
+        for fut in finished:
+            pt = running.pop(fut)
+            try:
+                rows = fut.result()
+            except Exception as exc:
+                report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
+                continue
+            _record(store, pt, rows, report, bar)
 
 
 def _run_dask(store, todo, budget, rng, optimise_torques, scheduler, report, bar):
