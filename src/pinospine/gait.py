@@ -58,11 +58,14 @@ MIN_DURATION = 1e-3  # s
 # integration_error_estimate metric): 1e-9 m/s over a 0.05 s phase is 5e-11 m
 ACCURACY = 1e-9
 MAX_REFINEMENTS = 4
-# The largest RK step a gait's flights start at (s), twice the flight default of simulate_phase:
-# every phase's end state is checked to ACCURACY and its step halved when needed, and measured,
-# most gathered flights meet it at 40 ms (their tucked legs are slow, ~7 rad/s) while the
-# extended flights, whose legs whip at 20-70 rad/s, are refined to 5-10 ms either way.
+# The largest RK step a gait's phases start at (s), twice simulate_phase's defaults: every
+# phase's end state is checked to ACCURACY and its step halved when needed. Measured, most
+# gathered flights meet it at 40 ms (their tucked legs are slow, ~7 rad/s) while the extended
+# flights, whose legs whip at 20-70 rad/s, are refined to 5-10 ms either way; stances started at
+# 5 ms instead of 2.5 ms made a replayed quick search 5-9 % faster with the same complete and
+# feasible gaits and minimum CoT to 2e-11 (at 7.5-10 ms: one gait fewer complete, CoT moved 5e-10).
 GAIT_FLIGHT_STEP = 0.04
+GAIT_STANCE_STEP = 0.005
 GROUND_TOLERANCE = 1e-6  # m
 JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was larger is refreshed for the closure
 
@@ -454,7 +457,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     viol: list[Violation] = []
 
     # largest RK step per phase (None: the phase kind's default)
-    steps: dict[str, float | None] = {lab: GAIT_FLIGHT_STEP if PHASE_KIND[lab] == "flight" else None
+    steps: dict[str, float | None] = {lab: (GAIT_FLIGHT_STEP if PHASE_KIND[lab] == "flight" else GAIT_STANCE_STEP)
                                       for lab in PHASE_LABELS}
     accepted: set[str] = set()  # phases whose end state passed the accuracy check
     # Memory of the nearest stride evaluated with this table: its solved apex pitch (the
