@@ -1,6 +1,7 @@
 """Family ``native``: where the time goes, from py-spy's native stack samples.
 
-For a few hot-path workloads a child process (``python -m benchmarks.native --worker ...``)
+For a few hot-path workloads (and one whole search point at the quick budget per model,
+``search_gait``) a child process (``python -m benchmarks.native --worker ...``)
 warms the workload up and then loops it inside :func:`_native_sample_loop` for a fixed time
 while ``py-spy record --native --format raw`` samples it (250 Hz). Only samples whose stack
 contains that loop are kept (imports and set-up are excluded). Each sample is attributed by
@@ -13,7 +14,9 @@ its innermost frame:
     ``_multiarray_umath``, ``_umath_linalg``, OpenBLAS (array creation, ufunc dispatch,
     small linear algebra);
 ``compiled_kernel``
-    a pinospine extension module (the compiled kernel, when used);
+    a pinospine extension module (the compiled kernel, when used; py-spy names it by its file
+    name, ``_kernel.cpython-...so``: until 2026-12-13 its own frames, the Eigen code of the
+    sensitivities and the Newton loop, were attributed to the interpreter above them);
 ``gc``
     CPython's cyclic garbage collector (any sample with a ``gc_collect*`` frame, whatever it
     frees);
@@ -44,7 +47,8 @@ from .common import REPO, Row, Settings, skipped
 
 WORKLOADS = (("rigid", "shoot_sens", "flight"), ("rigid", "shoot", "flight"), ("rigid", "simulate_phase", "flight"),
              ("rigid", "fp_cold", "rear_stance"), ("rigid", "evaluate_gait_warm", None),
-             ("articulated", "evaluate_gait_warm", None))
+             ("articulated", "evaluate_gait_warm", None), ("rigid", "search_gait", None),
+             ("articulated", "search_gait", None))
 MARKER = "_native_sample_loop"
 CATEGORIES = ("pinocchio", "numpy", "compiled_kernel", "gc", "interpreter")
 _LIB = re.compile(r"\(([^()]*)\)$")
@@ -62,7 +66,7 @@ def _category(frame: str) -> str | None:
         return "pinocchio"
     if "_multiarray_umath" in low or "_umath_linalg" in low or "openblas" in low or "numpy" in low:
         return "numpy"
-    if "pinospine" in low:
+    if "pinospine" in low or low.startswith("_kernel."):  # py-spy names an extension by its file name alone
         return "compiled_kernel"
     if "libpython" in low or "python3" in low:
         return "gc" if func.startswith("gc_") or "collect" in func else "interpreter"
@@ -107,6 +111,16 @@ def worker(model: str, name: str, phase: str | None, seconds: float) -> int:
     from . import hotpath, problems
 
     ref = problems.reference(model)
+    if name == "search_gait":  # one whole search point at the quick budget (longer than the sample time)
+        import pinospine as ps
+
+        def search():
+            ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget="quick", rng=0, progress=False)
+
+        ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget=4, rng=0, progress=False)
+        k = _native_sample_loop(search, seconds)
+        print(f"{k} calls")
+        return 0
     for wname, wphase, fn, _long, _info in hotpath.workloads(ref):
         if wname == name and wphase == phase:
             fn()
@@ -132,6 +146,10 @@ def run(settings: Settings, kernel_names: dict, log=print) -> list[Row]:
     rows = []
     for model, name, phase in WORKLOADS:
         for kname in kernel_names.get(model, ["python"]):
+            if name == "search_gait" and kname == "python":
+                rows.append(skipped("native", name, "a search point on the Python kernel takes minutes (its time "
+                                    "per evaluation is in the search family)", model=model, kernel=kname))
+                continue
             with tempfile.TemporaryDirectory(prefix="pinospine-native-") as tmp:
                 out = Path(tmp) / "samples.txt"
                 cmd = [spy, "record", "--native", "--rate", "250", "--format", "raw", "--output", str(out), "--",
