@@ -9,11 +9,13 @@ import numpy as np
 
 from .errors import PinospineError
 
+_add_reduce = np.add.reduce
+
 
 def vector(name: str, value, n: int) -> np.ndarray:
     """Return ``value`` as a finite float vector of length ``n`` or raise naming ``name``."""
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,) \
-            and math.isfinite(value.sum()):  # the common case, fast (a finite sum: every entry finite)
+            and math.isfinite(_add_reduce(value)):  # the common case, fast (a finite sum: every entry finite)
         return value
     try:
         arr = np.asarray(value, dtype=float)

@@ -145,6 +145,8 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
 
 
 def _reason(code: int, norm: float, max_iter: int) -> str:
+    if code == 0:
+        return ""
     return {0: "", 1: "the phase blew up (non-finite state)",
             2: f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})",
             3: "singular Jacobian of the end configuration",
@@ -312,9 +314,12 @@ class _Bank:
             self.J[i] = np.nan
 
     def matrix(self, i: int) -> np.ndarray | None:
-        if self.J is None or not np.isfinite(self.J[i, 0]):
+        """Entry ``i``'s matrix, a read-only view (the Newton solvers copy what they update)."""
+        if self.J is None or not math.isfinite(self.J[i, 0]):
             return None
-        return self.J[i].reshape(self.jshape).copy()
+        view = self.J[i].reshape(self.jshape)
+        view.flags.writeable = False
+        return view
 
     def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
         m = self.size
@@ -523,8 +528,8 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
     else:
         foot = FOOT_OF[phase]
         st = eng.stance[foot]
-        ground = model.feet(q_start)[foot]
-        other = model.feet(q_end)[foot]
+        ground = model._foot_point(q_start, foot)
+        other = model._foot_point(q_end, foot)
         if np.max(np.abs(ground - other)) > STANCE_FOOT_TOLERANCE:
             raise PinospineError(f"q_start and q_end put the {foot} stance foot at different ground points "
                                  f"{ground.round(9).tolist()} and {other.round(9).tolist()} m; a stance "
@@ -534,10 +539,14 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         def to_sys(qd):
             return st.S @ qd[2:]
 
+        base = eng.sample_points[phase][:1]  # the base frame on the tree
+
         def from_sys(v0, q1, v1):
-            qd0 = st.to_thesis(q0s, v0, ground)[1]
-            q1t, qd1t = st.to_thesis(q1, v1, ground)
-            return qd0, q1t, qd1t
+            # the base state at both ends from one kernel call (st.to_thesis, twice)
+            P, Pd, _ = eng.kernel.samples(phase, np.array([q0s, q1]), np.array([v0, v1]), tau, base)
+            qd0 = np.concatenate([Pd[0, ::2], st.S_inv @ v0])
+            return qd0, np.concatenate([P[1, ::2] + ground, st.S_inv @ q1]), np.concatenate([Pd[1, ::2],
+                                                                                            st.S_inv @ v1])
 
         def jac_from_sys(j):
             return st.S_inv @ j @ st.S

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -99,9 +100,50 @@ class PhaseResult:
     trajectory: Trajectory | None = None
 
 
+class _EnergyChangeByBody(Mapping):
+    """``{body: (translational, rotational)}`` kinetic-energy change (J) of one jump, computed
+    on first access (a search reads only the total, ``kinetic_energy_change``; the two parts of
+    every body sum to it to rounding)."""
+
+    def __init__(self, model: QuadrupedModel, jump):
+        self._model, self._jump, self._value = model, jump, None
+
+    def _get(self) -> dict[str, tuple[float, float]]:
+        if self._value is None:
+            j = self._jump
+            b = self._model._energy_by_body(j.q_pin, j.v_before)
+            a = self._model._energy_by_body(j.q_pin, j.v_after)
+            self._value = {k: (a[k][0] - b[k][0], a[k][1] - b[k][1]) for k in b}
+            self._model = self._jump = None
+        return self._value
+
+    def __getitem__(self, key):
+        return self._get()[key]
+
+    def __iter__(self):
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __repr__(self) -> str:
+        return repr(self._get())
+
+    def __getstate__(self) -> dict:  # pickles as its values (not the model)
+        return {"_value": self._get(), "_model": None, "_jump": None}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
+
 @dataclass(frozen=True, eq=False)
 class TransitionResult:
-    """One impulsive transition."""
+    """One impulsive transition.
+
+    ``energy_by_body`` is ``{body: (translational, rotational)}``, the kinetic-energy change (J)
+    of each body across the jump (a mapping computed on first access); its parts sum to
+    ``kinetic_energy_change``.
+    """
 
     label: str
     foot: str | None
@@ -110,7 +152,7 @@ class TransitionResult:
     qd_after: np.ndarray
     impulses: TransitionImpulses
     kinetic_energy_change: float
-    energy_by_body: dict[str, tuple[float, float]]
+    energy_by_body: Mapping[str, tuple[float, float]]
     work_by_joint: dict[str, float]
 
 
@@ -285,7 +327,7 @@ class _Stride:
 
 def _offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     q = np.concatenate([[0.0, 0.0], angles])
-    return model.com(q), model.feet(q)
+    return model._com_and_feet(q)
 
 
 def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float,
@@ -341,7 +383,7 @@ def _rotation_generator(model: QuadrupedModel, q: np.ndarray) -> np.ndarray:
     (thesis coordinates: the base point turns about the centre of mass, the torso angles grow
     by eps, the relative leg angles stay)."""
     r = np.zeros(model.n)
-    r[:2] = _ROTATION @ (q[:2] - model.com(q))
+    r[:2] = _ROTATION @ (q[:2] - model._com_and_feet(q)[0])
     r[2: 3 if model.kind == "rigid" else 4] = 1.0
     return r
 
@@ -350,7 +392,7 @@ def _rotation_velocity(model: QuadrupedModel, q: np.ndarray, qd: np.ndarray) -> 
     """``d/d eps`` of velocity ``qd`` carried along by that pitch (the base velocity relative to
     the centre of mass's turns with the body)."""
     w = np.zeros(model.n)
-    w[:2] = _ROTATION @ (qd[:2] - model.momentum(q, qd)[:2] / model.total_mass)
+    w[:2] = _ROTATION @ (qd[:2] - model._momentum(q, qd)[:2] / model.total_mass)
     return w
 
 
@@ -377,7 +419,7 @@ def _closure_tangents(model: QuadrupedModel, q_apex: np.ndarray, q_touchdown: np
         b = np.linalg.solve(f1a.jacobian, _rotation_generator(model, q_apex))
     except np.linalg.LinAlgError:
         return None
-    slope = -float(model.momentum(q_apex, a)[2]) - float(model.momentum(q_liftoff, b)[2])
+    slope = -float(model._momentum(q_apex, a)[2]) - float(model._momentum(q_liftoff, b)[2])
     return slope, _rotation_velocity(model, q_apex, f1b.qd0) - a, b
 
 
@@ -529,7 +571,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         f1a = solve("1a", cfg["1a"], q1b + shift, guesses[1])
         if not (f1b.converged and f1a.converged):
             return q1b, f1b, f1a, math.nan
-        dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
+        dl = m._momentum(q1b, f1b.qd0)[2] - m._momentum(cfg["1a"], f1a.qd0)[2]
         return q1b, f1b, f1a, dl
 
     # The closure starts from the solved apex pitch of the nearest stride the table remembers
@@ -546,7 +588,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         f1b = accurate("1b", f1b, q1b, cfg["2"])
         f1a = accurate("1a", f1a, cfg["1a"], q1b + shift)
         if f1b.converged and f1a.converged:
-            dl = m.momentum(q1b, f1b.qd0)[2] - m.momentum(cfg["1a"], f1a.qd0)[2]
+            dl = m._momentum(q1b, f1b.qd0)[2] - m._momentum(cfg["1a"], f1a.qd0)[2]
     if closure == "solve" and math.isfinite(dl) and abs(dl) > 1e-9 * max(mom_scale, 1.0):
         # Newton on the apex pitch. Its slope is exact, from the two flights' Jacobians and
         # the flights' invariance under a whole-body pitch about the centre of mass
@@ -660,11 +702,9 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
         # a mid-flight jump's momentum residual is a reported metric and the closure's violation
         jump = m._jump(q, qd_b, qd_a, foot)
         imp = jump.impulses
-        ke_b, ke_a = jump.energy_before, jump.energy_after
-        by_body = {b: (ke_a[b][0] - ke_b[b][0], ke_a[b][1] - ke_b[b][1]) for b in ke_b}
-        dke = float(sum(t + r for t, r in by_body.values()))
+        dke = jump.kinetic_after - jump.kinetic_before
         work = _impulse_work(m, jump, qd_b, qd_a, foot)
-        transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke, by_body, work)
+        transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke, _EnergyChangeByBody(m, jump), work)
         if foot is not None:
             ix, iz = float(imp.force[0]), float(imp.force[1])
             if iz < 0.0:
@@ -689,7 +729,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     if not closure_rel <= CLOSURE_TOLERANCE:
         viol.append(Violation("midflight_closure", "1a1b", closure_rel, CLOSURE_TOLERANCE))
     # ------------------------------------------------ energetics (eqs. 3.11-3.12)
-    stance_dke = {lab: m.kinetic_energy(phases[lab].q1, phases[lab].qd1) - m.kinetic_energy(phases[lab].q0,
+    stance_dke = {lab: m._kinetic_energy(phases[lab].q1, phases[lab].qd1) - m._kinetic_energy(phases[lab].q0,
                                                                                              phases[lab].qd0)
                   for lab in ("2", "4")}
     parts = {lab: abs(t.kinetic_energy_change) for lab, t in transitions.items()}

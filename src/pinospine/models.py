@@ -123,8 +123,11 @@ class _Jump:
     columns: np.ndarray
     foot_before: np.ndarray | None
     foot_after: np.ndarray | None
-    energy_before: dict[str, tuple[float, float]]
-    energy_after: dict[str, tuple[float, float]]
+    kinetic_before: float  # J
+    kinetic_after: float
+    q_pin: np.ndarray  # the configuration and both velocities in Pinocchio's coordinates
+    v_before: np.ndarray
+    v_after: np.ndarray
 
 
 class QuadrupedModel:
@@ -218,6 +221,18 @@ class QuadrupedModel:
         m, d = self.pin_model, self.pin_data
         pin.forwardKinematics(m, d, qp)
         return {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
+
+    def _foot_point(self, q: np.ndarray, foot: str) -> np.ndarray:
+        """One foot point ``[x, z]`` (m) at a checked thesis ``q`` (hot path: no argument checks)."""
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, self._P @ q)
+        return pin.updateFramePlacement(m, d, self.foot_frame[foot]).translation[_XZ].copy()
+
+    def _com_and_feet(self, q: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Centre of mass and both foot points at a checked thesis ``q`` (one kinematics pass)."""
+        m, d = self.pin_model, self.pin_data
+        c = pin.centerOfMass(m, d, self._P @ q)[_XZ].copy()  # also places every joint (data.oMi)
+        return c, {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
 
     def feet_along(self, Q: np.ndarray) -> dict[str, np.ndarray]:
         """Foot points along a trajectory: ``{"rear": (k, 2), "front": (k, 2)}`` (m, world) for
@@ -327,6 +342,15 @@ class QuadrupedModel:
         """Kinetic energy of every body ``{body: (translational, rotational)}`` (J)."""
         return self._energy_by_body(self._q(q), self._q(qd, "qd"))
 
+    def _momentum(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """:meth:`momentum` of checked thesis vectors (hot path: no argument checks)."""
+        h = pin.computeCentroidalMomentum(self.pin_model, self.pin_data, self._P @ q, self._P @ qd)
+        return np.array([h.linear[0], h.linear[2], -h.angular[1]])
+
+    def _kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """:meth:`kinetic_energy` of checked thesis vectors (hot path: no argument checks)."""
+        return float(pin.computeKineticEnergy(self.pin_model, self.pin_data, self._P @ q, self._P @ qd))
+
     def momentum(self, q, qd) -> np.ndarray:
         """``[Px, Pz, L]``: linear momentum (kg*m/s) and angular momentum about the centre of mass
         (kg*m^2/s, counter-clockwise positive)."""
@@ -393,7 +417,9 @@ class QuadrupedModel:
             Jf = cols[:, nj:nj + 2].T  # the foot's (2, n) Jacobian in thesis coordinates
             foot_b, foot_a = Jf @ qd_b, Jf @ qd_a
             vb, va = P @ qd_b, P @ qd_a
-        return _Jump(imp, cols, foot_b, foot_a, self._energy_by_body(qp, vb), self._energy_by_body(qp, va))
+        ke_b = float(pin.computeKineticEnergy(m, d, qp, vb))
+        ke_a = float(pin.computeKineticEnergy(m, d, qp, va))
+        return _Jump(imp, cols, foot_b, foot_a, ke_b, ke_a, qp, vb, va)
 
     def _energy_by_body(self, qp: np.ndarray, vp: np.ndarray) -> dict[str, tuple[float, float]]:
         m, d = self.pin_model, self.pin_data

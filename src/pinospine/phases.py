@@ -212,7 +212,7 @@ def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torqu
     them, without the re-integration."""
     steps = len(Q) - 1
     t = duration * np.arange(steps + 1) / steps  # the kernel's grid times, as it records them
-    ground = None if phase == "flight" else model.feet(q0)[FOOT_OF[phase]]
+    ground = None if phase == "flight" else model._foot_point(np.asarray(q0, dtype=float), FOOT_OF[phase])
     return _trajectory(model, phase, dict(torques or {}), t, Q, V, ground)
 
 
