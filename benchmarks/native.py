@@ -147,8 +147,9 @@ def run(settings: Settings, kernel_names: dict, log=print) -> list[Row]:
     for model, name, phase in WORKLOADS:
         for kname in kernel_names.get(model, ["python"]):
             if name == "search_gait" and kname == "python":
-                rows.append(skipped("native", name, "a search point on the Python kernel takes minutes (its time "
-                                    "per evaluation is in the search family)", model=model, kernel=kname))
+                rows.append(skipped("native", name, "a Python-kernel search point under py-spy --native sampling "
+                                    "outlasts the 2-minute limit (measured: >120 s, against ~14 s unsampled; its "
+                                    "time per evaluation is in the search family)", model=model, kernel=kname))
                 continue
             with tempfile.TemporaryDirectory(prefix="pinospine-native-") as tmp:
                 out = Path(tmp) / "samples.txt"
