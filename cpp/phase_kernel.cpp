@@ -490,8 +490,8 @@ public:
     }
     if (force_joint >= static_cast<long>(model_.njoints) || force_joint == 0)
       throw nb::value_error("samples: force_joint must be a joint index >= 1, or negative for none");
-    if (!Q.allFinite() || !V.allFinite() || !tau.allFinite())
-      throw nb::value_error("samples: non-finite state or torque");
+    // non-finite states are allowed: they propagate (a diverged solve's last iterate is
+    // reported, not rejected), as in the Python kernel
     RowMatrixXd P(k, 3 * p), Pd(k, 3 * p), F;
     const bool forces = force_joint > 0;
     if (forces)

@@ -95,3 +95,18 @@ def test_samples_agree(model, kernels, phase):
     bad[0, 0] = 99
     with pytest.raises((ValueError, IndexError)):
         cc.samples(phase, Q, V, tau, bad)
+
+
+def test_samples_pass_non_finite_states_through(model, kernels):
+    """A diverged solve's last iterate is reported, not rejected: non-finite rows give non-finite
+    outputs in both kernels, the finite rows their values."""
+    eng, py, cc = kernels
+    pts = eng.sample_points["rear_stance"]
+    q, qd = random_state(model, np.random.default_rng(44), spread=0.3, vscale=1.0)
+    qt, vt = eng.stance["rear"].to_tree(q, pinned_velocity(model, q, qd, "rear"))
+    Q, V = np.array([qt, qt]), np.array([vt, np.full_like(vt, np.nan)])
+    tau = eng.system_torque("rear_stance", {})
+    for k in (py, cc):
+        P, Pd, F = k.samples("rear_stance", Q, V, tau, pts, 1)
+        assert np.all(np.isfinite(P[0])) and np.all(np.isfinite(Pd[0])) and np.all(np.isfinite(F[0]))
+        assert not np.all(np.isfinite(Pd[1])) and not np.all(np.isfinite(F[1]))
