@@ -327,11 +327,14 @@ class _Bank:
             return []
         F = self.F[:m]
         if m > 4 * k + 8:  # rank by |f|^2 - 2 f.x (rounding ~1e-16 |f|^2), then exact distances
-            approx = self.norms[:m] - 2.0 * (F @ x)
+            approx = F @ x
+            approx *= -2.0
+            approx += self.norms[:m]
             cand = np.argpartition(approx, 4 * k)[: 4 * k]
         else:
             cand = np.arange(m)
-        d2 = np.sum((F[cand] - x) ** 2, axis=1)
+        diff = F[cand] - x
+        d2 = np.einsum("ij,ij->i", diff, diff)
         order = np.argsort(d2)[:k]
         return [(float(d2[j]), self.V[cand[j]].copy(), int(cand[j])) for j in order]
 

@@ -56,6 +56,7 @@ class PhaseEngine:
         systems = {"flight": model.pin_model, "front_stance": self.stance["front"].model,
                    "rear_stance": self.stance["rear"].model}
         self.method = tableau("dop853")
+        self._torques: dict = {}
         choice = kernel or os.environ.get("PINOSPINE_KERNEL", "auto")
         self.kernel = make_kernel(systems, self.method, choice)
         # points read along every trajectory (kernel.samples): per system, rows (joint, x, y, z)
@@ -67,11 +68,21 @@ class PhaseEngine:
                                                       + [st.frames[f"foot_{f}"] for f in FEET])
 
     def system_torque(self, phase: str, torques: dict[str, float]) -> np.ndarray:
-        """Constant generalized torque vector of ``phase``'s system for public joint torques."""
-        m = self.model
-        if phase == "flight":
-            return m.cmap.pin_torque(torques)
-        return self.stance[FOOT_OF[phase]].torque(m.torque_vector(torques))
+        """Constant generalized torque vector of ``phase``'s system for public joint torques
+        (memoised: a gait uses a handful of torque sets; the array returned is read-only)."""
+        key = (phase, tuple(sorted(torques.items())))
+        tau = self._torques.get(key)
+        if tau is None:
+            m = self.model
+            if phase == "flight":
+                tau = m.cmap.pin_torque(torques)
+            else:
+                tau = self.stance[FOOT_OF[phase]].torque(m.torque_vector(torques))
+            tau.flags.writeable = False
+            if len(self._torques) > 4096:
+                self._torques.clear()
+            self._torques[key] = tau
+        return tau
 
 
 def _frame_points(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
