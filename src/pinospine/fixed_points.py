@@ -314,12 +314,11 @@ class _Bank:
             self.J[i] = np.nan
 
     def matrix(self, i: int) -> np.ndarray | None:
-        """Entry ``i``'s matrix, a read-only view (the Newton solvers copy what they update)."""
+        """A copy of entry ``i``'s matrix (a copy: the ring may overwrite the slot, from another
+        thread sharing the table too)."""
         if self.J is None or not math.isfinite(self.J[i, 0]):
             return None
-        view = self.J[i].reshape(self.jshape)
-        view.flags.writeable = False
-        return view
+        return self.J[i].reshape(self.jshape).copy()
 
     def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
         m = self.size
