@@ -93,6 +93,15 @@ def test_bookkeeping_laws(seed_gait):
         assert sum(t.work_by_joint.values()) == pytest.approx(t.kinetic_energy_change, abs=1e-8)
         body = sum(a + b for a, b in t.energy_by_body.values())
         assert body == pytest.approx(t.kinetic_energy_change, abs=1e-9)
+        # the by-body split (computed on first access) is the model's own before / after split,
+        # and the jump's total equals the public kinetic energies'
+        kb, ka = m.kinetic_energy_by_body(t.q, t.qd_before), m.kinetic_energy_by_body(t.q, t.qd_after)
+        assert set(t.energy_by_body) == set(kb)
+        for b, (tr, rot) in t.energy_by_body.items():
+            assert tr == pytest.approx(ka[b][0] - kb[b][0], abs=1e-12)
+            assert rot == pytest.approx(ka[b][1] - kb[b][1], abs=1e-12)
+        assert t.kinetic_energy_change == pytest.approx(
+            m.kinetic_energy(t.q, t.qd_after) - m.kinetic_energy(t.q, t.qd_before), abs=1e-12)
     shares = g.metrics["work_shares"]
     assert sum(shares.values()) == pytest.approx(1.0, abs=1e-12)
 
