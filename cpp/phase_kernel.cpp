@@ -894,6 +894,53 @@ private:
   std::mutex mutex_;
 };
 
+// The k rows of F (m x f) nearest to x by squared distance: pinospine.fixed_points._Bank.nearest
+// in one call. With m > 4k + 8 rows, the 4k rows smallest in |f|^2 - 2 f.x (``norms`` holds
+// |f|^2; exact up to rounding ~1e-16 |f|^2) are ranked by their exact squared distances;
+// otherwise all rows are. Returns (indices (k',), squared distances (k',)), nearest first.
+nb::tuple nearest_rows(const Eigen::Ref<const RowMatrixXd> & F, const Eigen::Ref<const VectorXd> & norms,
+                       const Eigen::Ref<const VectorXd> & x, long k)
+{
+  const Index m = F.rows();
+  if (F.cols() != x.size())
+    throw nb::value_error("nearest_rows: F must have len(x) columns");
+  if (norms.size() < m)
+    throw nb::value_error("nearest_rows: norms must have an entry per row of F");
+  if (k < 1)
+    throw nb::value_error("nearest_rows: k must be >= 1");
+  std::vector<Index> cand;
+  if (m > 4 * k + 8)
+  {
+    const VectorXd approx = norms.head(m) - 2.0 * (F * x);
+    std::vector<Index> all(static_cast<size_t>(m));
+    for (Index i = 0; i < m; ++i)
+      all[static_cast<size_t>(i)] = i;
+    const auto kth = all.begin() + 4 * k;
+    std::nth_element(all.begin(), kth, all.end(), [&](Index a, Index b) { return approx(a) < approx(b); });
+    cand.assign(all.begin(), kth);
+  }
+  else
+  {
+    cand.resize(static_cast<size_t>(m));
+    for (Index i = 0; i < m; ++i)
+      cand[static_cast<size_t>(i)] = i;
+  }
+  std::vector<std::pair<double, Index>> d2;
+  d2.reserve(cand.size());
+  for (const Index i : cand)
+    d2.emplace_back((F.row(i).transpose() - x).squaredNorm(), i);
+  const size_t kk = std::min(static_cast<size_t>(k), d2.size());
+  std::partial_sort(d2.begin(), d2.begin() + static_cast<long>(kk), d2.end());
+  Eigen::Matrix<long, Eigen::Dynamic, 1> idx(static_cast<Index>(kk));
+  VectorXd dist(static_cast<Index>(kk));
+  for (size_t j = 0; j < kk; ++j)
+  {
+    dist(static_cast<Index>(j)) = d2[j].first;
+    idx(static_cast<Index>(j)) = static_cast<long>(d2[j].second);
+  }
+  return nb::make_tuple(std::move(idx), std::move(dist));
+}
+
 } // namespace
 
 NB_MODULE(_kernel, m)
@@ -914,6 +961,10 @@ NB_MODULE(_kernel, m)
     os << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "." << EIGEN_MINOR_VERSION;
     m.attr("EIGEN_VERSION") = os.str();
   }
+
+  m.def("nearest_rows", &nearest_rows, "F"_a, "norms"_a, "x"_a, "k"_a,
+        "The k rows of F nearest to x (squared distance), as pinospine.fixed_points._Bank.nearest "
+        "ranks them; returns (indices, squared distances), nearest first.");
 
   nb::class_<System>(m, "System")
     .def(nb::init<nb::dict, const MatrixXd &, const VectorXd &, const VectorXd &>(), "spec"_a,

@@ -109,3 +109,30 @@ def test_bad_fixed_point_input(model):
         ps.solve_fixed_point(model, "flight", q, q, 0.0, table=False)
     with pytest.raises(ps.PinospineError, match="guess"):
         ps.solve_fixed_point(model, "flight", q, q, 0.1, guess=[1.0], table=False)
+
+
+def test_compiled_table_lookup_matches_numpy():
+    """The table's lookup in one compiled call ranks as the numpy reference does (same entries,
+    same squared distances to rounding), exact hits first, for banks below and above the size
+    where it pre-ranks by |f|^2 - 2 f.x."""
+    from pinospine.fixed_points import _Bank, _nearest_rows
+
+    if _nearest_rows() is None:
+        pytest.skip("the compiled extension is not built")
+    rng = np.random.default_rng(7)
+    for m in (1, 5, 20, 21, 400, 5000):
+        bank = _Bank(21, 7, 5000)
+        for _ in range(m):
+            bank.append(rng.normal(size=21), rng.normal(size=7))
+        for probe in range(6):
+            x = bank.F[rng.integers(bank.size)].copy() if probe % 2 == 0 else rng.normal(size=21)
+            if probe == 4:
+                x += 1e-9
+            for k in (1, 3):
+                fast, ref = bank.nearest(x, k), bank.nearest_numpy(x, k)
+                assert [i for _, _, i in fast] == [i for _, _, i in ref], (m, probe, k)
+                np.testing.assert_allclose([d for d, _, _ in fast], [d for d, _, _ in ref], rtol=1e-12, atol=1e-28)
+                for (_, v1, _), (_, v2, _) in zip(fast, ref, strict=True):
+                    np.testing.assert_array_equal(v1, v2)
+            if probe == 0:
+                assert bank.nearest(x, 1)[0][0] == 0.0  # an exact hit is found as one

@@ -269,6 +269,19 @@ def default_table_path() -> Path:
     return Path(base) / "fixed-points.sqlite"
 
 
+_NEAREST: list = []
+
+
+def _nearest_rows():
+    """``pinospine._kernel.nearest_rows`` when the extension is built (else None)."""
+    if not _NEAREST:
+        from . import _compiled
+
+        module = _compiled.load()
+        _NEAREST.append(getattr(module, "nearest_rows", None) if module is not None else None)
+    return _NEAREST[0]
+
+
 class _Bank:
     """One (model, phase)'s entries in memory: preallocated arrays grown by doubling, a ring of
     ``cap`` entries once full (the oldest is overwritten), and the squared norms of the
@@ -321,6 +334,17 @@ class _Bank:
         return self.J[i].reshape(self.jshape).copy()
 
     def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
+        m = self.size
+        if m == 0:
+            return []
+        fast = _nearest_rows()
+        if fast is not None:  # the same ranking in one compiled call
+            idx, d2 = fast(self.F[:m], self.norms[:m], np.ascontiguousarray(x, dtype=float), k)
+            return [(float(d2[j]), self.V[idx[j]].copy(), int(idx[j])) for j in range(len(idx))]
+        return self.nearest_numpy(x, k)
+
+    def nearest_numpy(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
+        """:meth:`nearest` in numpy (the reference, and the path without the extension)."""
         m = self.size
         if m == 0:
             return []
