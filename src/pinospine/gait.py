@@ -674,6 +674,8 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
                                     cfg[label], fp.qd0, tr.q[-1], tr.qd[-1], fp, tr)
     metrics["refined_max_step"] = {lab: h for lab, h in steps.items() if h is not None}
     # ------------------------------------------------ path constraints
+    stance_min_force: dict[str, float] = {}  # per stance: the least vertical ground force (N)
+    stance_friction: dict[str, float] = {}  # and the largest |Fx| / Fz where compressive
     for label, p in phases.items():
         tr = p.trajectory
         stance_foot = {"2": "front", "4": "rear"}.get(label)
@@ -686,9 +688,10 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
                 viol.append(Violation("swing_foot_clearance", f"{label}:{f}", zmin, 0.0))
         if stance_foot:
             fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
-            if fz.min() < 0.0:
-                viol.append(Violation("stance_force_compressive", label, float(fz.min()), 0.0))
-            ratio = _friction_ratio(fx, fz)
+            fz_min = stance_min_force[label] = float(fz.min())
+            if fz_min < 0.0:
+                viol.append(Violation("stance_force_compressive", label, fz_min, 0.0))
+            ratio = stance_friction[label] = _friction_ratio(fx, fz)
             if ratio > FRICTION:
                 viol.append(Violation("stance_friction", label, ratio, FRICTION))
     # ------------------------------------------------ transitions
@@ -738,6 +741,8 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     weight = m.total_mass * GRAVITY
     cot = total_work / (weight * sl)
     sm = selection_objective(transitions, stance_torque, geo.durations)
+    metrics["min_stance_vertical_force"] = stance_min_force
+    metrics["max_stance_friction_ratio"] = stance_friction
     metrics.update(_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl, closure_rel,
                             stance_torque))
     return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
@@ -831,10 +836,6 @@ def _metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, 
         "touchdown_front_foot_vx": vx_td,
         "touchdown_ten_percent_rule": bool(abs(vx_td) <= 0.1 * abs(phases["1b"].qd1[0])),
         "midflight_angular_momentum_mismatch": dl, "midflight_closure_relative": closure_rel,
-        "min_stance_vertical_force": {lab: float(phases[lab].trajectory.ground_force[:, 1].min())
-                                      for lab in ("2", "4")},
-        "max_stance_friction_ratio": {lab: _friction_ratio(*phases[lab].trajectory.ground_force.T)
-                                      for lab in ("2", "4")},
     }
 
 
