@@ -29,7 +29,7 @@ import numpy as np
 from . import _checks
 from .errors import PinospineError
 from .models import GRAVITY
-from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for
+from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for, stance_thesis_states
 
 TOLERANCE = 1e-10  # largest end-configuration error accepted (m, rad)
 MAX_ITER = 25
@@ -105,7 +105,6 @@ class NewtonResult:
 
 
 CHORD_CONTRACTION = 0.25  # a chord step must shrink the residual at least this much to keep its Jacobian
-NEIGHBOUR_JACOBIANS = True  # start from a table neighbour with its solve's working Jacobian
 
 
 def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
@@ -147,7 +146,7 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
 def _reason(code: int, norm: float, max_iter: int) -> str:
     if code == 0:
         return ""
-    return {0: "", 1: "the phase blew up (non-finite state)",
+    return {1: "the phase blew up (non-finite state)",
             2: f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})",
             3: "singular Jacobian of the end configuration",
             4: f"diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})",
@@ -333,7 +332,8 @@ class _Bank:
             return None
         return self.J[i].reshape(self.jshape).copy()
 
-    def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
+    def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray, int]]:
+        """Up to ``k`` entries ``(squared distance, a copy of the value, index)``, nearest first."""
         m = self.size
         if m == 0:
             return []
@@ -343,7 +343,7 @@ class _Bank:
             return [(float(d2[j]), self.V[idx[j]].copy(), int(idx[j])) for j in range(len(idx))]
         return self.nearest_numpy(x, k)
 
-    def nearest_numpy(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray]]:
+    def nearest_numpy(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray, int]]:
         """:meth:`nearest` in numpy (the reference, and the path without the extension)."""
         m = self.size
         if m == 0:
@@ -568,11 +568,10 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         base = eng.sample_points[phase][:1]  # the base frame on the tree
 
         def from_sys(v0, q1, v1):
-            # the base state at both ends from one kernel call (st.to_thesis, twice)
-            P, Pd, _ = eng.kernel.samples(phase, np.array([q0s, q1]), np.array([v0, v1]), tau, base)
-            qd0 = np.concatenate([Pd[0, ::2], st.S_inv @ v0])
-            return qd0, np.concatenate([P[1, ::2] + ground, st.S_inv @ q1]), np.concatenate([Pd[1, ::2],
-                                                                                            st.S_inv @ v1])
+            # both ends' thesis states from one kernel call
+            q, qd, _, _ = stance_thesis_states(eng, phase, np.array([q0s, q1]), np.array([v0, v1]), tau, ground,
+                                               base)
+            return qd[0], q[1], qd[1]
 
         def jac_from_sys(j):
             return st.S_inv @ j @ st.S
@@ -600,7 +599,7 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
     best = None
     for source, cand, exact, jac0 in candidates:
         res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter,
-                     probe=exact, jacobian0=jac0 if NEIGHBOUR_JACOBIANS else None)
+                     probe=exact, jacobian0=jac0)
         total_it += res.iterations
         shots += res.shots
         attempts.append((source, res.reason or "converged", res.residual))

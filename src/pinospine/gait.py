@@ -564,15 +564,18 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     shift[0] = sl
     mom_scale = m.total_mass * speed * 0.3  # m * v * a (kg*m^2/s)
 
+    def mismatch(q1b, f1b, f1a) -> float:
+        """Angular momentum at the apex minus that at rear lift-off (NaN unless both converged)."""
+        if not (f1b.converged and f1a.converged):
+            return math.nan
+        return float(m._momentum(q1b, f1b.qd0)[2] - m._momentum(cfg["1a"], f1a.qd0)[2])
+
     def extended(delta, guesses=(None, None)):
         a1b = _rotate_apex(m, angles["1b"], delta)
         q1b = np.concatenate([np.array([0.0, geo.apex_height]) - _offsets(m, a1b)[0], a1b])
         f1b = solve("1b", q1b, cfg["2"], guesses[0])
         f1a = solve("1a", cfg["1a"], q1b + shift, guesses[1])
-        if not (f1b.converged and f1a.converged):
-            return q1b, f1b, f1a, math.nan
-        dl = m._momentum(q1b, f1b.qd0)[2] - m._momentum(cfg["1a"], f1a.qd0)[2]
-        return q1b, f1b, f1a, dl
+        return q1b, f1b, f1a, mismatch(q1b, f1b, f1a)
 
     # The closure starts from the solved apex pitch of the nearest stride the table remembers
     # (the solved pitch is a smooth function of the rest of the decision; the decision's own
@@ -587,8 +590,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     if math.isfinite(dl):  # fix the flights' steps before the closure iterates on them
         f1b = accurate("1b", f1b, q1b, cfg["2"])
         f1a = accurate("1a", f1a, cfg["1a"], q1b + shift)
-        if f1b.converged and f1a.converged:
-            dl = m._momentum(q1b, f1b.qd0)[2] - m._momentum(cfg["1a"], f1a.qd0)[2]
+        dl = mismatch(q1b, f1b, f1a)  # NaN when a refined re-solve failed: no closure on it
     if closure == "solve" and math.isfinite(dl) and abs(dl) > 1e-9 * max(mom_scale, 1.0):
         # Newton on the apex pitch. Its slope is exact, from the two flights' Jacobians and
         # the flights' invariance under a whole-body pitch about the centre of mass

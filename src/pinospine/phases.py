@@ -244,17 +244,27 @@ def _trajectory(model, phase: str, tq: dict, t: np.ndarray, Q: np.ndarray, V: np
         P, _, _ = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase])
         feet = {"rear": P[:, [0, 2]], "front": P[:, [3, 5]]}
         return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps, feet)
-    st = eng.stance[FOOT_OF[phase]]
-    # the tree's origin is the stance foot's ground point; joint 1 is the ankle
-    P, Pd, F = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase], 1)
-    k, n = len(Q), st.nv + 2
-    q_out, qd_out = np.empty((k, n)), np.empty((k, n))
-    q_out[:, 2:] = Q @ st.S_inv.T
-    qd_out[:, 2:] = V @ st.S_inv.T
-    q_out[:, :2] = P[:, [0, 2]] + ground
-    qd_out[:, :2] = Pd[:, [0, 2]]
+    q_out, qd_out, P, F = stance_thesis_states(eng, phase, Q, V, tau, ground, eng.sample_points[phase], 1)
     feet = {"rear": P[:, [3, 5]] + ground, "front": P[:, [6, 8]] + ground}
     return Trajectory(phase, t, q_out, qd_out, F[:, [0, 2]], ground, tq, steps, feet)
+
+
+def stance_thesis_states(eng: PhaseEngine, phase: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray,
+                         ground: np.ndarray, points: np.ndarray, force_joint: int = -1):
+    """Thesis ``(q, qd)`` (k, n) of stance-tree states ``Q, V`` (k, n-2) with the foot at world
+    point ``ground``, from one ``kernel.samples`` call whose first point must be the tree's
+    ``base`` frame (``eng.sample_points[phase]`` or its first row); also returns that call's
+    points ``P`` (relative to the foot) and force ``F`` (see ``kernel.samples``)."""
+    st = eng.stance[FOOT_OF[phase]]
+    # the tree's origin is the stance foot's ground point; joint 1 is the ankle
+    P, Pd, F = eng.kernel.samples(phase, Q, V, tau, points, force_joint)
+    k, n = len(Q), st.nv + 2
+    q, qd = np.empty((k, n)), np.empty((k, n))
+    q[:, :2] = P[:, [0, 2]] + ground
+    qd[:, :2] = Pd[:, [0, 2]]
+    q[:, 2:] = Q @ st.S_inv.T
+    qd[:, 2:] = V @ st.S_inv.T
+    return q, qd, P, F
 
 
 EVENTS = ("rear_touchdown", "front_touchdown", "liftoff")
