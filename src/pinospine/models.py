@@ -332,7 +332,7 @@ class QuadrupedModel:
 
     def kinetic_energy(self, q, qd) -> float:
         """Kinetic energy (J)."""
-        return float(pin.computeKineticEnergy(self.pin_model, self.pin_data, self._q(q), self._q(qd, "qd")))
+        return self._kinetic_energy(_checks.vector("q", q, self.n), _checks.vector("qd", qd, self.n))
 
     def potential_energy(self, q) -> float:
         """Gravitational potential energy ``M g z_com`` (J), zero at ground level (z = 0)."""
@@ -344,7 +344,11 @@ class QuadrupedModel:
 
     def _momentum(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """:meth:`momentum` of checked thesis vectors (hot path: no argument checks)."""
-        h = pin.computeCentroidalMomentum(self.pin_model, self.pin_data, self._P @ q, self._P @ qd)
+        return self._momentum_pin(self._P @ q, self._P @ qd)
+
+    def _momentum_pin(self, qp: np.ndarray, vp: np.ndarray) -> np.ndarray:
+        """:meth:`momentum` of Pinocchio-coordinate vectors."""
+        h = pin.computeCentroidalMomentum(self.pin_model, self.pin_data, qp, vp)
         return np.array([h.linear[0], h.linear[2], -h.angular[1]])
 
     def _kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
@@ -354,9 +358,7 @@ class QuadrupedModel:
     def momentum(self, q, qd) -> np.ndarray:
         """``[Px, Pz, L]``: linear momentum (kg*m/s) and angular momentum about the centre of mass
         (kg*m^2/s, counter-clockwise positive)."""
-        m, d = self.pin_model, self.pin_data
-        h = pin.computeCentroidalMomentum(m, d, self._q(q), self._q(qd, "qd"))
-        return np.array([h.linear[0], h.linear[2], -h.angular[1]])
+        return self._momentum_pin(self._q(q), self._q(qd, "qd"))
 
     # ------------------------------------------------------------------ impulses
     def transition_impulses(self, q, qd_before, qd_after, foot=None, tolerance: float = 1e-8
@@ -403,11 +405,8 @@ class QuadrupedModel:
             cols = np.array(self.cmap.joint_columns)
             sol, *_ = np.linalg.lstsq(cols, rhs, rcond=None)
             vb, va = P @ qd_b, P @ qd_a
-            hb = pin.computeCentroidalMomentum(m, d, qp, vb)
-            hb = np.array([hb.linear[0], hb.linear[2], -hb.angular[1]])
-            ha = pin.computeCentroidalMomentum(m, d, qp, va)
-            ha = np.array([ha.linear[0], ha.linear[2], -ha.angular[1]])
-            imp = TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, ha - hb)
+            dh = self._momentum_pin(qp, va) - self._momentum_pin(qp, vb)
+            imp = TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, dh)
             foot_b = foot_a = None
         else:
             cols = self._impulse_columns(qp, foot)
