@@ -47,7 +47,7 @@ class Settings:
     def preset(cls, quick: bool) -> Settings:
         if quick:
             return cls(True, repeats=5, long_repeats=3, sample_time=0.01, baseline_repeats=1, native_seconds=0.0)
-        return cls(False, repeats=15, long_repeats=7, sample_time=0.02, baseline_repeats=3, native_seconds=3.0)
+        return cls(False, repeats=15, long_repeats=7, sample_time=0.02, baseline_repeats=3, native_seconds=8.0)
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,18 @@
 For a few hot-path workloads (and one whole search point at the quick budget per model,
 ``search_gait``) a child process (``python -m benchmarks.native --worker ...``)
 warms the workload up and then loops it inside :func:`_native_sample_loop` for a fixed time
-while ``py-spy record --native --format raw`` samples it (250 Hz). Only samples whose stack
-contains that loop are kept (imports and set-up are excluded). Each sample is attributed by
-its innermost frame:
+while ``py-spy record --native --format raw`` samples it (``RATE`` = 25 Hz). Only samples whose
+stack contains that loop are kept (imports and set-up are excluded).
+
+The rate is low on purpose. Every native sample stops the process for a few milliseconds
+(py-spy unwinds its native stack remotely; measured here ~3-4 ms a sample for these workloads),
+and a process that is stopped hundreds of times a second runs on cold caches, which slows its
+interpreter far more than its Eigen loops: measured on 2026-12-14, a quick search point ran 7x
+slower under 250 Hz sampling (9.4 -> 64 s) and its interpreter share rose from ~11 % (20-100 Hz,
+where the shares agree) to ~21 %; a warm evaluation ran 4x slower and its compiled share fell
+from ~81 % to ~73 %. So the worker also runs the same loop unsampled, and each row reports the
+``slowdown`` (time per call sampled / unsampled): above ``MAX_SLOWDOWN`` the row is marked as
+perturbed. Each sample is attributed by its innermost frame:
 
 ``pinocchio``
     ``libpinocchio*``, the ``pinocchio_pywrap`` module, ``eigenpy``, ``boost_python``
@@ -47,9 +56,12 @@ from .common import REPO, Row, Settings, skipped
 
 WORKLOADS = (("rigid", "shoot_sens", "flight"), ("rigid", "shoot", "flight"), ("rigid", "simulate_phase", "flight"),
              ("rigid", "fp_cold", "rear_stance"), ("rigid", "evaluate_gait_warm", None),
-             ("articulated", "evaluate_gait_warm", None), ("rigid", "search_gait", None),
+             ("articulated", "evaluate_gait_warm", None), ("rigid", "evaluate_gait_warm_search", None),
+             ("articulated", "evaluate_gait_warm_search", None), ("rigid", "search_gait", None),
              ("articulated", "search_gait", None))
 MARKER = "_native_sample_loop"
+RATE = 25  # samples per second (see the module docstring: higher rates perturb what they measure)
+MAX_SLOWDOWN = 1.25  # a row whose loop ran slower than this under sampling is flagged (identical runs differ ~5-10 %)
 CATEGORIES = ("pinocchio", "numpy", "compiled_kernel", "gc", "interpreter")
 _LIB = re.compile(r"\(([^()]*)\)$")
 
@@ -98,13 +110,30 @@ def classify(raw_text: str) -> tuple[Counter, int]:
     return counts, total
 
 
-def _native_sample_loop(fn, seconds: float) -> int:
+def _native_sample_loop(fn, seconds: float) -> tuple[int, float]:
+    """Call ``fn`` for ``seconds``: ``(calls, elapsed s)``."""
     t0 = time.perf_counter()
     k = 0
     while time.perf_counter() - t0 < seconds:
         fn()
         k += 1
-    return k
+    return k, time.perf_counter() - t0
+
+
+def _report(k: int, elapsed: float) -> None:
+    print(f"{k} calls {elapsed / k:.9f} s/call")
+
+
+def _per_call(text: str) -> float | None:
+    """Seconds per call a worker printed (None when it printed none)."""
+    for line in reversed(text.strip().splitlines()):
+        parts = line.split()
+        if len(parts) == 4 and parts[1] == "calls" and parts[3] == "s/call":
+            try:
+                return float(parts[2])
+            except ValueError:
+                return None
+    return None
 
 
 def worker(model: str, name: str, phase: str | None, seconds: float) -> int:
@@ -118,15 +147,13 @@ def worker(model: str, name: str, phase: str | None, seconds: float) -> int:
             ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget="quick", rng=0, progress=False)
 
         ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget=4, rng=0, progress=False)
-        k = _native_sample_loop(search, seconds)
-        print(f"{k} calls")
+        _report(*_native_sample_loop(search, seconds))
         return 0
     for wname, wphase, fn, _long, _info in hotpath.workloads(ref):
         if wname == name and wphase == phase:
             fn()
             fn()
-            k = _native_sample_loop(fn, seconds)
-            print(f"{k} calls")
+            _report(*_native_sample_loop(fn, seconds))
             return 0
     print(f"no workload {name} {phase}", file=sys.stderr)
     return 2
@@ -153,13 +180,18 @@ def run(settings: Settings, kernel_names: dict, log=print) -> list[Row]:
                 continue
             with tempfile.TemporaryDirectory(prefix="pinospine-native-") as tmp:
                 out = Path(tmp) / "samples.txt"
-                cmd = [spy, "record", "--native", "--rate", "250", "--format", "raw", "--output", str(out), "--",
-                       sys.executable, "-m", "benchmarks.native", "--worker", "--model", model, "--name", name,
-                       "--seconds", str(settings.native_seconds)]
-                if phase:
-                    cmd += ["--phase", phase]
+
+                def work(seconds: float, model=model, name=name, phase=phase) -> list[str]:
+                    return [sys.executable, "-m", "benchmarks.native", "--worker", "--model", model, "--name", name,
+                            "--seconds", str(seconds), *(["--phase", phase] if phase else [])]
+
+                cmd = [spy, "record", "--native", "--rate", str(RATE), "--format", "raw", "--output", str(out),
+                       "--", *work(settings.native_seconds)]
                 env = {**os.environ, "PINOSPINE_KERNEL": kname, "PINOSPINE_CACHE": tmp}
                 try:
+                    # the same loop unsampled first (its time per call is the perturbation's reference)
+                    plain = subprocess.run(work(max(2.0, 0.5 * settings.native_seconds)), capture_output=True,
+                                           text=True, timeout=settings.native_seconds + 120, cwd=str(REPO), env=env)
                     res = subprocess.run(cmd, capture_output=True, text=True, timeout=settings.native_seconds + 120,
                                          cwd=str(REPO), env=env)
                 except (OSError, subprocess.SubprocessError) as exc:
@@ -175,13 +207,22 @@ def run(settings: Settings, kernel_names: dict, log=print) -> list[Row]:
                 continue
             shares = {k: v / total for k, v in counts.items()}
             compiled = sum(shares.get(k, 0.0) for k in ("pinocchio", "numpy", "compiled_kernel"))
+            t_plain, t_sampled = _per_call(plain.stdout), _per_call(res.stdout)
+            slowdown = t_sampled / t_plain if t_plain and t_sampled else None
+            perturbed = slowdown is None or slowdown > MAX_SLOWDOWN
+            notes = f"py-spy --native samples at {RATE} Hz"
+            if perturbed:
+                notes += (f"; PERTURBED: the loop ran {slowdown:.2f}x slower sampled than unsampled"
+                          if slowdown is not None else "; perturbation unknown (no unsampled reference)")
             rows.append(Row("native", name, model=model, phase=phase, kernel=kname, ratio=compiled,
-                            ratio_desc="sampled share in compiled code", notes="py-spy --native samples",
-                            extra={"samples": total, **{f"share_{k}": shares.get(k, 0.0) for k in CATEGORIES}}))
+                            ratio_desc="sampled share in compiled code", notes=notes,
+                            extra={"samples": total, "rate_hz": RATE, "slowdown": slowdown, "perturbed": perturbed,
+                                   **{f"share_{k}": shares.get(k, 0.0) for k in CATEGORIES}}))
+            slow = f"{slowdown:.2f}x" if slowdown is not None else "?"
             log(f"  native {model:11s} {kname:8s} {name:18s} {phase or '':12s} compiled {100 * compiled:.0f}% "
                 f"(pinocchio {100 * shares.get('pinocchio', 0):.0f}%, numpy {100 * shares.get('numpy', 0):.0f}%, "
                 f"gc {100 * shares.get('gc', 0):.0f}%, interpreter {100 * shares.get('interpreter', 0):.0f}%; "
-                f"{total} samples)")
+                f"{total} samples, sampled/unsampled {slow}{' PERTURBED' if perturbed else ''})")
     return rows
 
 

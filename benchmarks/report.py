@@ -129,9 +129,10 @@ def print_report(rows: list[Row], machine: dict, settings: Settings) -> None:
         if ok:
             body = [(r.model, r.kernel, r.name, r.phase or "-", _pct(r.ratio), _pct(r.extra["share_pinocchio"]),
                      _pct(r.extra["share_numpy"]), _pct(r.extra["share_compiled_kernel"]), _pct(r.extra["share_gc"]),
-                     _pct(r.extra["share_interpreter"]), r.extra["samples"]) for r in ok]
+                     _pct(r.extra["share_interpreter"]), r.extra["samples"],
+                     _x(r.extra.get("slowdown")) + (" PERTURBED" if r.extra.get("perturbed") else "")) for r in ok]
             print(_table(("model", "kernel", "row", "phase", "compiled", "pinocchio", "numpy", "kernel ext", "gc",
-                          "interpreter", "samples"), body))
+                          "interpreter", "samples", "sampled/unsampled"), body))
         print("\n".join(_others(fam["native"])))
     other = [r for name, rs in fam.items() if name not in FAMILIES for r in rs]
     if other:

@@ -39,8 +39,8 @@ def run(refs, kernel_names: dict, settings: Settings, log=print) -> list[Row]:
                     r = fn(m, ref.speed, ref.stride_frequency, budget=budget, rng=0, progress=False)
                     wall = time.perf_counter() - t0
                 # the same search again with Pinocchio and the kernel instrumented (its own wall)
-                inst = time_in_compiled(lambda: fn(m, ref.speed, ref.stride_frequency, budget=budget, rng=0,
-                                                   progress=False), m, kernel_for(m, kname))
+                inst = time_in_compiled(lambda m=m, ref=ref: fn(m, ref.speed, ref.stride_frequency, budget=budget,
+                                                               rng=0, progress=False), m, kernel_for(m, kname))
             except Exception as exc:
                 rows.append(errored("search", "search_gait", exc, model=m.name, kernel=kname))
                 continue

@@ -24,7 +24,10 @@
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/energy.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 
@@ -758,6 +761,107 @@ public:
     return nb::make_tuple(wall[wall.size() / 2], cpu[cpu.size() / 2]);
   }
 
+  // Everything a gait reads at k velocity jumps (pinospine.models.QuadrupedModel._jump, the
+  // reference, one jump per call), in one call. Row i: a jump at thesis configuration Qt[i]
+  // from thesis velocity Vb[i] to Va[i]; P (n x n) maps thesis to system coordinates
+  // (q_sys = P q); JC (n x nj) holds the thesis generalized forces of unit joint impulses.
+  // foot[i] = -1: a mid-flight jump, joint impulses only, least squares on JC (column-pivoted
+  // QR; JC has full column rank), with the centroidal-momentum change they cannot produce;
+  // foot[i] = r >= 0: the stance foot is point r of `points` (rows joint, x, y, z as in
+  // samples) and the jump's n unknowns -- nj joint impulses, the foot force [Fx, Fz] and the
+  // ankle torque impulse on the foot's body (counter-clockwise: minus the world-y rotation
+  // column of that joint's Jacobian) -- solve the square system exactly (partial-pivot LU).
+  // Returns (X (k x n): the impulses, NaN beyond nj at mid-flight; H (k x 3): momentum change
+  // [dPx, dPz, dL] at mid-flight, zeros at a stance jump; Vf (k x 4): the stance foot's world
+  // [vx, vz] before and after, NaN at mid-flight; E (k x 2): kinetic energy before, after (J);
+  // W (k x n): each impulse times the mean of the before/after rates it acts on, NaN where X is).
+  nb::tuple jumps(const RowMatrixXd & Qt, const RowMatrixXd & Vb, const RowMatrixXd & Va,
+                  const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> & foot, const MatrixXd & P,
+                  const MatrixXd & JC, const RowMatrixXd & points)
+  {
+    const Index n = n_, k = Qt.rows();
+    if (Qt.cols() != n || Vb.cols() != n || Va.cols() != n || Vb.rows() != k || Va.rows() != k)
+      throw nb::value_error("jumps: Qt, Vb and Va must all be k x n");
+    if (foot.size() != k)
+      throw nb::value_error("jumps: foot must have one entry per row");
+    if (P.rows() != n || P.cols() != n)
+      throw nb::value_error("jumps: P must be n x n");
+    const Index nj = JC.cols();
+    if (JC.rows() != n || nj + 3 != n)
+      throw nb::value_error("jumps: JC must be n x (n - 3)");
+    if (points.cols() != 4)
+      throw nb::value_error("jumps: points must be p x 4 rows (joint, x, y, z)");
+    for (Index i = 0; i < k; ++i)
+      if (foot(i) >= points.rows())
+        throw nb::value_error("jumps: a foot index is not a row of points");
+    for (Index r = 0; r < points.rows(); ++r)
+    {
+      const double j = points(r, 0);
+      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
+        throw nb::value_error("jumps: a point's joint index is not a joint of the model");
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    RowMatrixXd X = RowMatrixXd::Constant(k, n, nan), W = RowMatrixXd::Constant(k, n, nan);
+    RowMatrixXd H = RowMatrixXd::Zero(k, 3), Vf = RowMatrixXd::Constant(k, 4, nan), E(k, 2);
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      const Eigen::ColPivHouseholderQR<MatrixXd> qr_joints(JC);
+      MatrixXd M(n, n), cols(n, n), Jj(6, n);
+      VectorXd q(n), vb(n), va(n);
+      for (Index i = 0; i < k; ++i)
+      {
+        const VectorXd qt = Qt.row(i).transpose(), qdb = Vb.row(i).transpose(), qda = Va.row(i).transpose();
+        q.noalias() = P * qt;
+        vb.noalias() = P * qdb;
+        va.noalias() = P * qda;
+        pinocchio::crba(model_, data_, CRef(q), pinocchio::Convention::LOCAL);
+        M = data_.M;
+        M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+        const VectorXd rhs = P.transpose() * (M * (va - vb));
+        const VectorXd mean = 0.5 * (qdb + qda);
+        if (foot(i) < 0)
+        {
+          const VectorXd x = qr_joints.solve(rhs);
+          X.row(i).head(nj) = x.transpose();
+          W.row(i).head(nj) = x.cwiseProduct(JC.transpose() * mean).transpose();
+          pinocchio::computeCentroidalMomentum(model_, data_, CRef(q), CRef(vb));
+          const pinocchio::Force hb = data_.hg;
+          pinocchio::computeCentroidalMomentum(model_, data_, CRef(q), CRef(va));
+          const pinocchio::Force ha = data_.hg;
+          H(i, 0) = ha.linear()[0] - hb.linear()[0];
+          H(i, 1) = ha.linear()[2] - hb.linear()[2];
+          H(i, 2) = -(ha.angular()[1] - hb.angular()[1]);
+        }
+        else
+        {
+          const Index r = foot(i);
+          const auto j = static_cast<pinocchio::JointIndex>(points(r, 0));
+          pinocchio::computeJointJacobians(model_, data_, CRef(q));
+          Jj.setZero();
+          pinocchio::getJointJacobian(model_, data_, j, pinocchio::LOCAL_WORLD_ALIGNED, Jj);
+          // the point's linear velocity: v_joint + w x (R r), world-aligned
+          const Eigen::Vector3d arm = data_.oMi[j].rotation() * points.row(r).tail<3>().transpose();
+          const MatrixXd Jlin = Jj.topRows<3>() - pinocchio::skew(arm) * Jj.bottomRows<3>();
+          cols.leftCols(nj) = JC;
+          cols.col(nj) = (Jlin.row(0) * P).transpose();
+          cols.col(nj + 1) = (Jlin.row(2) * P).transpose();
+          cols.col(nj + 2) = -(Jj.row(4) * P).transpose();
+          const VectorXd x = cols.partialPivLu().solve(rhs);
+          X.row(i) = x.transpose();
+          W.row(i) = x.cwiseProduct(cols.transpose() * mean).transpose();
+          Vf(i, 0) = cols.col(nj).dot(qdb);
+          Vf(i, 1) = cols.col(nj + 1).dot(qdb);
+          Vf(i, 2) = cols.col(nj).dot(qda);
+          Vf(i, 3) = cols.col(nj + 1).dot(qda);
+        }
+        E(i, 0) = pinocchio::computeKineticEnergy(model_, data_, CRef(q), CRef(vb));
+        E(i, 1) = pinocchio::computeKineticEnergy(model_, data_, CRef(q), CRef(va));
+      }
+    }
+    return nb::make_tuple(std::move(X), std::move(H), std::move(Vf), std::move(E), std::move(W));
+  }
+
   // --- direct access to the rebuilt model's dynamics (tests / debugging) ---
   VectorXd aba(const CRef & q, const CRef & v, const CRef & tau, bool world)
   {
@@ -995,6 +1099,10 @@ NB_MODULE(_kernel, m)
          "Along states Q, V (k x n): world positions P and linear velocities Pd (k x 3p) of points "
          "(p x 4 rows: joint, local x, y, z) and, for force_joint >= 1, the spatial force through "
          "that joint under ABA accelerations, world-aligned (k x 6; else None). Returns (P, Pd, F).")
+    .def("jumps", &System::jumps, "Qt"_a, "Vb"_a, "Va"_a, "foot"_a, "P"_a, "JC"_a, "points"_a,
+         "Everything a gait reads at k velocity jumps (pinospine.models.QuadrupedModel._jump, row "
+         "by row): returns (X impulses, H mid-flight momentum change, Vf stance-foot velocities "
+         "before/after, E kinetic energies before/after, W work of each impulse).")
     .def("aba", &System::aba, "q"_a, "v"_a, "tau"_a, "world"_a = false,
          "pinocchio::aba on the rebuilt model (Convention LOCAL like pin.aba, or WORLD).")
     .def("crba", &System::crba, "q"_a, "world"_a = false,

@@ -110,3 +110,61 @@ def test_samples_pass_non_finite_states_through(model, kernels):
         P, Pd, F = k.samples("rear_stance", Q, V, tau, pts, 1)
         assert np.all(np.isfinite(P[0])) and np.all(np.isfinite(Pd[0])) and np.all(np.isfinite(F[0]))
         assert not np.all(np.isfinite(Pd[1])) and not np.all(np.isfinite(F[1]))
+
+
+def test_jumps_agree_with_the_model(model, kernels, monkeypatch):
+    """A stride's jumps from one C++ call (``kernel.jumps``) against the model's own per-jump
+    Pinocchio pass (``QuadrupedModel._jump``, the reference): impulses, mid-flight momentum
+    change, stance-foot velocities, kinetic-energy change and work by impulse, for random
+    jumps at every foot and mid-flight, and for a real gait's five transitions."""
+    from pinospine import gait
+
+    eng, _py, cc = kernels
+    rng = np.random.default_rng(45)
+    rows = []
+    for foot in ("rear", "front", None, "front", None, "rear"):
+        q, qd_b = random_state(model, rng, spread=0.4, vscale=1.5)
+        qd_a = rng.normal(0.0, 1.5, model.n)
+        if foot is not None:
+            qd_a = pinned_velocity(model, q, qd_a, foot)
+        rows.append((q, qd_b, qd_a, foot))
+    x = ps.default_seed(model, 7.5, 1.5 if model.kind == "rigid" else 3.0)
+    g = ps.evaluate_gait(model, 7.5, 1.5 if model.kind == "rigid" else 3.0, x, table=False)
+    assert g.complete
+    rows += [(t.q, t.qd_before, t.qd_after, t.foot) for t in g.transitions.values()]
+
+    engines = {}
+    for choice in ("python", "compiled"):
+        engines[choice] = phases.PhaseEngine(model, kernel=choice)
+    monkeypatch.setitem(phases._ENGINES, model, engines["python"])
+    ref = gait._stride_jumps(model, rows)
+    monkeypatch.setitem(phases._ENGINES, model, engines["compiled"])
+    out = gait._stride_jumps(model, rows)
+    for (_q, _qd_b, _qd_a, foot), a, b in zip(rows, ref, out, strict=True):
+        ia, dke_a, wa, vba, vaa = a
+        ib, dke_b, wb, vbb, vab = b
+        scale = max(1.0, max(abs(v) for v in ia.joints.values()))
+        for j in model.joints:
+            assert ib.joints[j] == pytest.approx(ia.joints[j], abs=1e-11 * scale)
+            assert wb[j] == pytest.approx(wa[j], abs=1e-10 * max(1.0, abs(dke_a)))
+        assert dke_b == pytest.approx(dke_a, rel=1e-12, abs=1e-10)
+        if foot is not None or np.max(np.abs(ia.momentum_residual)) < 1e-6:  # a jump the impulses produce:
+            assert sum(wb.values()) == pytest.approx(dke_b, rel=1e-7, abs=1e-6)  # their works sum to its energy
+        np.testing.assert_allclose(ib.momentum_residual, ia.momentum_residual, atol=1e-10)
+        if foot is None:
+            assert ib.force is None and ib.ankle is None and vbb is None and vab is None
+        else:
+            np.testing.assert_allclose(ib.force, ia.force, rtol=1e-11, atol=1e-11 * scale)
+            assert ib.ankle == pytest.approx(ia.ankle, abs=1e-11 * scale)
+            np.testing.assert_allclose(vbb, vba, atol=1e-12)
+            np.testing.assert_allclose(vab, vaa, atol=1e-12)
+            assert wb["foot_force"] == pytest.approx(wa["foot_force"], abs=1e-10 * max(1.0, abs(dke_a)))
+    # bad input names what was expected
+    k = engines["compiled"].kernel
+    Q = np.array([r[0] for r in rows[:2]])
+    P, JC = model._P, np.array(model.cmap.joint_columns)
+    pts = engines["compiled"].sample_points["flight"]
+    with pytest.raises(ValueError, match="foot"):
+        k.jumps("flight", Q, Q, Q, [0, 5], P, JC, pts)
+    with pytest.raises(ValueError, match="JC"):
+        k.jumps("flight", Q, Q, Q, [0, 1], P, JC[:, :-1], pts)

@@ -86,3 +86,20 @@ class CompiledKernel:
         t, Q, V = self.systems[system].trajectory(q0, v0, tau, float(duration), int(n_steps))
         self.calls += n_steps * self.method.stages
         return t, Q, V
+
+    def jumps(self, system: str, Qt: np.ndarray, Vb: np.ndarray, Va: np.ndarray, foot: np.ndarray, P: np.ndarray,
+              JC: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Everything a gait reads at ``k`` velocity jumps of ``system`` in one C++ call (row by
+        row what :meth:`pinospine.models.QuadrupedModel._jump` computes): ``Qt, Vb, Va`` (k, n)
+        thesis configuration and velocities before / after, ``foot`` (k,) the stance foot's row
+        of ``points`` ((joint, x, y, z), the Python model's joint indices) or -1 at mid-flight,
+        ``P`` (n, n) thesis -> system coordinates, ``JC`` (n, n - 3) the joint impulses'
+        generalized forces. Returns ``(X, H, Vf, E, W)``: impulses (k, n), mid-flight momentum
+        change (k, 3), stance-foot velocity before / after (k, 4), kinetic energy before / after
+        (k, 2), work of each impulse (k, n)."""
+        index = self._joint_index[system]
+        pts = np.array(points, dtype=float)
+        pts[:, 0] = index[pts[:, 0].astype(int)]
+        return self.systems[system].jumps(np.ascontiguousarray(Qt, dtype=float), np.ascontiguousarray(Vb, dtype=float),
+                                          np.ascontiguousarray(Va, dtype=float), np.asarray(foot, dtype=np.int64),
+                                          P, JC, pts)

@@ -529,13 +529,33 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
     tq = _checks.torques("torques", torques, model.joints)
     if guess is not None:
         guess = _checks.vector("guess", guess, model.n)
-    eng = engine(model)
-    tau = eng.system_torque(phase, tq)
-    n_steps = n_steps_for(duration, max_step, phase)
     if table is None:
         table = default_table()
     elif table is False:
         table = None
+    ground = None
+    if phase != "flight":
+        foot = FOOT_OF[phase]
+        ground = model._foot_point(q_start, foot)
+        other = model._foot_point(q_end, foot)
+        if np.max(np.abs(ground - other)) > STANCE_FOOT_TOLERANCE:
+            raise PinospineError(f"q_start and q_end put the {foot} stance foot at different ground points "
+                                 f"{ground.round(9).tolist()} and {other.round(9).tolist()} m; a stance "
+                                 "keeps it pinned")
+    return _solve(model, phase, q_start, q_end, duration, guess, tq, table, tol, max_iter, max_step, continuation,
+                  ground)
+
+
+def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, guess: np.ndarray | None,
+           tq: dict, table: FixedPointTable | None, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
+           max_step: float | None = None, continuation: bool = True, ground: np.ndarray | None = None
+           ) -> FixedPoint:
+    """:func:`solve_fixed_point` on checked inputs (a gait's own solves: its waypoints are
+    finite (n,) thesis vectors, its torques checked, a stance's ends put the foot on the same
+    ``ground`` point, which the caller gives as ``[x, 0]``; the table is a table or None)."""
+    eng = engine(model)
+    tau = eng.system_torque(phase, tq)
+    n_steps = n_steps_for(duration, max_step, phase)
     if phase == "flight":
         cm = model.cmap
         q0s, target = cm.to_pin(q_start), cm.to_pin(q_end)
@@ -552,14 +572,9 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
         straight = (q_end - q_start) / duration
         straight[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
     else:
-        foot = FOOT_OF[phase]
-        st = eng.stance[foot]
-        ground = model._foot_point(q_start, foot)
-        other = model._foot_point(q_end, foot)
-        if np.max(np.abs(ground - other)) > STANCE_FOOT_TOLERANCE:
-            raise PinospineError(f"q_start and q_end put the {foot} stance foot at different ground points "
-                                 f"{ground.round(9).tolist()} and {other.round(9).tolist()} m; a stance "
-                                 "keeps it pinned")
+        st = eng.stance[FOOT_OF[phase]]
+        if ground is None:
+            ground = model._foot_point(q_start, FOOT_OF[phase])
         q0s, target = st.S @ q_start[2:], st.S @ q_end[2:]
 
         def to_sys(qd):

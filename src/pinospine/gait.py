@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,13 +34,13 @@ from .fixed_points import (
     TOLERANCE,
     FixedPoint,
     FixedPointTable,
+    _solve,
     default_table,
     end_state_error,
     refresh_jacobian,
-    solve_fixed_point,
 )
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model
-from .phases import MAX_STEP, Trajectory, n_steps_for, simulate_phase, trajectory_on_grid
+from .phases import MAX_STEP, Trajectory, engine, n_steps_for, simulate_phase, trajectory_on_grid
 
 SCHEMA = "pinospine.gait/1"
 PHASE_LABELS = ("1b", "2", "3", "4", "1a")
@@ -101,20 +102,22 @@ class PhaseResult:
 
 
 class _EnergyChangeByBody(Mapping):
-    """``{body: (translational, rotational)}`` kinetic-energy change (J) of one jump, computed
-    on first access (a search reads only the total, ``kinetic_energy_change``; the two parts of
-    every body sum to it to rounding)."""
+    """``{body: (translational, rotational)}`` kinetic-energy change (J) of one jump at thesis
+    configuration ``q`` from velocity ``qd_b`` to ``qd_a``, computed on first access (a search
+    reads only the total, ``kinetic_energy_change``; the two parts of every body sum to it to
+    rounding)."""
 
-    def __init__(self, model: QuadrupedModel, jump):
-        self._model, self._jump, self._value = model, jump, None
+    def __init__(self, model: QuadrupedModel, q: np.ndarray, qd_b: np.ndarray, qd_a: np.ndarray):
+        self._model, self._state, self._value = model, (q, qd_b, qd_a), None
 
     def _get(self) -> dict[str, tuple[float, float]]:
         if self._value is None:
-            j = self._jump
-            b = self._model._energy_by_body(j.q_pin, j.v_before)
-            a = self._model._energy_by_body(j.q_pin, j.v_after)
+            m = self._model
+            q, qd_b, qd_a = (m._P @ x for x in self._state)
+            b = m._energy_by_body(q, qd_b)
+            a = m._energy_by_body(q, qd_a)
             self._value = {k: (a[k][0] - b[k][0], a[k][1] - b[k][1]) for k in b}
-            self._model = self._jump = None
+            self._model = self._state = None
         return self._value
 
     def __getitem__(self, key):
@@ -130,7 +133,7 @@ class _EnergyChangeByBody(Mapping):
         return repr(self._get())
 
     def __getstate__(self) -> dict:  # pickles as its values (not the model)
-        return {"_value": self._get(), "_model": None, "_jump": None}
+        return {"_value": self._get(), "_model": None, "_state": None}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
@@ -520,9 +523,17 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
             h = float(hint[1 + i])
             steps[label] = None if h == MAX_STEP[PHASE_KIND[label]] else h
 
+    # the solves' inputs are the stride's own (finite waypoints, checked torques, each stance's
+    # ends on its foothold): the checked entry point's argument checks and foot-placement test
+    # are skipped, the footholds come from the geometry
+    solve_table = table if isinstance(table, FixedPointTable) else None
+    grounds = {"2": np.array([geo.foot_front, 0.0]), "4": np.array([geo.foot_rear, 0.0])}
+
     def solve(label, q_start, q_end, guess=None):
-        return solve_fixed_point(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess=guess,
-                                 torques=stance_torque.get(label), table=table, max_step=steps[label])
+        if guess is not None and not np.all(np.isfinite(guess)):
+            guess = None
+        return _solve(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess,
+                      stance_torque.get(label) or {}, solve_table, max_step=steps[label], ground=grounds.get(label))
 
     memo = table.accuracy_checks if isinstance(table, FixedPointTable) else None
 
@@ -660,6 +671,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     shift = np.zeros(m.n)
     shift[0] = sl
     phases: dict[str, PhaseResult] = {}
+    grounds = {"2": np.array([geo.foot_front, 0.0]), "4": np.array([geo.foot_rear, 0.0])}  # the footholds
     for label in PHASE_LABELS:
         fp = fps[label]
         kind = PHASE_KIND[label]
@@ -668,7 +680,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
                 and len(grid[0]) == n_steps_for(geo.durations[label], steps[label], kind) + 1):
             # the converged shot already holds the phase on its grid: no re-integration
             tr = trajectory_on_grid(m, kind, cfg[label], geo.durations[label], stance_torque.get(label),
-                                    grid[0], grid[1])
+                                    grid[0], grid[1], grounds.get(label))
         else:
             tr = simulate_phase(m, kind, cfg[label], fp.qd0, geo.durations[label], stance_torque.get(label),
                                 max_step=steps[label], samples_per_step=samples_per_step)
@@ -700,16 +712,14 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     links = {"1b2": ("1b", "2", cfg["2"]), "23": ("2", "3", cfg["3"]), "34": ("3", "4", cfg["4"]),
              "41a": ("4", "1a", cfg["1a"]), "1a1b": ("1a", "1b", cfg["1b"] + shift)}
     transitions: dict[str, TransitionResult] = {}
-    for label, (before, after, q) in links.items():
+    jumps = _stride_jumps(m, [(q, phases[before].qd1, phases[after].qd0, TRANSITION_FOOT[label])
+                              for label, (before, after, q) in links.items()])
+    for (label, (before, after, q)), (imp, dke, work, vf_b, vf_a) in zip(links.items(), jumps, strict=True):
         foot = TRANSITION_FOOT[label]
         qd_b, qd_a = phases[before].qd1, phases[after].qd0
-        # one pass over Pinocchio per jump (impulses, columns, foot velocities, energies by body);
         # a mid-flight jump's momentum residual is a reported metric and the closure's violation
-        jump = m._jump(q, qd_b, qd_a, foot)
-        imp = jump.impulses
-        dke = jump.kinetic_after - jump.kinetic_before
-        work = _impulse_work(m, jump, qd_b, qd_a, foot)
-        transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke, _EnergyChangeByBody(m, jump), work)
+        transitions[label] = TransitionResult(label, foot, q, qd_b, qd_a, imp, dke,
+                                              _EnergyChangeByBody(m, q, qd_b, qd_a), work)
         if foot is not None:
             ix, iz = float(imp.force[0]), float(imp.force[1])
             if iz < 0.0:
@@ -721,7 +731,6 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
             mag = math.hypot(ix, iz)
             if force_limit is not None and mag > force_limit:
                 viol.append(Violation("impulse_magnitude", label, mag, force_limit))
-            vf_b, vf_a = jump.foot_before, jump.foot_after
             if label in ("1b2", "34") and vf_b[1] > 1e-9:
                 viol.append(Violation("touchdown_direction", label, float(vf_b[1]), 0.0))
             if label in ("23", "41a") and vf_a[1] < -1e-9:
@@ -772,6 +781,56 @@ def _impulse_work(m, jump, qd_b, qd_a, foot) -> dict[str, float]:
         out["foot_force"] = float(imp.force @ rates[nj:nj + 2])
         out["ankle"] = float(imp.ankle * rates[nj + 2])
     return out
+
+
+def _stride_jumps(m, rows: list) -> list[tuple]:
+    """``(impulses, kinetic-energy change, work by impulse, foot velocity before, after)`` of
+    each jump ``(q, qd_before, qd_after, foot)`` (thesis; foot None at mid-flight).
+
+    With the compiled kernel, all of a stride's jumps come from one C++ call (``kernel.jumps``:
+    the same Pinocchio algorithms, CRBA, joint Jacobians, kinetic energy, centroidal momentum,
+    and the same square / least-squares solves); otherwise, and as the reference it is tested
+    against (tests/test_compiled_kernel.py), :meth:`QuadrupedModel._jump` per jump."""
+    kernel = engine(m).kernel
+    if not hasattr(kernel, "jumps"):
+        out = []
+        for q, qd_b, qd_a, foot in rows:
+            jump = m._jump(q, qd_b, qd_a, foot)
+            out.append((jump.impulses, jump.kinetic_after - jump.kinetic_before,
+                        _impulse_work(m, jump, qd_b, qd_a, foot), jump.foot_before, jump.foot_after))
+        return out
+    const = _JUMP_CONSTANTS.get(m)
+    if const is None:
+        eng = engine(m)
+        const = _JUMP_CONSTANTS[m] = (np.ascontiguousarray(m._P, dtype=float),
+                                      np.ascontiguousarray(np.array(m.cmap.joint_columns), dtype=float),
+                                      eng.sample_points["flight"], {"rear": 0, "front": 1, None: -1})
+    P, JC, points, row_of = const
+    Q = np.array([r[0] for r in rows])
+    Vb = np.array([r[1] for r in rows])
+    Va = np.array([r[2] for r in rows])
+    X, H, Vf, E, W = kernel.jumps("flight", Q, Vb, Va, [row_of[r[3]] for r in rows], P, JC, points)
+    joints = m.joints
+    nj = len(joints)
+    out = []
+    for i, (_, _, _, foot) in enumerate(rows):
+        x, w = X[i].tolist(), W[i].tolist()
+        if foot is None:
+            imp = TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), None, None, H[i].copy())
+            work = dict(zip(joints, w[:nj], strict=True))
+            vf_b = vf_a = None
+        else:
+            imp = TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), X[i, nj:nj + 2].copy(), x[nj + 2],
+                                     np.zeros(3))
+            work = dict(zip(joints, w[:nj], strict=True))
+            work["foot_force"] = w[nj] + w[nj + 1]
+            work["ankle"] = w[nj + 2]
+            vf_b, vf_a = Vf[i, :2].copy(), Vf[i, 2:].copy()
+        out.append((imp, float(E[i, 1] - E[i, 0]), work, vf_b, vf_a))
+    return out
+
+
+_JUMP_CONSTANTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per model: P, JC, foot points, rows
 
 
 def selection_objective(transitions: dict[str, TransitionResult], stance_torque: dict, durations: dict) -> float:

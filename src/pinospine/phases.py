@@ -216,14 +216,16 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
 
 
 def trajectory_on_grid(model, phase: str, q0: np.ndarray, duration: float, torques: dict | None, Q: np.ndarray,
-                       V: np.ndarray) -> Trajectory:
+                       V: np.ndarray, ground: np.ndarray | None = None) -> Trajectory:
     """The :class:`Trajectory` of states already integrated on a phase's grid — the converged
     shot of a fixed point (``FixedPoint.grid_states``: the phase system's coordinates, one row
     per grid point) — as :func:`simulate_phase` with ``samples_per_step=1`` would re-integrate
-    them, without the re-integration."""
+    them, without the re-integration. ``ground``: a stance's foot point ``[x, z]`` (m) when the
+    caller knows it (default: where ``q0`` puts the stance foot)."""
     steps = len(Q) - 1
     t = duration * np.arange(steps + 1) / steps  # the kernel's grid times, as it records them
-    ground = None if phase == "flight" else model._foot_point(np.asarray(q0, dtype=float), FOOT_OF[phase])
+    if phase != "flight" and ground is None:
+        ground = model._foot_point(np.asarray(q0, dtype=float), FOOT_OF[phase])
     return _trajectory(model, phase, dict(torques or {}), t, Q, V, ground)
 
 
