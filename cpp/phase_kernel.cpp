@@ -40,6 +40,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -68,6 +69,31 @@ double thread_cpu_us()
   timespec ts;
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return double(ts.tv_sec) * 1e6 + double(ts.tv_nsec) * 1e-3;
+}
+
+// A dense Eigen result handed to Python as a numpy array without a copy: moved to the heap and
+// owned by a capsule. (nanobind's Eigen caster copies results under 1 KB -- nearly all of ours --
+// through the Python-level numpy.copy, ~1-2 us of interpreter time an array: measured, about
+// 50 arrays a warm gait evaluation.)
+template<typename M>
+nb::object to_numpy(M && m)
+{
+  using T = std::decay_t<M>;
+  T * heap = new T(std::forward<M>(m));
+  nb::capsule owner(heap, [](void * p) noexcept { delete static_cast<T *>(p); });
+  if constexpr (T::ColsAtCompileTime == 1)
+  {
+    size_t shape[1] = {static_cast<size_t>(heap->size())};
+    return nb::cast(nb::ndarray<nb::numpy, double, nb::ndim<1>>(heap->data(), 1, shape, owner),
+                    nb::rv_policy::reference);
+  }
+  else
+  {
+    size_t shape[2] = {static_cast<size_t>(heap->rows()), static_cast<size_t>(heap->cols())};
+    int64_t strides[2] = {static_cast<int64_t>(heap->rowStride()), static_cast<int64_t>(heap->colStride())};
+    return nb::cast(nb::ndarray<nb::numpy, double, nb::ndim<2>>(heap->data(), 2, shape, owner, strides),
+                    nb::rv_policy::reference);
+  }
 }
 
 // ------------------------------------------------------------------------------------------
@@ -402,8 +428,9 @@ public:
       v1 = x_.tail(n_);
     }
     if (!sensitivities)
-      return nb::make_tuple(std::move(q1), std::move(v1), nb::none(), nb::none());
-    return nb::make_tuple(std::move(q1), std::move(v1), std::move(dq), std::move(dv));
+      return nb::make_tuple(to_numpy(std::move(q1)), to_numpy(std::move(v1)), nb::none(), nb::none());
+    return nb::make_tuple(to_numpy(std::move(q1)), to_numpy(std::move(v1)), to_numpy(std::move(dq)),
+                          to_numpy(std::move(dv)));
   }
 
   // Allocation-free variant for hot Python loops: writes [q1; v1] (sensitivities=False: shape
@@ -462,7 +489,7 @@ public:
       load(q0, v0, tau);
       integrate<false>(duration, n_steps, &Q, &V, &T);
     }
-    return nb::make_tuple(std::move(T), std::move(Q), std::move(V));
+    return nb::make_tuple(to_numpy(std::move(T)), to_numpy(std::move(Q)), to_numpy(std::move(V)));
   }
 
   // Outputs along a trajectory, one row per state (Q, V: k x n, the system's coordinates):
@@ -534,8 +561,8 @@ public:
         }
       }
     }
-    nb::object f = forces ? nb::cast(std::move(F)) : nb::none();
-    return nb::make_tuple(std::move(P), std::move(Pd), f);
+    nb::object f = forces ? to_numpy(std::move(F)) : nb::none();
+    return nb::make_tuple(to_numpy(std::move(P)), to_numpy(std::move(Pd)), f);
   }
 
   // Fixed point of q1(v0) = target: the chord Newton with Broyden updates of
@@ -718,11 +745,12 @@ public:
     }
     nb::object J = nb::none(), W = nb::none();
     if (has_jac)
-      J = nb::cast(jac);
+      J = to_numpy(MatrixXd(jac));
     if (has_jac || has_j0)
-      W = nb::cast(work);
-    return nb::make_tuple(std::move(v), converged, norm, it, reason, std::move(q1), std::move(v1), shots, J,
-                          jac_norm, std::move(Q), std::move(V), W);
+      W = to_numpy(MatrixXd(work));
+    return nb::make_tuple(to_numpy(std::move(v)), converged, norm, it, reason, to_numpy(std::move(q1)),
+                          to_numpy(std::move(v1)), shots, J, jac_norm, to_numpy(std::move(Q)),
+                          to_numpy(std::move(V)), W);
   }
 
   // Diagnostic: the same shoots timed inside C++ (no Python between calls). Returns the median
@@ -859,7 +887,8 @@ public:
         E(i, 1) = pinocchio::computeKineticEnergy(model_, data_, CRef(q), CRef(va));
       }
     }
-    return nb::make_tuple(std::move(X), std::move(H), std::move(Vf), std::move(E), std::move(W));
+    return nb::make_tuple(to_numpy(std::move(X)), to_numpy(std::move(H)), to_numpy(std::move(Vf)),
+                          to_numpy(std::move(E)), to_numpy(std::move(W)));
   }
 
   // --- direct access to the rebuilt model's dynamics (tests / debugging) ---

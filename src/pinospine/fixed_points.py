@@ -733,6 +733,5 @@ def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, dur
     fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n + (n + 1) // 2, False))
     with np.errstate(invalid="ignore"):
         w = 1.0 if velocity_time is None else float(velocity_time)
-        err = max(float(np.max(np.abs(reference[0] - fine[0]))),
-                  w * float(np.max(np.abs(reference[1] - fine[1]))))
+        err = max(float(np.abs(reference[0] - fine[0]).max()), w * float(np.abs(reference[1] - fine[1]).max()))
     return err if math.isfinite(err) else math.inf

@@ -530,7 +530,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     grounds = {"2": np.array([geo.foot_front, 0.0]), "4": np.array([geo.foot_rear, 0.0])}
 
     def solve(label, q_start, q_end, guess=None):
-        if guess is not None and not np.all(np.isfinite(guess)):
+        if guess is not None and not np.isfinite(guess).all():
             guess = None
         return _solve(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess,
                       stance_torque.get(label) or {}, solve_table, max_step=steps[label], ground=grounds.get(label))
@@ -697,7 +697,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
         heights = {f: along[f][:, 1] for f in ("rear", "front") if f != stance_foot}
         for f, z in heights.items():
             zz = z[1:-1] if label in ("1b", "3") and f == {"1b": "front", "3": "rear"}[label] else z
-            zmin = float(np.min(zz)) if len(zz) else 0.0
+            zmin = float(zz.min()) if len(zz) else 0.0
             if zmin < -GROUND_TOLERANCE:
                 viol.append(Violation("swing_foot_clearance", f"{label}:{f}", zmin, 0.0))
         if stance_foot:
@@ -764,9 +764,9 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
 def _friction_ratio(fx: np.ndarray, fz: np.ndarray) -> float:
     """Largest |Fx| / Fz where the force is compressive (capped at 1e3; 0 if never compressive)."""
     ok = fz > 1e-6
-    if not np.any(ok):
+    if not ok.any():
         return 0.0
-    return float(min(np.max(np.abs(fx[ok]) / fz[ok]), 1e3))
+    return float(min((np.abs(fx[ok]) / fz[ok]).max(), 1e3))
 
 
 def _impulse_work(m, jump, qd_b, qd_a, foot) -> dict[str, float]:
@@ -882,9 +882,7 @@ def _metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, 
     return {
         # the fixed point's end state (shooting grid) against the dense re-simulation (grid
         # samples_per_step times finer): an estimate of the integration error per phase
-        "integration_error_estimate": {lab: float(max(np.max(np.abs(p.fixed_point.q1 - p.q1)),
-                                                      np.max(np.abs(p.fixed_point.qd1 - p.qd1)) * p.duration))
-                                       for lab, p in phases.items()},
+        "integration_error_estimate": dict(zip(phases, _integration_errors(phases.values()), strict=True)),
         "period": period, "stance_fraction": stance_time / period, "flight_fraction": 1.0 - stance_time / period,
         "impulse_forces": impulses, "impulse_force_magnitude": force_mag,
         "max_impulse_force_magnitude": max(force_mag.values()),
@@ -898,6 +896,17 @@ def _metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, 
         "touchdown_ten_percent_rule": bool(abs(vx_td) <= 0.1 * abs(phases["1b"].qd1[0])),
         "midflight_angular_momentum_mismatch": dl, "midflight_closure_relative": closure_rel,
     }
+
+
+def _integration_errors(phases) -> list[float]:
+    """Per phase, the fixed point's end state (shooting grid) against the trajectory's
+    (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
+    position change (m, rad) or velocity change times the duration (one vectorised pass)."""
+    ps = list(phases)
+    dq = np.abs(np.array([p.fixed_point.q1 for p in ps]) - np.array([p.q1 for p in ps])).max(axis=1)
+    dv = np.abs(np.array([p.fixed_point.qd1 for p in ps]) - np.array([p.qd1 for p in ps])).max(axis=1)
+    dv *= np.array([p.duration for p in ps])
+    return np.maximum(dq, dv).tolist()
 
 
 # ------------------------------------------------------------------------------ loading

@@ -244,11 +244,11 @@ def _trajectory(model, phase: str, tq: dict, t: np.ndarray, Q: np.ndarray, V: np
     if phase == "flight":
         cm = model.cmap
         P, _, _ = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase])
-        feet = {"rear": P[:, [0, 2]], "front": P[:, [3, 5]]}
+        feet = {"rear": P[:, 0:3:2], "front": P[:, 3:6:2]}  # (x, z) columns (views)
         return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps, feet)
     q_out, qd_out, P, F = stance_thesis_states(eng, phase, Q, V, tau, ground, eng.sample_points[phase], 1)
-    feet = {"rear": P[:, [3, 5]] + ground, "front": P[:, [6, 8]] + ground}
-    return Trajectory(phase, t, q_out, qd_out, F[:, [0, 2]], ground, tq, steps, feet)
+    feet = {"rear": P[:, 3:6:2] + ground, "front": P[:, 6:9:2] + ground}
+    return Trajectory(phase, t, q_out, qd_out, F[:, 0:3:2], ground, tq, steps, feet)
 
 
 def stance_thesis_states(eng: PhaseEngine, phase: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray,
@@ -262,8 +262,8 @@ def stance_thesis_states(eng: PhaseEngine, phase: str, Q: np.ndarray, V: np.ndar
     P, Pd, F = eng.kernel.samples(phase, Q, V, tau, points, force_joint)
     k, n = len(Q), st.nv + 2
     q, qd = np.empty((k, n)), np.empty((k, n))
-    q[:, :2] = P[:, [0, 2]] + ground
-    qd[:, :2] = Pd[:, [0, 2]]
+    q[:, :2] = P[:, 0:3:2] + ground
+    qd[:, :2] = Pd[:, 0:3:2]
     q[:, 2:] = Q @ st.S_inv.T
     qd[:, 2:] = V @ st.S_inv.T
     return q, qd, P, F
