@@ -416,6 +416,20 @@ class FixedPointTable:
             bank = self._load((model, phase), len(features), n)
             return [(d2, v, bank.matrix(i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k)]
 
+    def _nearest_entries(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
+                         ) -> list[tuple[float, np.ndarray, tuple[_Bank, int]]]:
+        """Like :meth:`nearest_with_jacobians`, with where each Jacobian is (for :meth:`_matrix`)
+        instead of a copy of it: a solve reads at most the ones it tries."""
+        with self._lock:
+            bank = self._load((model, phase), len(features), n)
+            return [(d2, v, (bank, i)) for d2, v, i in bank.nearest(features, k)]
+
+    def _matrix(self, bank: _Bank, i: int) -> np.ndarray | None:
+        """A copy of entry ``i``'s working Jacobian (None if it has none; another thread's
+        write since the lookup may have replaced it: it is only a Newton warm start)."""
+        with self._lock:
+            return bank.matrix(i)
+
     def add(self, model: str, phase: str, features: np.ndarray, qd0: np.ndarray, check: bool = True,
             jacobian: np.ndarray | None = None) -> None:
         """Store an accepted fixed point (skipped if an identical key is already stored;
@@ -569,8 +583,10 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
         def jac_from_sys(j):
             return cm.P_inv @ j @ cm.P
 
-        straight = (q_end - q_start) / duration
-        straight[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
+        def straight_line():
+            v = (q_end - q_start) / duration
+            v[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
+            return v
     else:
         st = eng.stance[FOOT_OF[phase]]
         if ground is None:
@@ -591,12 +607,14 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
         def jac_from_sys(j):
             return st.S_inv @ j @ st.S
 
-        straight = np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
+        def straight_line():
+            return np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
 
     feats = _features(phase, q_start, q_end, duration, tau, n_steps)
-    # (source, guess, probably exact, a neighbour's working Jacobian or None)
-    candidates: list[tuple[str, np.ndarray, bool, np.ndarray | None]] = []
-    near = table.nearest_with_jacobians(model.name, phase, feats, model.n) if table is not None else []
+    # (source, guess or None: the straight line, probably exact, where a neighbour's working
+    # Jacobian is: (bank, entry) or None); guesses and Jacobians are made only when tried
+    candidates: list[tuple[str, np.ndarray | None, bool, tuple | None]] = []
+    near = table._nearest_entries(model.name, phase, feats, model.n) if table is not None else []
     # an exact table hit (the same problem solved before) goes first and is checked with a
     # plain shot before any Jacobian is computed; then the caller's guess, the rest of the
     # table (each starting its chord steps from the Jacobian its own solve ended with)
@@ -605,14 +623,17 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
             candidates.append(("table", g, True, None))
     if guess is not None:
         candidates.append(("guess", guess, False, None))
-    candidates += [("table", g, False, j) for d2, g, j in near if d2 >= 1e-24]
-    candidates.append(("straight-line", straight, False, None))
+    candidates += [("table", g, False, where) for d2, g, where in near if d2 >= 1e-24]
+    candidates.append(("straight-line", None, False, None))
     known = any(c[2] for c in candidates)
     attempts = []
     total_it = 0
     shots = 0
     best = None
-    for source, cand, exact, jac0 in candidates:
+    for source, cand, exact, where in candidates:
+        if cand is None:
+            cand = straight_line()
+        jac0 = table._matrix(*where) if where is not None else None
         res = newton(eng.kernel, phase, q0s, target, duration, n_steps, tau, to_sys(cand), tol, max_iter,
                      probe=exact, jacobian0=jac0)
         total_it += res.iterations
@@ -624,8 +645,9 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
             return _finish(model, phase, table, feats, res, source, total_it, shots, attempts, duration,
                            from_sys, jac_from_sys, known)
     if continuation:
-        res, its, sh = _continuation(eng.kernel, phase, q0s, target, duration, tau, to_sys(candidates[0][1]),
-                                     tol, max_iter, max_step)
+        first = candidates[0][1]
+        res, its, sh = _continuation(eng.kernel, phase, q0s, target, duration, tau,
+                                     to_sys(first if first is not None else straight_line()), tol, max_iter, max_step)
         total_it += its
         shots += sh
         attempts.append(("continuation", res.reason or "converged", res.residual))
