@@ -24,6 +24,7 @@
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
 #include <pinocchio/algorithm/centroidal.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/energy.hpp>
@@ -563,6 +564,46 @@ public:
     }
     nb::object f = forces ? to_numpy(std::move(F)) : nb::none();
     return nb::make_tuple(to_numpy(std::move(P)), to_numpy(std::move(Pd)), f);
+  }
+
+  // Centre of mass and body points at k configurations (Q: k x nq, the system's coordinates):
+  // C (k x 3) the world centre of mass (pinocchio::centerOfMass, which also places every
+  // joint), P (k x 3p) the world positions of points (p x 4 rows joint, x, y, z, as in samples).
+  // A gait's waypoint geometry in one call (pinospine.kernel.PythonKernel.com_and_points is the
+  // reference loop).
+  nb::tuple com_and_points(const RowMatrixXd & Q, const RowMatrixXd & points)
+  {
+    if (Q.cols() != model_.nq)
+      throw nb::value_error("com_and_points: Q must be k x nq");
+    if (points.cols() != 4)
+      throw nb::value_error("com_and_points: points must be p x 4 rows (joint, x, y, z)");
+    const Index k = Q.rows(), p = points.rows();
+    std::vector<pinocchio::JointIndex> jid(static_cast<size_t>(p));
+    for (Index r = 0; r < p; ++r)
+    {
+      const double j = points(r, 0);
+      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
+        throw nb::value_error("com_and_points: a point's joint index is not a joint of the model");
+      jid[static_cast<size_t>(r)] = static_cast<pinocchio::JointIndex>(j);
+    }
+    RowMatrixXd C(k, 3), P(k, 3 * p);
+    {
+      nb::gil_scoped_release release;
+      std::lock_guard<std::mutex> lock(mutex_);
+      VectorXd q(model_.nq);
+      for (Index i = 0; i < k; ++i)
+      {
+        q = Q.row(i).transpose();
+        C.row(i) = pinocchio::centerOfMass(model_, data_, CRef(q), false).transpose();
+        for (Index r = 0; r < p; ++r)
+        {
+          const SE3 & M = data_.oMi[jid[static_cast<size_t>(r)]];
+          P.row(i).segment<3>(3 * r) =
+            (M.rotation() * points.row(r).tail<3>().transpose() + M.translation()).transpose();
+        }
+      }
+    }
+    return nb::make_tuple(to_numpy(std::move(C)), to_numpy(std::move(P)));
   }
 
   // Fixed point of q1(v0) = target: the chord Newton with Broyden updates of
@@ -1128,6 +1169,9 @@ NB_MODULE(_kernel, m)
          "Along states Q, V (k x n): world positions P and linear velocities Pd (k x 3p) of points "
          "(p x 4 rows: joint, local x, y, z) and, for force_joint >= 1, the spatial force through "
          "that joint under ABA accelerations, world-aligned (k x 6; else None). Returns (P, Pd, F).")
+    .def("com_and_points", &System::com_and_points, "Q"_a, "points"_a,
+         "Centre of mass (k x 3) and world positions of body points (k x 3p; rows joint, x, y, z) "
+         "at configurations Q (k x nq). Returns (C, P).")
     .def("jumps", &System::jumps, "Qt"_a, "Vb"_a, "Va"_a, "foot"_a, "P"_a, "JC"_a, "points"_a,
          "Everything a gait reads at k velocity jumps (pinospine.models.QuadrupedModel._jump, row "
          "by row): returns (X impulses, H mid-flight momentum change, Vf stance-foot velocities "

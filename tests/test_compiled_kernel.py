@@ -168,3 +168,24 @@ def test_jumps_agree_with_the_model(model, kernels, monkeypatch):
         k.jumps("flight", Q, Q, Q, [0, 5], P, JC, pts)
     with pytest.raises(ValueError, match="JC"):
         k.jumps("flight", Q, Q, Q, [0, 1], P, JC[:, :-1], pts)
+
+
+def test_com_and_points_agree(model, kernels):
+    """A stride's waypoint geometry in one call: centre of mass and feet from both kernels against
+    the model's public ``com`` and ``feet`` (the Python model's own Pinocchio calls)."""
+    eng, py, cc = kernels
+    rng = np.random.default_rng(46)
+    qs = [random_state(model, rng, spread=0.5)[0] for _ in range(5)]
+    Q = np.array([model.cmap.to_pin(q) for q in qs])
+    pts = phases.PhaseEngine(model, kernel="python").sample_points["flight"]
+    for k in (py, cc):
+        C, P = k.com_and_points("flight", Q, pts)
+        for i, q in enumerate(qs):
+            np.testing.assert_allclose(C[i, [0, 2]], model.com(q), atol=1e-14)
+            feet = model.feet(q)
+            np.testing.assert_allclose(P[i, [0, 2]], feet["rear"], atol=1e-14)
+            np.testing.assert_allclose(P[i, [3, 5]], feet["front"], atol=1e-14)
+    with pytest.raises(ValueError, match="points"):
+        cc.com_and_points("flight", Q, pts[:, :3])
+    with pytest.raises(ValueError, match="nq"):
+        cc.com_and_points("flight", Q[:, :-1], pts)

@@ -87,6 +87,16 @@ class CompiledKernel:
         self.calls += n_steps * self.method.stages
         return t, Q, V
 
+    def com_and_points(self, system: str, Q: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`pinospine.kernel.PythonKernel.com_and_points` in one C++ call (joint indices are
+        the Python model's)."""
+        index = self._joint_index[system]
+        pts = np.array(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 4:
+            raise ValueError(f"points must be (p, 4) rows (joint, x, y, z), got shape {pts.shape}")
+        pts[:, 0] = index[pts[:, 0].astype(int)]
+        return self.systems[system].com_and_points(np.ascontiguousarray(Q, dtype=float), pts)
+
     def jumps(self, system: str, Qt: np.ndarray, Vb: np.ndarray, Va: np.ndarray, foot: np.ndarray, P: np.ndarray,
               JC: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, ...]:
         """Everything a gait reads at ``k`` velocity jumps of ``system`` in one C++ call (row by

@@ -329,8 +329,19 @@ class _Stride:
 
 
 def _offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Centre of mass and both feet ``[x, z]`` (m) of the body at ``angles`` with its base point
+    at the origin."""
     q = np.concatenate([[0.0, 0.0], angles])
     return model._com_and_feet(q)
+
+
+def _offsets_of(model: QuadrupedModel, angle_sets) -> list[tuple[np.ndarray, dict[str, np.ndarray]]]:
+    """:func:`_offsets` of several angle sets from one kernel call (``kernel.com_and_points``)."""
+    eng = engine(model)
+    Q = np.zeros((len(angle_sets), model.n))
+    Q[:, 2:] = angle_sets
+    C, P = eng.kernel.com_and_points("flight", Q @ model._P.T, eng.sample_points["flight"])
+    return [(C[i, 0:3:2], {"rear": P[i, 0:3:2], "front": P[i, 3:6:2]}) for i in range(len(Q))]
 
 
 def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float,
@@ -339,15 +350,19 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     v, sl = speed, speed / stride_frequency
     g = GRAVITY
     viol: list[Violation] = []
+    # (x, z) of each waypoint's centre of mass and feet relative to its base point, as floats
+    # (the arithmetic below is on scalars: a few dozen 2-vector numpy operations cost more)
     c, f = {}, {}
-    for w in WAYPOINTS:
-        c[w], f[w] = _offsets(model, angles[w])
-    base2 = np.array([foot_front, 0.0]) - f["2"]["front"]
-    base3 = np.array([foot_front, 0.0]) - f["3"]["front"]
-    com2, com3 = base2 + c["2"], base3 + c["3"]
+    for w, (cw, fw) in zip(WAYPOINTS, _offsets_of(model, [angles[w] for w in WAYPOINTS]), strict=True):
+        c[w] = cw.tolist()
+        f[w] = {"rear": fw["rear"].tolist(), "front": fw["front"].tolist()}
+    base2 = (foot_front - f["2"]["front"][0], -f["2"]["front"][1])
+    base3 = (foot_front - f["3"]["front"][0], -f["3"]["front"][1])
+    com2 = (base2[0] + c["2"][0], base2[1] + c["2"][1])
+    com3_x = base3[0] + c["3"][0]
     t1b = com2[0] / v
     h = com2[1] + 0.5 * g * max(t1b, 0.0) ** 2
-    base1b = np.array([0.0, h]) - c["1b"]
+    base1b = (-c["1b"][0], h - c["1b"][1])
     z1a = c["1a"][1] - f["1a"]["rear"][1]  # centre-of-mass height at rear lift-off
     rise = h - z1a
     if rise <= 0.0:
@@ -357,17 +372,16 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
         t1a = math.sqrt(2.0 * rise / g)
     com1a_x = sl - v * t1a
     foot_rear = com1a_x - (c["1a"][0] - f["1a"]["rear"][0])
-    base1a = np.array([foot_rear, 0.0]) - f["1a"]["rear"]
-    base4 = np.array([foot_rear, 0.0]) - f["4"]["rear"]
-    com4 = base4 + c["4"]
-    durations = {"1b": t1b, "2": (com3[0] - com2[0]) / v, "3": (com4[0] - com3[0]) / v,
-                 "4": (com1a_x - com4[0]) / v, "1a": t1a}
+    base1a = (foot_rear - f["1a"]["rear"][0], -f["1a"]["rear"][1])
+    base4 = (foot_rear - f["4"]["rear"][0], -f["4"]["rear"][1])
+    com4_x = base4[0] + c["4"][0]
+    durations = {"1b": t1b, "2": (com3_x - com2[0]) / v, "3": (com4_x - com3_x) / v,
+                 "4": (com1a_x - com4_x) / v, "1a": t1a}
     for label, t in durations.items():
         if not t >= MIN_DURATION:
             viol.append(Violation("duration", label, float(t), MIN_DURATION))
-    configs = {"1b": np.concatenate([base1b, angles["1b"]]), "2": np.concatenate([base2, angles["2"]]),
-               "3": np.concatenate([base3, angles["3"]]), "4": np.concatenate([base4, angles["4"]]),
-               "1a": np.concatenate([base1a, angles["1a"]])}
+    configs = {w: np.concatenate([b, angles[w]]) for w, b in
+               (("1b", base1b), ("2", base2), ("3", base3), ("4", base4), ("1a", base1a))}
     return _Stride(configs, durations, float(h), float(foot_front), float(foot_rear), viol)
 
 

@@ -195,6 +195,21 @@ class PythonKernel:
                 F[i, :3], F[i, 3:] = R @ f.linear, R @ f.angular
         return P, Pd, F
 
+    def com_and_points(self, system: str, Q: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass ``C`` (k, 3) and world positions ``P`` (k, 3p) of body points (rows
+        ``(joint, x, y, z)`` as in :meth:`samples`) at configurations ``Q`` (k, nq) of ``system``
+        (its own coordinates), all in metres, world frame."""
+        model, data = self.systems[system]
+        Q, points = np.asarray(Q, dtype=float), np.asarray(points, dtype=float)
+        joints = [int(j) for j in points[:, 0]]
+        C, P = np.empty((len(Q), 3)), np.empty((len(Q), 3 * len(points)))
+        for i, q in enumerate(Q):
+            C[i] = pin.centerOfMass(model, data, q)  # also places every joint (data.oMi)
+            for r, j in enumerate(joints):
+                M = data.oMi[j]
+                P[i, 3 * r:3 * r + 3] = M.rotation @ points[r, 1:] + M.translation
+        return C, P
+
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""

@@ -231,8 +231,8 @@ class QuadrupedModel:
     def _com_and_feet(self, q: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Centre of mass and both foot points at a checked thesis ``q`` (one kinematics pass)."""
         m, d = self.pin_model, self.pin_data
-        c = pin.centerOfMass(m, d, self._P @ q)[_XZ].copy()  # also places every joint (data.oMi)
-        return c, {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
+        c = pin.centerOfMass(m, d, self._P @ q)[0:3:2].copy()  # also places every joint (data.oMi)
+        return c, {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[0:3:2].copy() for f in FEET}
 
     def feet_along(self, Q: np.ndarray) -> dict[str, np.ndarray]:
         """Foot points along a trajectory: ``{"rear": (k, 2), "front": (k, 2)}`` (m, world) for
