@@ -85,14 +85,14 @@ nb::object to_numpy(M && m)
   if constexpr (T::ColsAtCompileTime == 1)
   {
     size_t shape[1] = {static_cast<size_t>(heap->size())};
-    return nb::cast(nb::ndarray<nb::numpy, double, nb::ndim<1>>(heap->data(), 1, shape, owner),
+    return nb::cast(nb::ndarray<nb::numpy, typename T::Scalar, nb::ndim<1>>(heap->data(), 1, shape, owner),
                     nb::rv_policy::reference);
   }
   else
   {
     size_t shape[2] = {static_cast<size_t>(heap->rows()), static_cast<size_t>(heap->cols())};
     int64_t strides[2] = {static_cast<int64_t>(heap->rowStride()), static_cast<int64_t>(heap->colStride())};
-    return nb::cast(nb::ndarray<nb::numpy, double, nb::ndim<2>>(heap->data(), 2, shape, owner, strides),
+    return nb::cast(nb::ndarray<nb::numpy, typename T::Scalar, nb::ndim<2>>(heap->data(), 2, shape, owner, strides),
                     nb::rv_policy::reference);
   }
 }
@@ -1112,7 +1112,7 @@ nb::tuple nearest_rows(const Eigen::Ref<const RowMatrixXd> & F, const Eigen::Ref
     dist(static_cast<Index>(j)) = d2[j].first;
     idx(static_cast<Index>(j)) = static_cast<long>(d2[j].second);
   }
-  return nb::make_tuple(std::move(idx), std::move(dist));
+  return nb::make_tuple(to_numpy(std::move(idx)), to_numpy(std::move(dist)));
 }
 
 } // namespace

@@ -356,13 +356,13 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     for w, (cw, fw) in zip(WAYPOINTS, _offsets_of(model, [angles[w] for w in WAYPOINTS]), strict=True):
         c[w] = cw.tolist()
         f[w] = {"rear": fw["rear"].tolist(), "front": fw["front"].tolist()}
-    base2 = (foot_front - f["2"]["front"][0], -f["2"]["front"][1])
-    base3 = (foot_front - f["3"]["front"][0], -f["3"]["front"][1])
+    base2 = (foot_front - f["2"]["front"][0], 0.0 - f["2"]["front"][1])  # 0.0 - z: no signed zeros
+    base3 = (foot_front - f["3"]["front"][0], 0.0 - f["3"]["front"][1])
     com2 = (base2[0] + c["2"][0], base2[1] + c["2"][1])
     com3_x = base3[0] + c["3"][0]
     t1b = com2[0] / v
     h = com2[1] + 0.5 * g * max(t1b, 0.0) ** 2
-    base1b = (-c["1b"][0], h - c["1b"][1])
+    base1b = (0.0 - c["1b"][0], h - c["1b"][1])
     z1a = c["1a"][1] - f["1a"]["rear"][1]  # centre-of-mass height at rear lift-off
     rise = h - z1a
     if rise <= 0.0:
@@ -372,8 +372,8 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
         t1a = math.sqrt(2.0 * rise / g)
     com1a_x = sl - v * t1a
     foot_rear = com1a_x - (c["1a"][0] - f["1a"]["rear"][0])
-    base1a = (foot_rear - f["1a"]["rear"][0], -f["1a"]["rear"][1])
-    base4 = (foot_rear - f["4"]["rear"][0], -f["4"]["rear"][1])
+    base1a = (foot_rear - f["1a"]["rear"][0], 0.0 - f["1a"]["rear"][1])
+    base4 = (foot_rear - f["4"]["rear"][0], 0.0 - f["4"]["rear"][1])
     com4_x = base4[0] + c["4"][0]
     durations = {"1b": t1b, "2": (com3_x - com2[0]) / v, "3": (com4_x - com3_x) / v,
                  "4": (com1a_x - com4_x) / v, "1a": t1a}
