@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _checks
+from ._records import quick_init
 from .errors import PinospineError
 from .models import GRAVITY
 from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for, stance_thesis_states
@@ -35,6 +36,7 @@ TOLERANCE = 1e-10  # largest end-configuration error accepted (m, rad)
 MAX_ITER = 25
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class FixedPoint:
     """Result of :func:`solve_fixed_point` (thesis coordinates).

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _checks
+from ._records import quick_init
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, WAYPOINTS, split_decision
 from .errors import PinospineError
 from .fixed_points import (
@@ -72,6 +73,7 @@ GROUND_TOLERANCE = 1e-6  # m
 JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was larger is refreshed for the closure
 
 
+@quick_init
 @dataclass(frozen=True)
 class Violation:
     """A constraint a gait does not meet: ``value`` against ``bound`` at ``where``."""
@@ -85,6 +87,7 @@ class Violation:
         return {"name": self.name, "where": self.where, "value": _num(self.value), "bound": _num(self.bound)}
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class PhaseResult:
     """One phase of the stride (thesis coordinates)."""
@@ -139,6 +142,7 @@ class _EnergyChangeByBody(Mapping):
         self.__dict__.update(state)
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class TransitionResult:
     """One impulsive transition.
@@ -159,6 +163,7 @@ class TransitionResult:
     work_by_joint: dict[str, float]
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class GaitResult:
     """A complete (or, with reasons, incomplete) stride and everything measured on it.
@@ -881,13 +886,14 @@ def selection_objective(transitions: dict[str, TransitionResult], stance_torque:
 def _metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl, closure_rel, stance_torque):
     period = sum(geo.durations.values())
     stance_time = geo.durations["2"] + geo.durations["4"]
-    impulses = {lab: (None if t.impulses.force is None else _list(t.impulses.force)) for lab, t in transitions.items()}
-    vert = [(float(t.impulses.force[1]), lab) for lab, t in transitions.items() if t.impulses.force is not None]
-    max_vert = max(vert, key=lambda p: abs(p[0]))
+    # each foot impulse as Python floats once (the dicts below read them several times)
+    forces = {lab: t.impulses.force.tolist() for lab, t in transitions.items() if t.impulses.force is not None}
+    impulses = {lab: forces.get(lab) for lab in transitions}
+    max_vert = max(((f[1], lab) for lab, f in forces.items()), key=lambda p: abs(p[0]))
     torques = [(abs(v), j, lab) for lab, t in transitions.items() for j, v in t.impulses.joints.items()]
     torques += [(abs(t.impulses.ankle), "ankle", lab) for lab, t in transitions.items() if t.impulses.ankle is not None]
     max_tq = max(torques)
-    force_mag = {lab: math.hypot(*t.impulses.force) for lab, t in transitions.items() if t.impulses.force is not None}
+    force_mag = {lab: math.hypot(f[0], f[1]) for lab, f in forces.items()}
     stance_work = {}
     for lab, tq in stance_torque.items():
         ((j, g),) = tq.items()

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _checks
+from ._records import quick_init
 from .coordinates import COORDINATES, FEET, JOINTS, CoordinateMap, build_map
 from .errors import ImpulseError, ModelError
 
@@ -89,6 +90,7 @@ def _with_planar_root(xml: str, source: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+@quick_init
 @dataclass(frozen=True)
 class TransitionImpulses:
     """Impulses that produce a velocity jump (CONVENTIONS §2).

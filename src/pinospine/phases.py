@@ -24,6 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _checks
+from ._records import quick_init
 from .coordinates import FEET
 from .errors import PinospineError
 from .kernel import PythonKernel, tableau
@@ -118,6 +119,7 @@ def engine(model) -> PhaseEngine:
     return eng
 
 
+@quick_init
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """A simulated phase, in thesis coordinates.
