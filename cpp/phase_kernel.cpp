@@ -381,6 +381,23 @@ public:
     }
   }
 
+  // The joints of body points given as p x 4 rows (joint, x, y, z), checked (`where` names the
+  // calling method in the error).
+  std::vector<pinocchio::JointIndex> point_joints(const RowMatrixXd & points, const char * where) const
+  {
+    if (points.cols() != 4)
+      throw nb::value_error((std::string(where) + ": points must be p x 4 rows (joint, x, y, z)").c_str());
+    std::vector<pinocchio::JointIndex> jid(static_cast<size_t>(points.rows()));
+    for (Index r = 0; r < points.rows(); ++r)
+    {
+      const double j = points(r, 0);
+      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
+        throw nb::value_error((std::string(where) + ": a point's joint index is not a joint of the model").c_str());
+      jid[static_cast<size_t>(r)] = static_cast<pinocchio::JointIndex>(j);
+    }
+    return jid;
+  }
+
   void check_inputs(const CRef & q0, const CRef & v0, const CRef & tau) const
   {
     check_len(q0, "q0");
@@ -508,17 +525,8 @@ public:
     check_len(tau, "tau");
     if (Q.cols() != n_ || V.cols() != n_ || Q.rows() != V.rows())
       throw nb::value_error("samples: Q and V must both be k x n");
-    if (points.cols() != 4)
-      throw nb::value_error("samples: points must be p x 4 rows (joint, x, y, z)");
+    const std::vector<pinocchio::JointIndex> jid = point_joints(points, "samples");
     const Index k = Q.rows(), p = points.rows();
-    std::vector<pinocchio::JointIndex> jid(static_cast<size_t>(p));
-    for (Index r = 0; r < p; ++r)
-    {
-      const double j = points(r, 0);
-      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
-        throw nb::value_error("samples: a point's joint index is not a joint of the model");
-      jid[static_cast<size_t>(r)] = static_cast<pinocchio::JointIndex>(j);
-    }
     if (force_joint >= static_cast<long>(model_.njoints) || force_joint == 0)
       throw nb::value_error("samples: force_joint must be a joint index >= 1, or negative for none");
     // non-finite states are allowed: they propagate (a diverged solve's last iterate is
@@ -575,17 +583,8 @@ public:
   {
     if (Q.cols() != model_.nq)
       throw nb::value_error("com_and_points: Q must be k x nq");
-    if (points.cols() != 4)
-      throw nb::value_error("com_and_points: points must be p x 4 rows (joint, x, y, z)");
+    const std::vector<pinocchio::JointIndex> jid = point_joints(points, "com_and_points");
     const Index k = Q.rows(), p = points.rows();
-    std::vector<pinocchio::JointIndex> jid(static_cast<size_t>(p));
-    for (Index r = 0; r < p; ++r)
-    {
-      const double j = points(r, 0);
-      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
-        throw nb::value_error("com_and_points: a point's joint index is not a joint of the model");
-      jid[static_cast<size_t>(r)] = static_cast<pinocchio::JointIndex>(j);
-    }
     RowMatrixXd C(k, 3), P(k, 3 * p);
     {
       nb::gil_scoped_release release;
@@ -858,17 +857,10 @@ public:
     const Index nj = JC.cols();
     if (JC.rows() != n || nj + 3 != n)
       throw nb::value_error("jumps: JC must be n x (n - 3)");
-    if (points.cols() != 4)
-      throw nb::value_error("jumps: points must be p x 4 rows (joint, x, y, z)");
+    const std::vector<pinocchio::JointIndex> jid = point_joints(points, "jumps");
     for (Index i = 0; i < k; ++i)
       if (foot(i) >= points.rows())
         throw nb::value_error("jumps: a foot index is not a row of points");
-    for (Index r = 0; r < points.rows(); ++r)
-    {
-      const double j = points(r, 0);
-      if (!(j >= 1.0 && j < static_cast<double>(model_.njoints)) || j != std::floor(j))
-        throw nb::value_error("jumps: a point's joint index is not a joint of the model");
-    }
     const double nan = std::numeric_limits<double>::quiet_NaN();
     RowMatrixXd X = RowMatrixXd::Constant(k, n, nan), W = RowMatrixXd::Constant(k, n, nan);
     RowMatrixXd H = RowMatrixXd::Zero(k, 3), Vf = RowMatrixXd::Constant(k, 4, nan), E(k, 2);
@@ -905,7 +897,7 @@ public:
         else
         {
           const Index r = foot(i);
-          const auto j = static_cast<pinocchio::JointIndex>(points(r, 0));
+          const auto j = jid[static_cast<size_t>(r)];
           pinocchio::computeJointJacobians(model_, data_, CRef(q));
           Jj.setZero();
           pinocchio::getJointJacobian(model_, data_, j, pinocchio::LOCAL_WORLD_ALIGNED, Jj);
