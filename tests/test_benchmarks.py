@@ -127,3 +127,20 @@ def test_search_rows_report_the_compiled_share(report):
         share = r["in_compiled"]
         assert share is not None and 0.0 < share <= 1.0, r
         assert r["pinocchio_calls_all"] > 0 and r["kernel_entry_calls"], r
+
+
+def test_native_parsing():
+    """The native family's two parsers: py-spy raw stacks to categories (loop samples only), and
+    the worker's time per call (the perturbation's reference)."""
+    from benchmarks import native
+
+    raw = "\n".join([
+        "main (x.py:1);_native_sample_loop (benchmarks/native.py:118);aba (libpinocchio_default.so) 3",
+        "main (x.py:1);_native_sample_loop (benchmarks/native.py:118);f (pinospine/gait.py:10) 1",
+        "main (x.py:1);_native_sample_loop (benchmarks/native.py:118);g (_multiarray_umath.cpython-311.so) 2",
+        "main (x.py:1);import (x.py:2);aba (libpinocchio_default.so) 9",  # outside the loop: dropped
+    ])
+    counts, total = native.classify(raw)
+    assert total == 6 and counts["pinocchio"] == 3 and counts["interpreter"] == 1 and counts["numpy"] == 2
+    assert native._per_call("warm-up\n12 calls 0.001500000 s/call\n") == pytest.approx(0.0015)
+    assert native._per_call("no report") is None
