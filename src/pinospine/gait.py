@@ -331,6 +331,7 @@ class _Stride:
     foot_front: float
     foot_rear: float
     violations: list[Violation]
+    footholds: dict[str, np.ndarray] = field(default_factory=dict)  # stance label -> foot point [x, 0] (m)
 
 
 def _offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -387,7 +388,8 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
             viol.append(Violation("duration", label, float(t), MIN_DURATION))
     configs = {w: np.concatenate([b, angles[w]]) for w, b in
                (("1b", base1b), ("2", base2), ("3", base3), ("4", base4), ("1a", base1a))}
-    return _Stride(configs, durations, float(h), float(foot_front), float(foot_rear), viol)
+    return _Stride(configs, durations, float(h), float(foot_front), float(foot_rear), viol,
+                   {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])})
 
 
 def _rotate_apex(model: QuadrupedModel, angles_1b: np.ndarray, delta: float) -> np.ndarray:
@@ -546,13 +548,13 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     # ends on its foothold): the checked entry point's argument checks and foot-placement test
     # are skipped, the footholds come from the geometry
     solve_table = table if isinstance(table, FixedPointTable) else None
-    grounds = {"2": np.array([geo.foot_front, 0.0]), "4": np.array([geo.foot_rear, 0.0])}
 
     def solve(label, q_start, q_end, guess=None):
         if guess is not None and not np.isfinite(guess).all():
             guess = None
         return _solve(m, PHASE_KIND[label], q_start, q_end, geo.durations[label], guess,
-                      stance_torque.get(label) or {}, solve_table, max_step=steps[label], ground=grounds.get(label))
+                      stance_torque.get(label) or {}, solve_table, max_step=steps[label],
+                      ground=geo.footholds.get(label))
 
     memo = table.accuracy_checks if isinstance(table, FixedPointTable) else None
 
@@ -690,7 +692,6 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
     shift = np.zeros(m.n)
     shift[0] = sl
     phases: dict[str, PhaseResult] = {}
-    grounds = {"2": np.array([geo.foot_front, 0.0]), "4": np.array([geo.foot_rear, 0.0])}  # the footholds
     for label in PHASE_LABELS:
         fp = fps[label]
         kind = PHASE_KIND[label]
@@ -699,7 +700,7 @@ def _assemble(m, geo, cfg, fps, stance_torque, decision, common, metrics, sl, dl
                 and len(grid[0]) == n_steps_for(geo.durations[label], steps[label], kind) + 1):
             # the converged shot already holds the phase on its grid: no re-integration
             tr = trajectory_on_grid(m, kind, cfg[label], geo.durations[label], stance_torque.get(label),
-                                    grid[0], grid[1], grounds.get(label))
+                                    grid[0], grid[1], geo.footholds.get(label))
         else:
             tr = simulate_phase(m, kind, cfg[label], fp.qd0, geo.durations[label], stance_torque.get(label),
                                 max_step=steps[label], samples_per_step=samples_per_step)
