@@ -414,9 +414,7 @@ class FixedPointTable:
                                ) -> list[tuple[float, np.ndarray, np.ndarray | None]]:
         """Like :meth:`nearest`, each with the working Jacobian (system coordinates) its solve
         ended with when this process solved it (None otherwise: not persisted)."""
-        with self._lock:
-            bank = self._load((model, phase), len(features), n)
-            return [(d2, v, bank.matrix(i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k)]
+        return [(d2, v, self._matrix(*where)) for d2, v, where in self._nearest_entries(model, phase, features, n, k)]
 
     def _nearest_entries(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
                          ) -> list[tuple[float, np.ndarray, tuple[_Bank, int]]]:
@@ -424,7 +422,7 @@ class FixedPointTable:
         instead of a copy of it: a solve reads at most the ones it tries."""
         with self._lock:
             bank = self._load((model, phase), len(features), n)
-            return [(d2, v, (bank, i)) for d2, v, i in bank.nearest(features, k)]
+            return [(d2, v, (bank, i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k)]
 
     def _matrix(self, bank: _Bank, i: int) -> np.ndarray | None:
         """A copy of entry ``i``'s working Jacobian (None if it has none; another thread's

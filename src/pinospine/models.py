@@ -228,7 +228,7 @@ class QuadrupedModel:
         """One foot point ``[x, z]`` (m) at a checked thesis ``q`` (hot path: no argument checks)."""
         m, d = self.pin_model, self.pin_data
         pin.forwardKinematics(m, d, self._P @ q)
-        return pin.updateFramePlacement(m, d, self.foot_frame[foot]).translation[_XZ].copy()
+        return pin.updateFramePlacement(m, d, self.foot_frame[foot]).translation[0:3:2].copy()
 
     def _com_and_feet(self, q: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Centre of mass and both foot points at a checked thesis ``q`` (one kinematics pass)."""
@@ -401,12 +401,12 @@ class QuadrupedModel:
         m, d = self.pin_model, self.pin_data
         M = pin.crba(m, d, qp)
         M[self._lower] = M.T[self._lower]
-        rhs = P.T @ (M @ (P @ (qd_a - qd_b)))
+        vb, va = P @ qd_b, P @ qd_a
+        rhs = P.T @ (M @ (va - vb))
         nj = len(self.joints)
         if foot is None:
             cols = np.array(self.cmap.joint_columns)
             sol, *_ = np.linalg.lstsq(cols, rhs, rcond=None)
-            vb, va = P @ qd_b, P @ qd_a
             dh = self._momentum_pin(qp, va) - self._momentum_pin(qp, vb)
             imp = TransitionImpulses(dict(zip(self.joints, map(float, sol), strict=True)), None, None, dh)
             foot_b = foot_a = None
@@ -417,7 +417,6 @@ class QuadrupedModel:
                                      sol[nj:nj + 2].copy(), float(sol[nj + 2]), np.zeros(3))
             Jf = cols[:, nj:nj + 2].T  # the foot's (2, n) Jacobian in thesis coordinates
             foot_b, foot_a = Jf @ qd_b, Jf @ qd_a
-            vb, va = P @ qd_b, P @ qd_a
         ke_b = float(pin.computeKineticEnergy(m, d, qp, vb))
         ke_a = float(pin.computeKineticEnergy(m, d, qp, va))
         return _Jump(imp, cols, foot_b, foot_a, ke_b, ke_a, qp, vb, va)
