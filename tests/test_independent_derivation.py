@@ -1,7 +1,7 @@
 """Compare pinospine against an independent symbolic Lagrangian derivation.
 
 The reference (``tests/reference/lagrange.py``) is derived with sympy from the
-formulas of ``CONVENTIONS.md`` alone. The tests come in two groups:
+formulas of ``docs/conventions.md`` alone. The tests come in two groups:
 
 * ``test_reference_*``: self-checks of the reference that need no package
   (equations of motion, energy and momentum balances, contact constraints).
@@ -115,7 +115,7 @@ def test_reference_parameters(reference, name):
 @models
 @states
 def test_reference_joint_torque_columns(reference, name, k):
-    """Joint torque columns follow CONVENTIONS section 2."""
+    """Joint torque columns follow docs/conventions.md section 2."""
     m = reference[name]
     idx = {c: i for i, c in enumerate(EXPECTED_COORDINATES[name])}
     expected = {
@@ -286,7 +286,7 @@ def test_reference_touchdown(reference, name, k, foot):
 # ---------------------------------------------------------------- package vs reference
 @models
 def test_package_metadata(reference, package, name):
-    """Coordinates, joints and total mass match CONVENTIONS."""
+    """Coordinates, joints and total mass match docs/conventions.md."""
     pkg, m = package[name], reference[name]
     assert tuple(pkg.coordinates) == EXPECTED_COORDINATES[name]
     assert set(pkg.joints) == set(m.joints)

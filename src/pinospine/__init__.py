@@ -2,7 +2,7 @@
 
 Does an articulated spine make a fast-bounding quadruped cheaper to run than a rigid back?
 The public API speaks the thesis coordinates of CONVENTIONS §1 (SI units, radians,
-counter-clockwise positive).
+counter-clockwise positive); the conventions are ``docs/conventions.md`` in the repository.
 """
 
 from .coordinates import COORDINATES, FEET, JOINTS

@@ -1,11 +1,15 @@
-"""The map between Pinocchio's coordinates and the thesis coordinates (CONVENTIONS §1-2).
+"""The map between Pinocchio's coordinates and the thesis coordinates (CONVENTIONS §1-2,
+i.e. ``docs/conventions.md``).
 
-Inside, a model is a Pinocchio tree loaded from URDF in the x-z plane with a planar root
-``JointModelComposite(PX, PZ, RY)`` and every revolute axis along +y. Pinocchio's angles are
-therefore *clockwise* positive in the x-right / z-up drawing and its leg joints measure the
-relative angle of a segment with respect to its parent. The thesis coordinates are
-counter-clockwise positive and the leg angles are absolute with respect to the torso segment
-the leg hangs from. Both are linear in each other, with a constant matrix ``P``::
+Inside, a model is a Pinocchio tree loaded from URDF in the x-z plane. Its planar root is
+added at load time as three 1-DoF joints, ``root_x`` (prismatic x), ``root_z`` (prismatic z)
+and ``root_pitch`` (revolute +y), not as one ``JointModelComposite(PX, PZ, RY)``
+(``models._with_planar_root`` says why). Every revolute axis, the root pitch's included, is
+along +y, so Pinocchio's angles are *clockwise* positive in the x-right / z-up drawing, and
+its leg joints measure the relative angle of a segment with respect to its parent. The
+thesis coordinates are counter-clockwise positive and the leg angles are absolute with
+respect to the torso segment the leg hangs from. Both are linear in each other, with a
+constant matrix ``P``::
 
     q_pin = P @ q_thesis          v_pin = P @ qd_thesis
     tau_thesis = P.T @ tau_pin    (generalized forces, by virtual work)

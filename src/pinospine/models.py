@@ -3,10 +3,10 @@
 ``load_model("rigid")`` / ``load_model("articulated")`` load the URDFs shipped with the
 package (``urdf/`` in the repository) with a planar root ``(x, z, pitch)`` added at load
 time, and return a :class:`QuadrupedModel` whose methods take and return the thesis
-coordinates of CONVENTIONS §1 (SI units, radians, angles counter-clockwise positive). All
-dynamics are Pinocchio's: CRBA, ABA, the KKT contact dynamics for a pinned foot, impulse
-dynamics for a plastic touchdown, frame Jacobians. ``Model``/``Data`` are built once per
-model and reused by every call.
+coordinates of CONVENTIONS §1 (``docs/conventions.md``: SI units, radians, angles
+counter-clockwise positive). All dynamics are Pinocchio's: CRBA, ABA, the KKT contact
+dynamics for a pinned foot, impulse dynamics for a plastic touchdown, frame Jacobians.
+``Model``/``Data`` are built once per model and reused by every call.
 """
 
 from __future__ import annotations
@@ -60,8 +60,10 @@ def _with_planar_root(xml: str, source: str) -> str:
     The root is three 1-DoF joints (prismatic x, prismatic z, revolute about +y) with two
     massless links between them, rather than one ``JointModelComposite(PX, PZ, RY)``: Pinocchio
     4.1's ``computeABADerivatives`` returns wrong ``ddq_dq``/``ddq_dv`` for that composite root
-    (off by O(g) at rest; measured in ``tests/test_kernel.py``), and the separate joints cost
-    under 10 % more per ABA call. Coordinates stay Euclidean (nq == nv).
+    (off by O(g) at rest against central differences of ``aba``; the canary
+    ``tests/test_kernel_spec.py::test_pin_composite_derivative_bug_is_still_there`` fails once
+    a Pinocchio release fixes it), and the separate joints cost under 10 % more per ABA call.
+    Coordinates stay Euclidean (nq == nv).
     """
     try:
         root = ET.fromstring(xml)

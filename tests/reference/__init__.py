@@ -1,6 +1,6 @@
 """Independent physics reference for the pinospine test suite.
 
-The reference is derived from the model formulas in ``CONVENTIONS.md`` alone
+The reference is derived from the model formulas in ``docs/conventions.md`` alone
 (symbolic Lagrangian mechanics with sympy); it never reads pinospine's source.
 """
 

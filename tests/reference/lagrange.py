@@ -1,11 +1,11 @@
 """Symbolic Lagrangian reference for the planar quadruped models.
 
-Everything here is derived from the formulas of ``CONVENTIONS.md`` and the
+Everything here is derived from the formulas of ``docs/conventions.md`` and the
 parameters of Tables 3.1 / 3.3 / B.1 / B.2 of the dissertation, independently
 of pinospine's implementation (nothing from the package is imported or read).
 
-Conventions (CONVENTIONS.md section 1 and 2)
---------------------------------------------
+Conventions (docs/conventions.md sections 1 and 2)
+--------------------------------------------------
 * x forward, z up, gravity ``G = 9.81`` m/s^2 along -z, all angles CCW positive.
 * Leg segment direction at absolute angle ``phi``: ``d(phi) = (sin phi, -cos phi)``.
 * Rigid model, ``q = (x, z, theta, alpha1, alpha2, alpha3, alpha4)``, (x, z) the
@@ -111,7 +111,7 @@ def _geometry(name, q, torso_half_inertia=I_TORSO_HALF):
     lower_leg_angle : dict
         Absolute angle of the lower leg of each foot.
     joint_torque_map : dict
-        ``{joint: {coordinate index: coefficient}}`` (CONVENTIONS section 2).
+        ``{joint: {coordinate index: coefficient}}`` (docs/conventions.md section 2).
     """
     p = sp.Matrix([q[0], q[1]])
     if name == "rigid":
