@@ -1,7 +1,7 @@
 """The mid-flight closure's Newton on the apex pitch and the chord/Broyden fixed-point Newton.
 
 Independent checks: the closure slope and the predicted fixed points at a new apex pitch
-(derived from the flights' invariance under a whole-body pitch, gait._closure_tangents) are
+(derived from the flights' invariance under a whole-body pitch, closure.closure_tangents) are
 compared with central finite differences of flights re-solved from scratch; the chord Newton's
 fixed point is compared with scipy's MINPACK ``hybr`` root finder on plain shots (its own
 finite-difference Jacobian and Broyden updates)."""
@@ -13,7 +13,9 @@ import pytest
 from scipy.optimize import root
 
 import pinospine as ps
-from pinospine import gait as G
+from pinospine import closure as C
+from pinospine import geometry
+from pinospine.cycle import PHASE_KIND
 from pinospine.decision import library_seeds, split_decision
 from pinospine.fixed_points import newton, newton_reference, refresh_jacobian, solve_fixed_point
 from pinospine.phases import engine, n_steps_for
@@ -22,8 +24,8 @@ POINTS = {"rigid": 1.5, "articulated": 3.0}
 
 
 def _extended(m, angles, geo, sl, delta):
-    a1b = G._rotate_apex(m, angles["1b"], delta)
-    q1b = np.concatenate([np.array([0.0, geo.apex_height]) - G._offsets(m, a1b)[0], a1b])
+    a1b = C.rotate_apex(m, angles["1b"], delta)
+    q1b = np.concatenate([np.array([0.0, geo.apex_height]) - geometry.body_offsets(m, a1b)[0], a1b])
     shift = np.zeros(m.n)
     shift[0] = sl
     f1b = solve_fixed_point(m, "flight", q1b, geo.configs["2"], geo.durations["1b"], table=False)
@@ -39,12 +41,12 @@ def test_closure_tangents_match_finite_differences(kind):
     sf = POINTS[kind]
     x = library_seeds(m, 7.5, sf)[0]
     angles, foot_front, _ = split_decision(m, x)
-    geo = G.stride_geometry(m, 7.5, sf, angles, foot_front)
+    geo = geometry.stride_geometry(m, 7.5, sf, angles, foot_front)
     sl = 7.5 / sf
     q1b, f1b, f1a, _ = _extended(m, angles, geo, sl, 0.0)
     f1b = refresh_jacobian(m, f1b, q1b)
     f1a = refresh_jacobian(m, f1a, geo.configs["1a"])
-    slope, t1b, t1a = G._closure_tangents(m, q1b, geo.configs["2"], geo.configs["1a"], f1b, f1a)
+    slope, t1b, t1a = C.closure_tangents(m, q1b, geo.configs["2"], geo.configs["1a"], f1b, f1a)
     h = 1e-5
     _, b_p, a_p, dl_p = _extended(m, angles, geo, sl, h)
     _, b_m, a_m, dl_m = _extended(m, angles, geo, sl, -h)
@@ -59,11 +61,11 @@ def test_rotation_generator_is_the_derivative_of_the_apex_pitch(kind):
     angles = split_decision(m, library_seeds(m, 7.5, POINTS[kind])[0])[0]["1b"]
 
     def apex(delta):
-        a = G._rotate_apex(m, angles, delta)
-        return np.concatenate([np.array([0.0, 0.5]) - G._offsets(m, a)[0], a])
+        a = C.rotate_apex(m, angles, delta)
+        return np.concatenate([np.array([0.0, 0.5]) - geometry.body_offsets(m, a)[0], a])
 
     h = 1e-6
-    np.testing.assert_allclose(G._rotation_generator(m, apex(0.0)), (apex(h) - apex(-h)) / (2 * h), atol=1e-8)
+    np.testing.assert_allclose(C.rotation_generator(m, apex(0.0)), (apex(h) - apex(-h)) / (2 * h), atol=1e-8)
 
 
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
@@ -122,7 +124,7 @@ def test_compiled_newton_follows_the_reference_loop(kind, label, offset):
     sf = POINTS[kind]
     g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False)
     p = g.phases[label]
-    phase = G.PHASE_KIND[label]
+    phase = PHASE_KIND[label]
     if phase == "flight":
         q0s, target, v_exact = m.cmap.to_pin(p.q0), m.cmap.to_pin(p.q1), m.cmap.to_pin(p.qd0)
     else:

@@ -117,7 +117,7 @@ def test_jumps_agree_with_the_model(model, kernels, monkeypatch):
     Pinocchio pass (``QuadrupedModel._jump``, the reference): impulses, mid-flight momentum
     change, stance-foot velocities, kinetic-energy change and work by impulse, for random
     jumps at every foot and mid-flight, and for a real gait's five transitions."""
-    from pinospine import gait
+    from pinospine import transitions
 
     eng, _py, cc = kernels
     rng = np.random.default_rng(45)
@@ -137,9 +137,9 @@ def test_jumps_agree_with_the_model(model, kernels, monkeypatch):
     for choice in ("python", "compiled"):
         engines[choice] = phases.PhaseEngine(model, kernel=choice)
     monkeypatch.setitem(phases._ENGINES, model, engines["python"])
-    ref = gait._stride_jumps(model, rows)
+    ref = transitions.stride_jumps(model, rows)
     monkeypatch.setitem(phases._ENGINES, model, engines["compiled"])
-    out = gait._stride_jumps(model, rows)
+    out = transitions.stride_jumps(model, rows)
     for (_q, _qd_b, _qd_a, foot), a, b in zip(rows, ref, out, strict=True):
         ia, dke_a, wa, vba, vaa = a
         ib, dke_b, wb, vbb, vab = b

@@ -23,9 +23,9 @@ from importlib import resources
 import numpy as np
 
 from . import _checks
+from .cycle import WAYPOINTS
 from .errors import PinospineError
 
-WAYPOINTS = ("1b", "2", "3", "4", "1a")
 TORQUE_NAMES = ("torque.hip_rear", "torque.hip_front")
 TORQUE_LIMIT = 60.0  # N*m (§3.1.9)
 # §3.1.9: haunch 60 N*m in rear stance, shoulder 45 N*m in front stance, "propulsive": the leg

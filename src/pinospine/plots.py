@@ -12,8 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .gait import PHASE_LABELS, TRANSITION_LABELS, gait_document
+from .cycle import PHASE_LABELS, TRANSITION_LABELS
 from .models import load_model
+from .records import gait_document
 
 
 def _figure(*args, **kwargs):

@@ -31,8 +31,9 @@ from . import _checks
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed, library_seeds
 from .errors import PinospineError
 from .fixed_points import FixedPointTable
-from .gait import GaitResult, evaluate_gait
+from .gait import evaluate_gait
 from .models import load_model
+from .records import GaitResult
 
 BUDGETS = {"quick": (300, 150), "standard": (3000, 1500), "paper": (20000, 10000)}
 INCOMPLETE = 1e9  # objective offset of strides that do not complete

@@ -35,9 +35,11 @@ from . import _checks
 from .decision import TORQUE_LIMIT, decision_size
 from .errors import PinospineError
 from .fixed_points import FixedPointTable, solve_fixed_point
-from .gait import GaitResult, _offsets, evaluate_gait
+from .gait import evaluate_gait
+from .geometry import body_offsets
 from .models import load_model
 from .phases import simulate_phase
+from .records import GaitResult
 
 # ---------------------------------------------------------------- stance subproblem bounds
 STANCE_MIN_FORCE = 60.0  # N, smallest vertical ground force along the stance
@@ -191,8 +193,8 @@ def simulate_stance(model, foot: str, start, end, torque: float, speed: float, *
     phase = f"{foot}_stance"
     hip = "hip_front" if foot == "front" else "hip_rear"
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
-    ca, fa = _offsets(model, start)
-    cb, fb = _offsets(model, end)
+    ca, fa = body_offsets(model, start)
+    cb, fb = body_offsets(model, end)
     qa = np.concatenate([-fa[foot], start])
     qb = np.concatenate([-fb[foot], end])
     duration = ((qb[0] + cb[0]) - (qa[0] + ca[0])) / speed
@@ -400,7 +402,7 @@ def assemble(model, speed: float, front: Stance, rear: Stance, t1b: float) -> np
     apex = 0.5 * (front.start + rear.end)
     swing = 0.8 * speed * t1b / 0.58
     apex[i3], apex[i4] = front.start[i3] + swing, front.start[i4] + swing
-    c2, f2 = _offsets(model, front.start)
+    c2, f2 = body_offsets(model, front.start)
     foot_front = speed * t1b - (c2 - f2["front"])[0]
     return np.concatenate([apex, front.start, front.end, rear.start, rear.end,
                            [foot_front, rear.torque, front.torque]])

@@ -1,0 +1,148 @@
+"""The feasibility constraints of a stride, declared once (docs/formulation.md, "Constraints").
+
+Every constraint a gait can violate is one row of :data:`CONSTRAINTS`: its name, which side
+its bound is on, the bound, the tolerance the check allows, the natural scale its excess is
+measured in (the violation measure that ranks infeasible gaits), where in the stride it is
+checked and the dissertation section it comes from. The checks in :mod:`pinospine.stride`
+and :mod:`pinospine.geometry`, the violation measure (:func:`excess`), the gait-selection
+objective's step weights (:mod:`pinospine.energetics`) and the table in
+``docs/formulation.md`` (:func:`markdown_table`, checked by the test suite) all read it, so a
+bound is changed in one place.
+
+A constraint with ``bound=None`` takes its bound from the evaluation's options (the impulse
+magnitude bound is enforced only when the user gives ``force_limit``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ._records import quick_init
+from .fixed_points import TOLERANCE as FIXED_POINT_TOLERANCE  # m, rad: a converged fixed point's residual
+
+# Physical bounds (dissertation §3.1.7-3.2.4); the rows below and the SM weights use them.
+FRICTION = 0.65  # Coulomb friction coefficient (§3.1.7.2)
+ANKLE_IMPULSE_LIMIT = 2.0  # N*m*s, the ankle impulse a point-like foot can take (§3.1.7.3)
+IMPULSE_LIMIT = 50.0  # N*s, the foot impulse magnitude of §3.1.8.1 (reported; enforced with force_limit)
+TOUCHDOWN_FOOT_SPEED = 0.5  # m/s, front foot horizontal velocity before 1b2 (§3.2.3)
+CLOSURE_TOLERANCE = 1e-4  # |dL| / (m v a): the 0.01 % of §3.2.4, relative to the momentum scale
+MIN_DURATION = 1e-3  # s, shortest phase
+GROUND_TOLERANCE = 1e-6  # m, how far below the ground a swing foot may dip (integration noise)
+FOOT_DIRECTION_TOLERANCE = 1e-9  # m/s, vertical foot velocity counted as zero at touchdown / lift-off
+
+
+@quick_init
+@dataclass(frozen=True)
+class Constraint:
+    """One feasibility constraint.
+
+    Attributes
+    ----------
+    name : str
+        As reported in :class:`pinospine.Violation` and the JSON ``violations``.
+    side : {"lower", "upper"}
+        ``value >= bound`` (lower) or ``value <= bound`` (upper).
+    bound : float or None
+        The bound (in ``unit``); None when the evaluation's options set it.
+    scale : float
+        The natural scale (same unit) the excess is divided by in the violation measure.
+    where : str
+        Where in the stride it is checked (phase / transition labels).
+    source : str
+        Dissertation section, or ``closure`` / ``added`` for what the formulation adds.
+    unit : str
+    description : str
+        What is measured, as the documentation states it.
+    tolerance : float
+        The check allows ``bound -/+ tolerance`` (numerical zero); the reported bound is ``bound``.
+    """
+
+    name: str
+    side: str
+    bound: float | None
+    scale: float
+    where: str
+    source: str
+    unit: str
+    description: str
+    tolerance: float = 0.0
+
+    def violated(self, value: float, bound: float | None = None) -> bool:
+        """True when ``value`` is past the bound (beyond the tolerance) or not a number."""
+        b = self.bound if bound is None else bound
+        if self.side == "lower":
+            return not value >= b - self.tolerance
+        return not value <= b + self.tolerance
+
+    def excess(self, value: float, bound: float) -> float:
+        """How far past ``bound`` the ``value`` is, in units of :attr:`scale` (30 when not finite)."""
+        d = (bound - value) if self.side == "lower" else (value - bound)
+        return max(d, 0.0) / self.scale if math.isfinite(d) else 30.0
+
+
+def _rows() -> tuple[Constraint, ...]:
+    c = Constraint
+    return (
+        c("duration", "lower", MIN_DURATION, 0.05, "phase", "closure", "s", "every phase lasts at least 1 ms"),
+        c("apex_height", "lower", 0.0, 0.05, "1a", "closure", "m",
+          "apex above the centre of mass at rear lift-off (strictly)"),
+        c("fixed_point", "upper", FIXED_POINT_TOLERANCE, 1.0, "phase", "§3.2.1", "m, rad",
+          "the phase's fixed point converged (end-configuration residual); measured on a log scale"),
+        c("stance_force_compressive", "lower", 0.0, 100.0, "2, 4", "§3.1.7.2", "N",
+          "vertical ground force Fz >= 0 throughout the stance"),
+        c("stance_friction", "upper", FRICTION, FRICTION, "2, 4", "§3.1.7.2", "",
+          "|Fx| / Fz <= 0.65 throughout the stance (where compressive)"),
+        c("impulse_compressive", "lower", 0.0, 10.0, "1b2, 23, 34, 41a", "§3.1.7.2", "N*s",
+          "vertical foot impulse >= 0"),
+        c("impulse_friction", "upper", FRICTION, FRICTION, "1b2, 23, 34, 41a", "§3.1.7.2", "",
+          "|I_x| / I_z <= 0.65 (compressive impulses)"),
+        c("ankle_impulse", "upper", ANKLE_IMPULSE_LIMIT, ANKLE_IMPULSE_LIMIT, "1b2, 23, 34, 41a", "§3.1.7.3",
+          "N*m*s", "|I_ankle| <= 2 N*m*s"),
+        c("impulse_magnitude", "upper", None, IMPULSE_LIMIT, "1b2, 23, 34, 41a", "§3.1.8.1", "N*s",
+          "|I_F| <= force_limit, only when force_limit is given (always reported in the metrics)"),
+        c("touchdown_foot_velocity", "upper", TOUCHDOWN_FOOT_SPEED, TOUCHDOWN_FOOT_SPEED, "1b2", "§3.2.3", "m/s",
+          "|vx| of the front foot before touchdown <= 0.5 m/s (the 10 % rule of §3.1.7.4 is reported as the "
+          "metric touchdown_ten_percent_rule)"),
+        c("midflight_closure", "upper", CLOSURE_TOLERANCE, CLOSURE_TOLERANCE, "1a1b", "§3.2.4", "",
+          "|dL| / (m v a) <= 1e-4: angular momentum about the centre of mass equal across mid-flight"),
+        c("swing_foot_clearance", "lower", 0.0, 0.05, "phase:foot", "added", "m",
+          "every non-stance foot at z >= 0 (the touching-down foot only before its touchdown instant)",
+          GROUND_TOLERANCE),
+        c("touchdown_direction", "upper", 0.0, 0.5, "1b2, 34", "added", "m/s",
+          "the touching-down foot moves downward (vz <= 0)", FOOT_DIRECTION_TOLERANCE),
+        c("liftoff_direction", "lower", 0.0, 0.5, "23, 41a", "added", "m/s",
+          "the lifting foot leaves upward (vz >= 0 after the impulse)", FOOT_DIRECTION_TOLERANCE),
+    )
+
+
+CONSTRAINTS: dict[str, Constraint] = {c.name: c for c in _rows()}
+
+
+def excess(name: str, value: float, bound: float) -> float:
+    """The violation measure's term for constraint ``name``: its excess over ``bound`` in its
+    natural scale. A fixed point that did not converge counts 10 plus the decades its residual
+    lies above the tolerance (at most 30), so any stride whose phases all converge ranks first."""
+    if name == "fixed_point":
+        return 10.0 + min(math.log10(max(value, 1e-10) / FIXED_POINT_TOLERANCE), 20.0) if math.isfinite(value) else 30.0
+    row = CONSTRAINTS.get(name)
+    if row is None:  # a constraint this version does not know (a document from a newer one)
+        d = value - bound
+        return max(d, 0.0) if math.isfinite(d) else 30.0
+    return row.excess(value, bound)
+
+
+def markdown_table() -> str:
+    """The constraint table of ``docs/formulation.md`` (generated from :data:`CONSTRAINTS`)."""
+    lines = ["| name | side | bound | scale | where | source | what |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for c in CONSTRAINTS.values():
+        bound = "option" if c.bound is None else f"{c.bound:g} {c.unit}".strip()
+        side = "≥" if c.side == "lower" else "≤"
+        tol = f" (± {c.tolerance:g})" if c.tolerance else ""
+        lines.append(f"| `{c.name}` | {side} | {bound}{tol} | {c.scale:g} | {c.where} | {c.source} | "
+                     f"{c.description.replace('|', chr(92) + '|')} |")
+    return "\n".join(lines)
+
+
+__all__ = ["ANKLE_IMPULSE_LIMIT", "CLOSURE_TOLERANCE", "CONSTRAINTS", "Constraint", "FRICTION", "IMPULSE_LIMIT",
+           "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess", "markdown_table"]

@@ -1,0 +1,93 @@
+"""Energetics of a stride (eqs. 3.10-3.12): the gait-selection objective SM, the work and cost
+of transport and the metrics reported beside them (docs/formulation.md, "Energetics").
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .constraints import FRICTION, IMPULSE_LIMIT
+from .records import TransitionResult
+
+
+def selection_objective(transitions: dict[str, TransitionResult], stance_torque: dict, durations: dict) -> float:
+    """The gait-selection objective SM of eq. 3.10 (§3.2.6.1), step weights as in the text.
+
+    SM = sum I_G^2 (joint and ankle impulses, all transitions) + sum c1 (I_Fx^2 + I_Fz^2)
+    + sum c2 |I_Fx / I_Fz| + c3 |min I_Fz| + sum (G t_stance)^2, with c1 = 0.1 if
+    I_Fx^2 + I_Fz^2 < 50^2 else 0.5; c2 = 0.1 if the ratio is < 0.65 else 500; c3 = 1e3 when a
+    vertical impulse is negative, else 0. Interpretations (docs/formulation.md): the friction
+    term uses |I_Fx| / max(I_Fz, 1e-3) capped at 1e3, and c3 multiplies the magnitude of the
+    most negative vertical impulse so that the penalty ranks gaits by how tensile they are.
+    """
+    sm = 0.0
+    min_iz = math.inf
+    for t in transitions.values():
+        sm += sum(v * v for v in t.impulses.joints.values())
+        if t.foot is None:
+            continue
+        sm += t.impulses.ankle ** 2
+        ix, iz = float(t.impulses.force[0]), float(t.impulses.force[1])
+        sq = ix * ix + iz * iz
+        sm += (0.1 if sq < IMPULSE_LIMIT ** 2 else 0.5) * sq
+        ratio = min(abs(ix) / max(iz, 1e-3), 1e3)
+        sm += (0.1 if ratio < FRICTION else 500.0) * ratio
+        min_iz = min(min_iz, iz)
+    if min_iz < 0.0:
+        sm += 1e3 * abs(min_iz)
+    for lab, tq in stance_torque.items():
+        for g in tq.values():
+            sm += (g * durations[lab]) ** 2
+    return float(sm)
+
+
+def stride_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl, closure_rel, stance_torque):
+    period = sum(geo.durations.values())
+    stance_time = geo.durations["2"] + geo.durations["4"]
+    # each foot impulse as Python floats once (the dicts below read them several times)
+    forces = {lab: t.impulses.force.tolist() for lab, t in transitions.items() if t.impulses.force is not None}
+    impulses = {lab: forces.get(lab) for lab in transitions}
+    max_vert = max(((f[1], lab) for lab, f in forces.items()), key=lambda p: abs(p[0]))
+    torques = [(abs(v), j, lab) for lab, t in transitions.items() for j, v in t.impulses.joints.items()]
+    torques += [(abs(t.impulses.ankle), "ankle", lab) for lab, t in transitions.items() if t.impulses.ankle is not None]
+    max_tq = max(torques)
+    force_mag = {lab: math.hypot(f[0], f[1]) for lab, f in forces.items()}
+    stance_work = {}
+    for lab, tq in stance_torque.items():
+        ((j, g),) = tq.items()
+        c = m.coordinates.index("alpha2" if j == "hip_rear" else "alpha3")
+        stance_work[lab] = {j: float(g * (phases[lab].q1[c] - phases[lab].q0[c]))}
+    return {
+        # the fixed point's end state (shooting grid) against the dense re-simulation (grid
+        # samples_per_step times finer): an estimate of the integration error per phase
+        "integration_error_estimate": dict(zip(phases, integration_errors(phases.values()), strict=True)),
+        "period": period, "stance_fraction": stance_time / period, "flight_fraction": 1.0 - stance_time / period,
+        "impulse_forces": impulses, "impulse_force_magnitude": force_mag,
+        "max_impulse_force_magnitude": max(force_mag.values()),
+        "max_vertical_impulse": {"value": max_vert[0], "where": max_vert[1]},
+        "max_impulsive_torque": {"value": max_tq[0], "joint": max_tq[1], "where": max_tq[2]},
+        "stance_kinetic_energy_change": stance_dke,
+        "work_shares": {lab: (v / total_work if total_work > 0 else math.nan) for lab, v in parts.items()},
+        "work_parts": parts,
+        "stance_active_work": stance_work,
+        "touchdown_front_foot_vx": vx_td,
+        "touchdown_ten_percent_rule": bool(abs(vx_td) <= 0.1 * abs(phases["1b"].qd1[0])),
+        "midflight_angular_momentum_mismatch": dl, "midflight_closure_relative": closure_rel,
+    }
+
+
+def integration_errors(phases) -> list[float]:
+    """Per phase, the fixed point's end state (shooting grid) against the trajectory's
+    (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
+    position change (m, rad) or velocity change times the duration (one vectorised pass)."""
+    ps = list(phases)
+    dq = np.abs(np.array([p.fixed_point.q1 for p in ps]) - np.array([p.q1 for p in ps])).max(axis=1)
+    dv = np.abs(np.array([p.fixed_point.qd1 for p in ps]) - np.array([p.qd1 for p in ps])).max(axis=1)
+    dv *= np.array([p.duration for p in ps])
+    return np.maximum(dq, dv).tolist()
+
+
+
+__all__ = ["integration_errors", "selection_objective", "stride_metrics"]

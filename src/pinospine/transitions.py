@@ -1,0 +1,86 @@
+"""The stride's impulsive transitions: impulses, kinetic-energy change and the work of each
+impulse for the five velocity jumps of a stride (CONVENTIONS §2).
+
+At a stance transition the joint torque impulses, the stance foot's force impulse and its
+ankle impulse produce the jump ``M(q) (qd+ - qd-)`` uniquely; at mid-flight only joint
+impulses act (least squares; the momentum residual is reported). With the compiled kernel all
+of a stride's jumps come from one call (``kernel.jumps``); :meth:`QuadrupedModel._jump` and
+:func:`impulse_work` are the reference it is tested against.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from .models import TransitionImpulses
+from .phases import engine
+
+
+def impulse_work(m, jump, qd_b, qd_a, foot) -> dict[str, float]:
+    """Work of each impulse over the jump: impulse x mean of the before/after rates it acts on
+    (exact for an impulse: velocities change linearly in time during it). Sums to the jump's
+    kinetic-energy change."""
+    imp: TransitionImpulses = jump.impulses
+    rates = jump.columns.T @ (0.5 * (qd_b + qd_a))  # the rate each impulse acts on
+    nj = len(m.joints)
+    out = {j: float(imp.joints[j] * rates[i]) for i, j in enumerate(m.joints)}
+    if foot is not None:
+        out["foot_force"] = float(imp.force @ rates[nj:nj + 2])
+        out["ankle"] = float(imp.ankle * rates[nj + 2])
+    return out
+
+
+def stride_jumps(m, rows: list) -> list[tuple]:
+    """``(impulses, kinetic-energy change, work by impulse, foot velocity before, after)`` of
+    each jump ``(q, qd_before, qd_after, foot)`` (thesis; foot None at mid-flight).
+
+    With the compiled kernel, all of a stride's jumps come from one C++ call (``kernel.jumps``:
+    the same Pinocchio algorithms, CRBA, joint Jacobians, kinetic energy, centroidal momentum,
+    and the same square / least-squares solves); otherwise, and as the reference it is tested
+    against (tests/test_compiled_kernel.py), :meth:`QuadrupedModel._jump` per jump."""
+    kernel = engine(m).kernel
+    if not hasattr(kernel, "jumps"):
+        out = []
+        for q, qd_b, qd_a, foot in rows:
+            jump = m._jump(q, qd_b, qd_a, foot)
+            out.append((jump.impulses, jump.kinetic_after - jump.kinetic_before,
+                        impulse_work(m, jump, qd_b, qd_a, foot), jump.foot_before, jump.foot_after))
+        return out
+    const = _JUMP_CONSTANTS.get(m)
+    if const is None:
+        eng = engine(m)
+        const = _JUMP_CONSTANTS[m] = (np.ascontiguousarray(m._P, dtype=float),
+                                      np.ascontiguousarray(np.array(m.cmap.joint_columns), dtype=float),
+                                      eng.sample_points["flight"], {"rear": 0, "front": 1, None: -1})
+    P, JC, points, row_of = const
+    Q = np.array([r[0] for r in rows])
+    Vb = np.array([r[1] for r in rows])
+    Va = np.array([r[2] for r in rows])
+    X, H, Vf, E, W = kernel.jumps("flight", Q, Vb, Va, [row_of[r[3]] for r in rows], P, JC, points)
+    joints = m.joints
+    nj = len(joints)
+    out = []
+    for i, (_, _, _, foot) in enumerate(rows):
+        x, w = X[i].tolist(), W[i].tolist()
+        if foot is None:
+            imp = TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), None, None, H[i].copy())
+            work = dict(zip(joints, w[:nj], strict=True))
+            vf_b = vf_a = None
+        else:
+            imp = TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), X[i, nj:nj + 2].copy(), x[nj + 2],
+                                     np.zeros(3))
+            work = dict(zip(joints, w[:nj], strict=True))
+            work["foot_force"] = w[nj] + w[nj + 1]
+            work["ankle"] = w[nj + 2]
+            vf_b, vf_a = Vf[i, :2].copy(), Vf[i, 2:].copy()
+        out.append((imp, float(E[i, 1] - E[i, 0]), work, vf_b, vf_a))
+    return out
+
+
+_JUMP_CONSTANTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per model: P, JC, foot points, rows
+
+
+
+__all__ = ["impulse_work", "stride_jumps"]
