@@ -18,6 +18,7 @@ from pinospine import geometry
 from pinospine.cycle import PHASE_KIND
 from pinospine.decision import library_seeds, split_decision
 from pinospine.fixed_points import newton, newton_reference, refresh_jacobian, solve_fixed_point
+from pinospine.formulation import LEGACY
 from pinospine.phases import engine, n_steps_for
 
 POINTS = {"rigid": 1.5, "articulated": 3.0}
@@ -74,7 +75,7 @@ def test_closure_is_solved_to_its_tolerance(kind):
     sf = POINTS[kind]
     x = library_seeds(m, 7.5, sf)[0].copy()
     x[0] += 0.2  # start the closure 0.2 rad from its solution
-    g = ps.evaluate_gait(m, 7.5, sf, x, table=False)
+    g = ps.evaluate_gait(m, 7.5, sf, x, table=False, formulation=LEGACY)
     assert g.complete
     assert abs(g.metrics["apex_pitch_correction"]) > 0.1
     dl = m.momentum(g.phases["1b"].q0, g.phases["1b"].qd0)[2] - m.momentum(g.phases["1a"].q0, g.phases["1a"].qd0)[2]
@@ -86,7 +87,7 @@ def test_closure_is_solved_to_its_tolerance(kind):
 def test_chord_newton_agrees_with_minpack(kind, phase):
     m = ps.load_model(kind)
     sf = POINTS[kind]
-    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False)
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, formulation=LEGACY)
     label = "3" if phase == "flight" else "4"
     p = g.phases[label]
     eng = engine(m)
@@ -122,7 +123,7 @@ def test_compiled_newton_follows_the_reference_loop(kind, label, offset):
     if not hasattr(eng.kernel, "newton"):
         pytest.skip("compiled kernel not built")
     sf = POINTS[kind]
-    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False)
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, formulation=LEGACY)
     p = g.phases[label]
     phase = PHASE_KIND[label]
     if phase == "flight":
@@ -161,7 +162,8 @@ def test_trajectory_on_the_shooting_grid_equals_a_re_simulation(kind):
     kernel); they must be what simulate_phase integrates from the fixed point."""
     m = ps.load_model(kind)
     sf = POINTS[kind]
-    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1)
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1,
+                         formulation=LEGACY)
     if hasattr(engine(m).kernel, "newton"):  # else the trajectories were re-simulated anyway
         assert all(p.fixed_point.grid_states is not None for p in g.phases.values())
     for label, p in g.phases.items():
@@ -185,7 +187,8 @@ def test_accuracy_control_holds_every_phase_end_state(kind):
     estimate being an estimate."""
     m = ps.load_model(kind)
     sf = POINTS[kind]
-    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1)
+    g = ps.evaluate_gait(m, 7.5, sf, library_seeds(m, 7.5, sf)[0], table=False, samples_per_step=1,
+                         formulation=LEGACY)
     for label, p in g.phases.items():
         fp = p.fixed_point
         h = g.metrics["refined_max_step"].get(label) or (0.02 if p.kind == "flight" else 0.0025)

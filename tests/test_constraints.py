@@ -32,6 +32,11 @@ def test_excess_grows_past_the_bound_on_the_declared_side(name):
         assert excess(name, 1e-6, bound) > 10.0
         assert excess(name, 1e-3, bound) > excess(name, 1e-6, bound)
         return
+    if c.side == "range":  # reported against the limit passed, from either side
+        assert excess(name, bound + c.scale, bound) == pytest.approx(1.0)
+        assert excess(name, bound - 2 * c.scale, bound) == pytest.approx(2.0)
+        assert excess(name, math.nan, bound) == 30.0
+        return
     assert excess(name, bound - outward * c.scale, bound) == 0.0
     assert excess(name, bound + outward * c.scale, bound) == pytest.approx(1.0)
     assert excess(name, math.nan, bound) == 30.0
@@ -47,8 +52,8 @@ def test_every_reported_violation_is_a_declared_constraint():
         x0 = ps.default_seed(m, 7.5, sf)
         gen = np.random.default_rng(3)
         for _ in range(6):
-            g = ps.evaluate_gait(m, 7.5, sf, x0 + gen.normal(0, 0.05, len(x0)), table=False, force_limit=10.0,
-                                 closure="constraint")
+            g = ps.evaluate_gait(m, 7.5, sf, x0 + gen.normal(0, 0.05, len(x0)) * (np.arange(len(x0)) < len(x0) - 3),
+                                 table=False, force_limit=10.0, closure="constraint")
             names |= {v.name for v in g.violations}
             for v in g.violations:
                 c = CONSTRAINTS[v.name]
@@ -56,6 +61,62 @@ def test_every_reported_violation_is_a_declared_constraint():
                     assert v.bound == c.bound
     assert names <= set(CONSTRAINTS)
     assert len(names) >= 4  # the probe did reach several constraints
+    assert "joint_range" in names  # the built-in seed's random neighbours pass some anatomical range
+
+
+def test_joint_ranges_follow_the_declared_quantities():
+    """Each range is checked on the quantity it names, from either side, and reports the sample
+    furthest outside against the limit it passes (an independent computation from the angles)."""
+    from pinospine.constraints import JOINT_RANGES, joint_range_violations
+
+    m = ps.load_model("articulated")
+    co = m.coordinates
+    rng = {r.quantity: (math.radians(r.low), math.radians(r.high)) for r in JOINT_RANGES}
+    q = np.zeros((3, m.n))
+    q[:, co.index("alpha1")] = [-0.3, -0.4, -0.5]  # knee_rear = alpha1 - alpha2 < 0: stifle forward
+    q[:, co.index("alpha4")] = [0.3, 0.2, 0.1]  # knee_front > 0: elbow back
+    assert joint_range_violations(co, "2", q) == []
+    bad = q.copy()
+    bad[1, co.index("alpha1")] = 0.2  # the rear knee bent backwards at one sample
+    bad[2, co.index("theta2")] = math.radians(35.0)  # front torso half pitched up: pitch and spine bend
+    out = {w: (v, b) for w, v, b in joint_range_violations(co, "2", bad)}
+    assert out["2:knee_rear"] == (pytest.approx(0.2), rng["knee_rear"][1])
+    assert out["2:pitch:theta2"] == (pytest.approx(math.radians(35.0)), rng["pitch"][1])
+    assert "2:spine" not in out  # 35 deg of bend is inside +-40
+    bad[0, co.index("alpha2")] = -2.0  # hind thigh far back: below the hip range
+    out = {w: (v, b) for w, v, b in joint_range_violations(co, "2", bad)}
+    assert out["2:hip_rear"] == (pytest.approx(-2.0), rng["hip_rear"][0])
+
+
+def test_options_change_what_they_claim_and_nothing_else():
+    """Free timing with the mean-speed values is the mean-speed stride; joint ranges only add
+    joint_range violations; the force limit only adds impulse_magnitude; the dissertation's
+    torque mapping changes the stances and stance transitions but not the geometry."""
+    from pinospine.formulation import LEGACY
+
+    for kind, sf in (("rigid", 1.5), ("articulated", 3.0)):
+        m = ps.load_model(kind)
+        x = ps.default_seed(m, 7.5, sf, timing="mean_speed", anatomical_knees=False)
+        base = ps.evaluate_gait(m, 7.5, sf, x, table=False, formulation=LEGACY)
+        free = ps.evaluate_gait(m, 7.5, sf, ps.default_seed(m, 7.5, sf, anatomical_knees=False), table=False,
+                                formulation=LEGACY, timing="free")
+        assert free.cost_of_transport == pytest.approx(base.cost_of_transport, rel=1e-10)
+        for lab in base.phases:
+            assert free.metrics["durations"][lab] == pytest.approx(base.metrics["durations"][lab], rel=1e-12)
+        limited = ps.evaluate_gait(m, 7.5, sf, x, table=False, formulation=LEGACY, joint_limits=True)
+        assert limited.cost_of_transport == base.cost_of_transport
+        extra = [v for v in limited.violations if v not in base.violations]
+        assert extra and {v.name for v in extra} == {"joint_range"}
+        forced = ps.evaluate_gait(m, 7.5, sf, x, table=False, formulation=LEGACY, force_limit=1.0)
+        assert {v.name for v in forced.violations if v not in base.violations} == {"impulse_magnitude"}
+        diss = ps.evaluate_gait(m, 7.5, sf, x, table=False, formulation=LEGACY, torque_mapping="dissertation")
+        assert diss.metrics["durations"] == base.metrics["durations"]
+        assert not diss.to_dict()["physical"] and "NON-PHYSICAL" in diss.to_dict()["notice"]
+        assert diss.phases["3"].qd0 is not None
+        # flights are torque-free: the gathered flight's fixed point is the same under both mappings
+        np.testing.assert_allclose(diss.phases["3"].qd0, base.phases["3"].qd0, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(diss.phases["2"].q1, base.phases["2"].q1, atol=1e-9)  # same waypoints
+        assert not np.allclose(diss.phases["2"].qd0, base.phases["2"].qd0)  # different stance dynamics
 
 
 def test_selection_objective_steps_at_the_declared_bounds():

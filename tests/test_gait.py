@@ -114,9 +114,9 @@ def test_same_input_same_result(seed_gait):
 
 def test_infeasible_input_is_a_result_not_a_crash():
     m = ps.load_model("rigid")
-    x = ps.default_seed(m, 7.5, 1.5)
+    x = ps.default_seed(m, 7.5, 1.5, timing="mean_speed")
     x[-1] = -1.0  # front foot behind the apex: the descending flight would go backwards
-    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False)
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, timing="mean_speed")
     assert not g.complete and not g.feasible
     assert any(v.name == "duration" and v.where == "1b" for v in g.violations)
     assert g.violation_measure > 0
@@ -125,8 +125,14 @@ def test_infeasible_input_is_a_result_not_a_crash():
 
 def test_bad_decision_vectors():
     m = ps.load_model("rigid")
-    with pytest.raises(ps.PinospineError, match="x must have 26"):
+    with pytest.raises(ps.PinospineError, match="x must have 29 .* free timing"):
         ps.evaluate_gait(m, 7.5, 1.5, np.zeros(5))
+    with pytest.raises(ps.PinospineError, match="x must have 26 .* mean_speed timing"):
+        ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m), timing="mean_speed")
+    x = ps.default_seed(m)
+    x[-1] = -1.0  # the extended flight's forward speed
+    with pytest.raises(ps.PinospineError, match="timing.v_extended must be positive"):
+        ps.evaluate_gait(m, 7.5, 1.5, x)
     x = ps.default_seed(m)
     x[3] = np.nan
     with pytest.raises(ps.PinospineError, match="finite"):
@@ -138,9 +144,12 @@ def test_bad_decision_vectors():
 
 
 def test_decision_names():
-    assert len(ps.decision_names(ps.load_model("rigid"))) == 26
-    names = ps.decision_names(ps.load_model("articulated"), with_torques=True)
+    assert len(ps.decision_names(ps.load_model("rigid"), timing="mean_speed")) == 26
+    names = ps.decision_names(ps.load_model("articulated"), with_torques=True, timing="mean_speed")
     assert len(names) == 33 and names[0] == "1b.theta1" and names[30] == "foot_front"
+    names = ps.decision_names(ps.load_model("articulated"), with_torques=True)  # free timing: the default
+    assert len(names) == 36 and names[31:34] == ("timing.T2", "timing.T4", "timing.v_extended")
+    assert names[34:] == ("torque.hip_rear", "torque.hip_front")
 
 
 def test_energy_profile(seed_gait):

@@ -27,9 +27,9 @@ def test_same_inputs_same_result(small_search):
 def test_result_structure(small_search):
     r = small_search
     assert r.evaluations == sum(r.stage_evaluations.values())
-    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 4  # + the candidate seeds scored
+    assert r.stage_evaluations["selection"] <= budget_split(12)[0] + 8  # + the candidate seeds scored
     assert set(r.stages) == {"selection", "optimisation"}
-    assert r.seed_origin in ("builtin", "library") and len(r.x) == 33
+    assert r.seed_origin in ("builtin", "library") and len(r.x) == 36  # free timing (3) and the torques (2)
     for stage in ("selection", "optimisation"):
         objs = [h["objective"] for h in r.history if h["stage"] == stage]
         assert objs == sorted(objs, reverse=True)  # improvements only

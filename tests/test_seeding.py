@@ -5,6 +5,7 @@ import pytest
 
 import pinospine as ps
 from pinospine.decision import decision_names
+from pinospine.formulation import LEGACY
 from pinospine.seeding import (
     constructive_seed,
     plausibility,
@@ -45,12 +46,12 @@ def test_constructive_seed_is_deterministic_with_a_tiny_budget():
     a = constructive_seed("rigid", 7.5, 1.5, rng=3, budget=20)
     b = constructive_seed("rigid", 7.5, 1.5, rng=3, budget=20)
     m = ps.load_model("rigid")
-    assert a.x.shape == (len(decision_names(m, with_torques=True)),)
+    assert a.x.shape == (len(decision_names(m, with_torques=True, timing="mean_speed")),)
     np.testing.assert_array_equal(a.x, b.x)
     assert a.evaluations == b.evaluations
     assert [s["name"] for s in a.stages][:3] == ["stance_front", "stance_rear", "assembly"]
     # the reported gait is a fresh evaluation of x
-    fresh = ps.evaluate_gait(m, 7.5, 1.5, a.x, table=False)
+    fresh = ps.evaluate_gait(m, 7.5, 1.5, a.x, table=False, timing="mean_speed")  # the seed's layout
     assert fresh.violation_measure == pytest.approx(a.gait.violation_measure)
     assert a.feasible == fresh.feasible
 
@@ -66,8 +67,8 @@ def test_plausibility_is_zero_for_the_builtin_seed_and_grows_with_a_bent_spine()
 @pytest.mark.slow
 @pytest.mark.parametrize("kind, sf", [("rigid", 1.5), ("articulated", 3.0)])
 def test_constructive_seed_reference_points_are_feasible(kind, sf):
-    r = constructive_seed(kind, 7.5, sf, rng=0)
+    r = constructive_seed(kind, 7.5, sf, rng=0, formulation=LEGACY)
     assert r.feasible
-    g = ps.evaluate_gait(kind, 7.5, sf, r.x, table=False)
+    g = ps.evaluate_gait(kind, 7.5, sf, r.x, table=False, formulation=LEGACY)
     assert g.feasible
     assert plausibility(ps.load_model(kind), g.decision) == 0.0

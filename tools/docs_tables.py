@@ -23,7 +23,13 @@ def _constraints() -> str:
     return markdown_table()
 
 
-GENERATORS = {"constraints": _constraints}
+def _joint_ranges() -> str:
+    from pinospine.constraints import joint_range_table
+
+    return joint_range_table()
+
+
+GENERATORS = {"constraints": _constraints, "joint_ranges": _joint_ranges}
 
 
 def render(text: str) -> str:

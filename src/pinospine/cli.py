@@ -1,7 +1,7 @@
 """The ``pinospine`` command: a thin layer over the Python API.
 
 ``pinospine demo`` (the README's main job), ``info``, ``search``, ``sweep``, ``show``,
-``export``, ``bench``. Bad arguments exit with status 2 and one line on stderr; nothing stored
+``export``, ``import``, ``bench``. Bad arguments exit with status 2 and one line on stderr; nothing stored
 is touched.
 """
 
@@ -50,6 +50,25 @@ def _table(rows: list[list[str]], header: list[str]) -> str:
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(str(c).rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     return "\n".join(lines)
+
+
+def _add_formulation(p: argparse.ArgumentParser) -> None:
+    """The modelling-choice flags (docs/formulation.md, "Formulation options")."""
+    g = p.add_argument_group("formulation (the modelling choices; defaults: free timing, physical torque "
+                             "mapping, joint limits, no force limit)")
+    g.add_argument("--timing", choices=["free", "mean_speed"], help="phase timing (default: free)")
+    g.add_argument("--torque-mapping", choices=["physical", "dissertation"],
+                   help="how hip torques act; 'dissertation' is Appendix B's NON-PHYSICAL mapping (default: physical)")
+    g.add_argument("--no-joint-limits", action="store_true", help="no anatomical joint ranges")
+    g.add_argument("--force-limit", metavar="N_S", help="enforce |foot impulse| <= N_S N*s (e.g. 50, §3.1.8.1)")
+
+
+def _formulation(args):
+    from pinospine.formulation import formulation
+
+    fl = _finite(args.force_limit, "force-limit") if args.force_limit is not None else ...
+    return formulation(None, timing=args.timing, torque_mapping=args.torque_mapping,
+                       joint_limits=False if args.no_joint_limits else None, force_limit=fl)
 
 
 # ----------------------------------------------------------------------------- commands
@@ -104,9 +123,10 @@ def cmd_search(args) -> int:
     speed = _finite(args.speed, "speed")
     sf = _finite(args.stride_frequency, "stride-frequency")
     store = ResultStore(args.db) if args.db else None
+    form = _formulation(args)
     r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
                        optimise_torques=not args.fixed_torques, progress=not args.quiet,
-                       constructive=args.constructive)
+                       constructive=args.constructive, formulation=form)
     if args.json:
         r.best.to_json(args.json)
     if store is not None:
@@ -116,7 +136,7 @@ def cmd_search(args) -> int:
                          point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
         store.close()
     print(_summary_rows([(args.model, speed, sf, r.best)]))
-    print(f"{r.evaluations} evaluations in {r.wall_time:.1f} s; seed: {r.seed_origin}")
+    print(f"{r.evaluations} evaluations in {r.wall_time:.1f} s; seed: {r.seed_origin}; formulation: {form.label()}")
     for v in r.best.violations:
         print(f"  violation: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
     return 0
@@ -129,11 +149,18 @@ def cmd_sweep(args) -> int:
     models = ("rigid", "articulated") if args.model == "both" else (args.model,)
     speeds = parse_grid(args.speeds, "--speeds") if args.speeds else None
     freqs = parse_grid(args.stride_frequencies, "--stride-frequencies") if args.stride_frequencies else None
+    budgets = [_budget(b.strip()) for b in args.budgets.split(",")] if args.budgets else None
+    constructive = args.constructive if args.constructive != "auto" else False
+    if constructive == "yes":
+        constructive = True
     rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
                    workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
-                   constructive=args.constructive)
-    print(f"{len(rep.done)} points computed, {len(rep.skipped)} already stored, {len(rep.failed)} failed "
-          f"({rep.wall_time:.1f} s) -> {rep.db}")
+                   constructive=constructive, formulation=_formulation(args), budgets=budgets,
+                   max_retries=args.max_retries)
+    feasible = sum(1 for d in rep.done if d["feasible"])
+    print(f"{len(rep.done)} points computed ({feasible} feasible, {len(rep.retried)} re-searched after a "
+          f"neighbour), {len(rep.skipped)} already stored, {len(rep.failed)} failed ({rep.wall_time:.1f} s) -> "
+          f"{rep.db}; formulation: {rep.formulation.label()}")
     for pt, why in rep.failed:
         print(f"  failed: {pt.model} {pt.speed:g} m/s {pt.stride_frequency:g}/s: {why}")
     return 1 if rep.failed else 0
@@ -151,16 +178,25 @@ def cmd_show(args) -> int:
     if args.json:
         print(json.dumps(rows, indent=1))
         return 0
+    from pinospine.formulation import formulation
+
     table = [[r["model"], _fmt(r["speed"], "g"), _fmt(r["stride_frequency"], "g"), r["stage"],
               _fmt(r["cost_of_transport"], ".4f"), "yes" if r["feasible"] else "no",
               _fmt(r["violation_measure"], ".3g"), _fmt(r["max_impulse_force"], ".2f"), str(r["evaluations"]),
-              _fmt(r["wall_time"], ".1f")] for r in rows]
-    print(_table(table, ["model", "speed", "SF", "stage", "CoT", "feasible", "violation", "max |I_F|", "evals",
-                         "wall s"]) if table else "no stored points")
+              _fmt(r["wall_time"], ".1f"), formulation(r["formulation"]).label()] for r in rows]
+    print(_table(table, ["model", "speed m/s", "SF 1/s", "stage", "CoT", "feasible", "violation",
+                         "max |I_F| N*s", "evals", "wall s", "formulation"]) if table else "no stored points")
     return 0
 
 
 def cmd_export(args) -> int:
+    if args.format == "jsonl.gz":
+        if not args.out:
+            raise PinospineError("--out: a file is needed for --format jsonl.gz")
+        with _open_store(args.db) as store:
+            n = store.export_rows(args.out)
+        print(f"{n} rows -> {args.out}")
+        return 0
     with _open_store(args.db) as store:
         rows = store.points(with_gait=args.format == "json")
     if args.format == "json":
@@ -179,6 +215,15 @@ def cmd_export(args) -> int:
         Path(args.out).write_text(text)
     else:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
+    return 0
+
+
+def cmd_import(args) -> int:
+    from pinospine.store import ResultStore
+
+    with ResultStore(args.db) as store:
+        n = store.import_rows(args.file)
+    print(f"{n} rows written to {args.db}")
     return 0
 
 
@@ -260,6 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at their seed values")
     s.add_argument("--constructive", action="store_true", help="also build a seed stance-first (1-3 minutes)")
     s.add_argument("--json", help="write the best gait's JSON here")
+    _add_formulation(s)
     s.add_argument("--db", help="also store the point in this results database")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_search)
@@ -268,13 +314,20 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--model", default="both", choices=["rigid", "articulated", "both"])
     w.add_argument("--speeds", help="start:stop:step or a comma list (default: the preset's)")
     w.add_argument("--stride-frequencies", help="start:stop:step or a comma list (default: the preset's)")
-    w.add_argument("--preset", default="quick", choices=["quick", "paper"])
-    w.add_argument("--budget", help="quick|standard|paper|N (default: the preset's)")
+    w.add_argument("--preset", default="quick", choices=["quick", "standard", "paper"],
+                   help="grid and budget ladder (default: %(default)s; standard and paper: the dissertation's grid)")
+    w.add_argument("--budget", help="one search per point at quick|standard|paper|N (default: the preset's ladder)")
+    w.add_argument("--budgets", help="escalating per-point budget ladder, e.g. quick,standard,9000")
+    w.add_argument("--max-retries", type=int, help="re-searches of an infeasible point once a neighbour is feasible")
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
     w.add_argument("--rng", type=int, default=0)
-    w.add_argument("--constructive", action="store_true", help="also build every point's seed stance-first")
+    w.add_argument("--constructive", nargs="?", const="yes", default="auto",
+                   choices=["yes", "fallback", "never", "auto"],
+                   help="build seeds stance-first: yes (every point), fallback (the last rung of a point with no "
+                        "feasible neighbour; the standard/paper presets' default), never")
+    _add_formulation(w)
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
 
@@ -285,9 +338,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     e = sub.add_parser("export", help="export the stored points")
     e.add_argument("--db", default=DEFAULT_DB)
-    e.add_argument("--format", choices=["json", "csv"], default="json")
+    e.add_argument("--format", choices=["json", "csv", "jsonl.gz"], default="json",
+                   help="json / csv (summary rows), or jsonl.gz: every row with its gait, for `pinospine import`")
     e.add_argument("--out", help="file to write (default: stdout)")
     e.set_defaults(func=cmd_export)
+
+    im = sub.add_parser("import", help="store the rows of a `pinospine export --format jsonl.gz` file")
+    im.add_argument("file", help="the .jsonl.gz export")
+    im.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
+    im.set_defaults(func=cmd_import)
 
     b = sub.add_parser("bench", help="the benchmark suite (from a source checkout)")
     b.add_argument("--quick", action="store_true")

@@ -71,13 +71,18 @@ def closure_tangents(model: QuadrupedModel, q_apex: np.ndarray, q_touchdown: np.
     return slope, rotation_velocity(model, q_apex, f1b.qd0) - a, b
 
 
-def closure_features(model: QuadrupedModel, x: np.ndarray, speed: float, sf: float, torques: dict) -> np.ndarray:
+def closure_features(model: QuadrupedModel, x: np.ndarray, speed: float, sf: float, torques: dict,
+                     timing: tuple[float, float, float] | None = None) -> np.ndarray:
     """What the solved apex pitch depends on: the decision without its whole-body apex pitch
-    (the articulated model keeps the apex spine angle), the speed, SF and the torques."""
+    (the articulated model keeps the apex spine angle), the speed, SF and the torques, and with
+    free timing its timing values (durations x 10, speed x 0.1: comparable to angles in rad)."""
     k = model.n - 2
     apex = x[1:k] if model.kind == "rigid" else np.concatenate([[x[1] - x[0]], x[2:k]])
-    return np.concatenate([apex, x[k: 5 * k + 1], [speed, sf, 1e-3 * torques["hip_rear"],
-                                                   1e-3 * torques["hip_front"]]])
+    f = np.concatenate([apex, x[k: 5 * k + 1], [speed, sf, 1e-3 * torques["hip_rear"],
+                                                1e-3 * torques["hip_front"]]])
+    if timing is not None:
+        f = np.concatenate([f, [10.0 * timing[0], 10.0 * timing[1], 0.1 * timing[2]]])
+    return f
 
 
 

@@ -41,8 +41,9 @@ class Constraint:
     ----------
     name : str
         As reported in :class:`pinospine.Violation` and the JSON ``violations``.
-    side : {"lower", "upper"}
-        ``value >= bound`` (lower) or ``value <= bound`` (upper).
+    side : {"lower", "upper", "range"}
+        ``value >= bound`` (lower), ``value <= bound`` (upper), or inside a range of
+        :data:`JOINT_RANGES` (range; reported against the limit passed).
     bound : float or None
         The bound (in ``unit``); None when the evaluation's options set it.
     scale : float
@@ -76,8 +77,12 @@ class Constraint:
         return not value <= b + self.tolerance
 
     def excess(self, value: float, bound: float) -> float:
-        """How far past ``bound`` the ``value`` is, in units of :attr:`scale` (30 when not finite)."""
-        d = (bound - value) if self.side == "lower" else (value - bound)
+        """How far past ``bound`` the ``value`` is, in units of :attr:`scale` (30 when not finite).
+        A ``range`` constraint is reported against the limit it passes: the distance to it."""
+        if self.side == "range":
+            d = abs(value - bound)
+        else:
+            d = (bound - value) if self.side == "lower" else (value - bound)
         return max(d, 0.0) / self.scale if math.isfinite(d) else 30.0
 
 
@@ -113,7 +118,53 @@ def _rows() -> tuple[Constraint, ...]:
           "the touching-down foot moves downward (vz <= 0)", FOOT_DIRECTION_TOLERANCE),
         c("liftoff_direction", "lower", 0.0, 0.5, "23, 41a", "added", "m/s",
           "the lifting foot leaves upward (vz >= 0 after the impulse)", FOOT_DIRECTION_TOLERANCE),
+        c("joint_range", "range", None, math.radians(10.0), "phase:quantity", "added", "rad",
+          "every trajectory sample inside the anatomical range of each quantity of JOINT_RANGES "
+          "(with joint_limits=True); the value is the sample furthest outside, the bound the limit it passes"),
     )
+
+
+@quick_init
+@dataclass(frozen=True)
+class JointRange:
+    """The anatomical range of one angle (thesis coordinates, degrees; docs/formulation.md,
+    "Joint ranges").
+
+    ``quantity``: ``pitch`` (each torso segment's angle from the horizontal, nose up positive),
+    ``spine`` (theta2 - theta1, positive = the spine sags / extends), ``hip_rear`` (alpha2),
+    ``hip_front`` (alpha3), ``knee_rear`` (alpha1 - alpha2; negative = the knee points forward,
+    as a stifle does), ``knee_front`` (alpha4 - alpha3; positive = the knee points back, as an
+    elbow does).
+    """
+
+    quantity: str
+    low: float
+    high: float
+    reason: str
+
+
+# Defaults (degrees). The virtual leg lumps several segments, so the ranges are generous
+# envelopes of the animal's, chosen from anatomy, not from what any gait needs:
+# - knees: the direction of each leg's middle joint is what a dog's (and Hildebrand's cheetah's)
+#   legs have, stifle forward and elbow back; 0 (straight) is allowed; full flexion from
+#   goniometry of Labrador retrievers (Jaegger, Marcellin-Little & Levine 2002, Am. J. Vet. Res.
+#   63: stifle flexion to ~42 deg, elbow to ~36 deg joint angle, i.e. ~138 / ~144 deg of bend).
+# - hips: the same study's hip range (~50-162 deg between pelvis and femur) with a pelvis
+#   inclined ~30 deg to the spine puts the femur between ~-42 and ~+70 deg of the torso's
+#   downward perpendicular; widened to -60..+75 for the lumped virtual leg. The fore leg's upper
+#   segment lumps scapula and humerus (the scapula swings with the stride), so it gets the
+#   symmetric -75..+75.
+# - torso: each segment within +-30 deg of the horizontal (galloping dogs and cheetahs pitch
+#   their trunk by ~10-20 deg); spine bend within +-40 deg (the sagittal spine range a galloping
+#   cheetah or greyhound uses, ~30-60 deg in all, centred).
+JOINT_RANGES: tuple[JointRange, ...] = (
+    JointRange("pitch", -30.0, 30.0, "trunk pitch of galloping quadrupeds, generous"),
+    JointRange("spine", -40.0, 40.0, "sagittal spine bend of galloping cheetahs / greyhounds, generous"),
+    JointRange("hip_rear", -60.0, 75.0, "canine hip range (Jaegger et al. 2002), pelvis at ~30 deg"),
+    JointRange("hip_front", -75.0, 75.0, "shoulder + scapula (lumped), symmetric envelope"),
+    JointRange("knee_rear", -140.0, 0.0, "stifle points forward; flexion limit ~138 deg"),
+    JointRange("knee_front", 0.0, 145.0, "elbow points back; flexion limit ~144 deg"),
+)
 
 
 CONSTRAINTS: dict[str, Constraint] = {c.name: c for c in _rows()}
@@ -137,12 +188,56 @@ def markdown_table() -> str:
     lines = ["| name | side | bound | scale | where | source | what |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for c in CONSTRAINTS.values():
         bound = "option" if c.bound is None else f"{c.bound:g} {c.unit}".strip()
-        side = "≥" if c.side == "lower" else "≤"
+        if c.side == "range":
+            bound = "JOINT_RANGES"
+        side = {"lower": "≥", "upper": "≤", "range": "in"}[c.side]
         tol = f" (± {c.tolerance:g})" if c.tolerance else ""
         lines.append(f"| `{c.name}` | {side} | {bound}{tol} | {c.scale:g} | {c.where} | {c.source} | "
                      f"{c.description.replace('|', chr(92) + '|')} |")
     return "\n".join(lines)
 
 
+def joint_range_table() -> str:
+    """The joint-range table of ``docs/formulation.md`` (generated from :data:`JOINT_RANGES`)."""
+    lines = ["| quantity | low (deg) | high (deg) | reason |", "| --- | --- | --- | --- |"]
+    lines += [f"| `{r.quantity}` | {r.low:g} | {r.high:g} | {r.reason} |" for r in JOINT_RANGES]
+    return "\n".join(lines)
+
+
+def joint_quantities(coordinates: tuple[str, ...], Q) -> dict[str, object]:
+    """The angles of :data:`JOINT_RANGES` (rad) of thesis configurations ``Q`` (rows) of a
+    model with these ``coordinates``: ``{"pitch:theta1": array, "spine": array, ...}``."""
+    col = {c: i for i, c in enumerate(coordinates)}
+    out = {}
+    for t in ("theta", "theta1", "theta2"):
+        if t in col:
+            out[f"pitch:{t}"] = Q[:, col[t]]
+    if "theta1" in col and "theta2" in col:
+        out["spine"] = Q[:, col["theta2"]] - Q[:, col["theta1"]]
+    out["hip_rear"] = Q[:, col["alpha2"]]
+    out["hip_front"] = Q[:, col["alpha3"]]
+    out["knee_rear"] = Q[:, col["alpha1"]] - Q[:, col["alpha2"]]
+    out["knee_front"] = Q[:, col["alpha4"]] - Q[:, col["alpha3"]]
+    return out
+
+
+def joint_range_violations(coordinates: tuple[str, ...], label: str, Q) -> list[tuple[str, float, float]]:
+    """``(where, value, bound)`` of every quantity of configurations ``Q`` (phase ``label``'s
+    samples) outside its range: the sample furthest outside, in rad, against the limit it passes."""
+    ranges = {r.quantity: (math.radians(r.low), math.radians(r.high)) for r in JOINT_RANGES}
+    out = []
+    for name, values in joint_quantities(coordinates, Q).items():
+        lo, hi = ranges[name.split(":")[0]]
+        vmin, vmax = float(values.min()), float(values.max())
+        if not (math.isfinite(vmin) and math.isfinite(vmax)):
+            out.append((f"{label}:{name}", math.nan, hi))
+        elif lo - vmin >= vmax - hi and vmin < lo:
+            out.append((f"{label}:{name}", vmin, lo))
+        elif vmax > hi:
+            out.append((f"{label}:{name}", vmax, hi))
+    return out
+
+
 __all__ = ["ANKLE_IMPULSE_LIMIT", "CLOSURE_TOLERANCE", "CONSTRAINTS", "Constraint", "FRICTION", "IMPULSE_LIMIT",
-           "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess", "markdown_table"]
+           "JOINT_RANGES", "JointRange", "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess", "joint_quantities",
+           "joint_range_table", "joint_range_violations", "markdown_table"]

@@ -26,12 +26,14 @@ import numpy as np
 
 from . import _checks
 from .cycle import PHASE_KIND, PHASE_LABELS, TRANSITION_FOOT, TRANSITION_LABELS
-from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, split_decision
+from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, split
 from .energetics import selection_objective
 from .errors import PinospineError
 from .fixed_points import FixedPointTable, default_table
+from .formulation import Formulation
+from .formulation import formulation as make_formulation
 from .geometry import StrideGeometry, stride_geometry
-from .models import load_model
+from .models import load_model, model_for
 from .records import (
     SCHEMA,
     GaitResult,
@@ -47,7 +49,9 @@ from .stride import StrideProblem
 
 def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torques=None, *,
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
-                  samples_per_step: int = 2, force_limit: float | None = None) -> GaitResult:
+                  samples_per_step: int = 2, force_limit: float | None = None, formulation=None,
+                  timing: str | None = None, torque_mapping: str | None = None,
+                  joint_limits: bool | None = None) -> GaitResult:
     """Evaluate one stride of the bound from a decision vector.
 
     Parameters
@@ -58,8 +62,9 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     stride_frequency : float
         SF (1/s); the stride length is ``v / SF`` and the period ``1 / SF``.
     x : array_like
-        Decision vector (:func:`pinospine.decision_names`): 26 (rigid) or 31 (articulated)
-        values, or 2 more with the stance torques.
+        Decision vector (:func:`pinospine.decision_names` with the same ``timing``): 26
+        (rigid) or 31 (articulated) values, 3 more with free timing, and 2 more with the
+        stance torques.
     active_torques : dict, optional
         ``{"hip_rear": G4, "hip_front": G2}`` constant stance torques (N*m, |G| <= 60); default
         -60 and -45 N*m (§3.1.9, propulsive). Ignored when ``x`` carries the torques.
@@ -71,6 +76,13 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         Density of the trajectories on which path constraints are checked.
     force_limit : float, optional
         Enforce the impulse magnitude bound (N*s, §3.1.8.1); by default only reported.
+    formulation : Formulation, dict or None
+        The modelling choices (:mod:`pinospine.formulation`; default: free timing, physical
+        torque mapping, joint limits, no force limit). ``timing``, ``torque_mapping``,
+        ``joint_limits`` and ``force_limit``, when given, replace its fields.
+    timing : {"free", "mean_speed"}, optional
+    torque_mapping : {"physical", "dissertation"}, optional
+    joint_limits : bool, optional
 
     Returns
     -------
@@ -81,7 +93,11 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     closure = _checks.choice("closure", closure, ("solve", "constraint"))
-    angles, foot_front, x_torques = split_decision(m, x)
+    form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            force_limit=... if force_limit is None else force_limit)
+    m = model_for(m, form)
+    d = split(m, x, form.timing)
+    angles, foot_front, x_torques = d.angles, d.foot_front, d.torques
     torques = dict(DEFAULT_TORQUES)
     if x_torques is not None:
         torques = x_torques
@@ -90,21 +106,19 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     for j, gval in torques.items():
         if abs(gval) > TORQUE_LIMIT + 1e-12:
             raise PinospineError(f"active torque {j} = {gval} N*m is outside the +-{TORQUE_LIMIT:g} N*m bound")
-    if force_limit is not None:
-        force_limit = _checks.positive("force_limit", force_limit)
     decision = np.asarray(x, dtype=float).copy()
     if table is None:
         table = default_table()
     elif not isinstance(table, FixedPointTable):
         table = None  # table=False: no warm starts, no memos
-    geo = stride_geometry(m, speed, sf, angles, foot_front)
+    geo = stride_geometry(m, speed, sf, angles, foot_front, d.timing)
     problem = StrideProblem(m, speed, sf, decision, angles, torques, geo, closure=closure, table=table,
-                            samples_per_step=samples_per_step, force_limit=force_limit)
+                            samples_per_step=samples_per_step, formulation=form, timing=d.timing)
     if geo.violations:
         return problem.incomplete(geo.violations)
     return problem.evaluate()
 
 
-__all__ = ["PHASE_KIND", "PHASE_LABELS", "SCHEMA", "TRANSITION_FOOT", "TRANSITION_LABELS", "GaitResult",
+__all__ = ["Formulation", "PHASE_KIND", "PHASE_LABELS", "SCHEMA", "TRANSITION_FOOT", "TRANSITION_LABELS", "GaitResult",
            "LoadedGait", "PhaseResult", "StrideGeometry", "TransitionResult", "Violation", "evaluate_gait",
            "gait_document", "load_gait", "selection_objective", "stride_geometry"]

@@ -24,7 +24,13 @@ from .records import Violation
 
 @dataclass
 class StrideGeometry:
-    """Waypoint configurations and durations of a stride (before any dynamics)."""
+    """Waypoint configurations and durations of a stride (before any dynamics).
+
+    ``configs``: waypoint label -> thesis configuration (m, rad); ``durations``: phase label ->
+    s; ``apex_height``: centre-of-mass height at the apex (m); ``foot_front`` / ``foot_rear``:
+    the foot plants (m, x of the ground point); ``footholds``: stance label -> ``[x, 0]``;
+    ``phase_speeds``: phase label -> mean forward centre-of-mass speed over the phase (m/s).
+    """
 
     configs: dict[str, np.ndarray]
     durations: dict[str, float]
@@ -33,6 +39,7 @@ class StrideGeometry:
     foot_rear: float
     violations: list[Violation]
     footholds: dict[str, np.ndarray] = field(default_factory=dict)  # stance label -> foot point [x, 0] (m)
+    phase_speeds: dict[str, float] = field(default_factory=dict)  # phase label -> mean forward COM speed (m/s)
 
 
 def body_offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -52,9 +59,28 @@ def body_offsets_of(model: QuadrupedModel, angle_sets) -> list[tuple[np.ndarray,
 
 
 def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float,
-                    angles: dict[str, np.ndarray], foot_front: float) -> StrideGeometry:
-    """Place the five waypoints and time the five phases (formulation, docs/formulation.md)."""
-    v, sl = speed, speed / stride_frequency
+                    angles: dict[str, np.ndarray], foot_front: float,
+                    timing: tuple[float, float, float] | None = None) -> StrideGeometry:
+    """Place the five waypoints and time the five phases (formulation, docs/formulation.md).
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+    speed, stride_frequency : float
+        Mean speed v (m/s) and SF (1/s).
+    angles : dict
+        Waypoint label -> its thesis angles (rad).
+    foot_front : float
+        Front foot plant, forward of the apex centre of mass (m).
+    timing : (T2, T4, v_extended), optional
+        Free timing: the front and rear stance durations (s) and the extended flight's forward
+        centre-of-mass speed (m/s). The extended flight then flies at ``v_extended`` (both
+        halves: linear momentum still matches at the apex), the stances last ``T2`` and ``T4``,
+        and the gathered flight takes up the rest of the period ``1/SF`` (its forward speed
+        follows). None: every phase lasts its centre-of-mass travel at the mean speed.
+    """
+    sl = speed / stride_frequency
+    v = speed if timing is None else timing[2]  # the extended flight's forward speed
     g = GRAVITY
     viol: list[Violation] = []
     # (x, z) of each waypoint's centre of mass and feet relative to its base point, as floats
@@ -82,8 +108,12 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     base1a = (foot_rear - f["1a"]["rear"][0], 0.0 - f["1a"]["rear"][1])
     base4 = (foot_rear - f["4"]["rear"][0], 0.0 - f["4"]["rear"][1])
     com4_x = base4[0] + c["4"][0]
-    durations = {"1b": t1b, "2": (com3_x - com2[0]) / v, "3": (com4_x - com3_x) / v,
-                 "4": (com1a_x - com4_x) / v, "1a": t1a}
+    if timing is None:
+        durations = {"1b": t1b, "2": (com3_x - com2[0]) / v, "3": (com4_x - com3_x) / v,
+                     "4": (com1a_x - com4_x) / v, "1a": t1a}
+    else:  # the period is exactly 1/SF: the gathered flight lasts what the other phases leave
+        t2, t4 = timing[0], timing[1]
+        durations = {"1b": t1b, "2": t2, "3": 1.0 / stride_frequency - t1b - t2 - t4 - t1a, "4": t4, "1a": t1a}
     shortest = CONSTRAINTS["duration"]
     for label, t in durations.items():
         if shortest.violated(t):
@@ -91,7 +121,11 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     configs = {w: np.concatenate([b, angles[w]]) for w, b in
                (("1b", base1b), ("2", base2), ("3", base3), ("4", base4), ("1a", base1a))}
     return StrideGeometry(configs, durations, float(h), float(foot_front), float(foot_rear), viol,
-                   {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])})
+                          {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])},
+                          {"1b": v, "2": (com3_x - com2[0]) / durations["2"] if durations["2"] > 0 else math.nan,
+                           "3": (com4_x - com3_x) / durations["3"] if durations["3"] > 0 else math.nan,
+                           "4": (com1a_x - com4_x) / durations["4"] if durations["4"] > 0 else math.nan,
+                           "1a": v})
 
 
 

@@ -203,6 +203,13 @@ class QuadrupedModel:
         self._Pinv = self.cmap.P_inv
         self._zero = np.zeros(self.n)
         self._lower = np.tril_indices(self.n, -1)
+        # the torque mapping (pinospine.formulation): "physical", or "dissertation" on a variant
+        # made by with_torque_mapping; the stance transitions' joint columns and the extra
+        # generalized force a joint torque puts on the torso angle under that mapping
+        self.torque_mapping = "physical"
+        self.physical_model = self
+        self._stance_joint_columns = self.cmap.joint_columns
+        self._torso_extra: dict[str, np.ndarray] = {}
 
     # ------------------------------------------------------------------ input helpers
     def _q(self, q, name: str = "q") -> np.ndarray:
@@ -215,8 +222,15 @@ class QuadrupedModel:
         return self.cmap.pin_torque(_checks.torques("torques", torques, self.joints))
 
     def torque_vector(self, torques=None) -> np.ndarray:
-        """Thesis generalized-force vector (n,) of joint torques ``{joint: N*m}``."""
-        return self._P.T @ self._tau(torques)
+        """Thesis generalized-force vector (n,) of joint torques ``{joint: N*m}`` (with the
+        dissertation's torque mapping, the hip torques also act with -G on the torso angle)."""
+        tau = self._P.T @ self._tau(torques)
+        if self._torso_extra and torques:
+            for j, g in torques.items():
+                extra = self._torso_extra.get(j)
+                if extra is not None:
+                    tau = tau + g * extra
+        return tau
 
     # ------------------------------------------------------------------ kinematics
     def feet(self, q) -> dict[str, np.ndarray]:
@@ -450,7 +464,7 @@ class QuadrupedModel:
         pin.updateFramePlacements(m, d)
         Jf = pin.getFrameJacobian(m, d, self.foot_frame[foot], _LWA)[_XZ] @ self._P
         ankle = self._ankle_column_pin(foot) @ self._P
-        return np.column_stack([self.cmap.joint_columns, Jf.T, ankle])
+        return np.column_stack([self._stance_joint_columns, Jf.T, ankle])
 
     def touchdown(self, q, qd, foot) -> np.ndarray:
         """Velocity after a passive, perfectly plastic impact of ``foot`` (no joint impulses).
@@ -512,7 +526,59 @@ def model_from_urdf_string(xml: str, name: str = "custom", source: str = "<strin
 _CACHE: dict[str, QuadrupedModel] = {}
 
 
-def load_model(model: str | Path = "rigid") -> QuadrupedModel:
+def with_torque_mapping(model: QuadrupedModel, torque_mapping: str) -> QuadrupedModel:
+    """``model`` whose joint torques and stance-transition joint impulses map as
+    ``torque_mapping`` says (:mod:`pinospine.formulation`).
+
+    ``"physical"``: a joint torque acts between the two bodies it joins (CONVENTIONS §2).
+    ``"dissertation"`` (**not physical**): as Appendix B's ``DgsT``, the haunch torque
+    ``hip_rear`` also puts ``-G`` on the rear torso angle (theta, or theta1) and the shoulder
+    torque ``hip_front`` ``-G`` on the front one (theta, or theta2) — an external moment on
+    the torso that no ground contact supplies. It applies to the stance torques
+    (:meth:`QuadrupedModel.torque_vector`, hence the stance phases) and to the joint impulse
+    columns of the four stance transitions; the mid-flight transition keeps the physical
+    columns (there the foot is off the ground and the closure's exact momentum balance is what
+    makes the stride cyclic; with DgsT's columns the mid-flight jump would have no exact
+    solution). Variants are cached; the variant's :attr:`physical_model` is the model itself.
+    """
+    mapping = _checks.choice("torque_mapping", torque_mapping, ("physical", "dissertation"))
+    base = model.physical_model
+    if mapping == "physical":
+        return base
+    variant = _VARIANTS.get((id(base), mapping))
+    if variant is not None and variant.physical_model is base:
+        return variant
+    import copy
+
+    variant = copy.copy(base)
+    variant.pin_data = base.pin_model.createData()
+    variant.torque_mapping = mapping
+    variant.physical_model = base
+    cols = np.array(base.cmap.joint_columns, dtype=float)
+    torso = {"hip_rear": "theta" if base.kind == "rigid" else "theta1",
+             "hip_front": "theta" if base.kind == "rigid" else "theta2"}
+    extra = {}
+    for joint, coord in torso.items():
+        e = np.zeros(base.n)
+        e[base.coordinates.index(coord)] = -1.0
+        extra[joint] = e
+        cols[:, base.joints.index(joint)] += e
+    cols.flags.writeable = False
+    variant._stance_joint_columns = cols
+    variant._torso_extra = extra
+    _VARIANTS[(id(base), mapping)] = variant
+    return variant
+
+
+def model_for(model: QuadrupedModel, formulation) -> QuadrupedModel:
+    """The variant of ``model`` a :class:`~pinospine.formulation.Formulation` evaluates on."""
+    return with_torque_mapping(model, formulation.torque_mapping)
+
+
+_VARIANTS: dict[tuple[int, str], QuadrupedModel] = {}
+
+
+def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") -> QuadrupedModel:
     """Load a planar quadruped.
 
     Parameters
@@ -521,12 +587,17 @@ def load_model(model: str | Path = "rigid") -> QuadrupedModel:
         ``"rigid"`` (5 bodies, 7 coordinates) or ``"articulated"`` (6 bodies, spine joint, 8
         coordinates), or the path of a URDF with the same joint and frame names (the kind is
         ``"articulated"`` when it has a ``spine`` joint).
+    torque_mapping : {"physical", "dissertation"}
+        How joint torques and impulses act (:func:`with_torque_mapping`); ``"dissertation"``
+        is Appendix B's non-physical mapping.
 
     Returns
     -------
     QuadrupedModel
         Built-in models are cached: repeated loads return the same object.
     """
+    if torque_mapping != "physical":
+        return with_torque_mapping(load_model(model), torque_mapping)
     if isinstance(model, QuadrupedModel):
         return model
     if isinstance(model, str) and model in BUILTIN_MODELS:

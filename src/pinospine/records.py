@@ -21,10 +21,14 @@ from .constraints import excess
 from .cycle import PHASE_LABELS, TRANSITION_LABELS
 from .errors import PinospineError
 from .fixed_points import FixedPoint
+from .formulation import LEGACY, Formulation
 from .models import QuadrupedModel, TransitionImpulses, load_model
 from .phases import Trajectory
 
 SCHEMA = "pinospine.gait/1"
+NON_PHYSICAL_NOTICE = ("NON-PHYSICAL: evaluated with the dissertation's torque mapping (Appendix B, DgsT): the stance "
+                       "hip torques and transition hip impulses also act on the torso angle, a moment the ground "
+                       "never supplies")
 
 @quick_init
 @dataclass(frozen=True)
@@ -122,7 +126,8 @@ class GaitResult:
     """A complete (or, with reasons, incomplete) stride and everything measured on it.
 
     ``feasible`` is True only for a complete stride with no violation. ``phases`` and
-    ``transitions`` are dicts keyed by their labels, in cycle order.
+    ``transitions`` are dicts keyed by their labels, in cycle order. ``formulation`` is the
+    :class:`~pinospine.formulation.Formulation` it was evaluated under.
     """
 
     model: str
@@ -141,6 +146,7 @@ class GaitResult:
     cost_of_transport: float
     selection_objective: float
     metrics: dict = field(default_factory=dict)
+    formulation: Formulation = LEGACY  # the modelling choices it was evaluated under
 
     @property
     def stride_length(self) -> float:
@@ -211,6 +217,8 @@ class GaitResult:
             "schema": SCHEMA, "model": self.model, "kind": self.kind, "coordinates": list(self.coordinates),
             "joints": list(self.joints), "speed": self.speed, "stride_frequency": self.stride_frequency,
             "stride_length": self.stride_length, "decision": _list(self.decision),
+            "formulation": self.formulation.to_dict(), "physical": self.formulation.physical,
+            **({} if self.formulation.physical else {"notice": NON_PHYSICAL_NOTICE}),
             "active_torques": dict(self.active_torques), "feasible": self.feasible, "complete": self.complete,
             "violations": [v.to_dict() for v in self.violations], "phases": phases, "transitions": transitions,
             "total_work": _num(self.total_work), "cost_of_transport": _num(self.cost_of_transport),

@@ -28,9 +28,19 @@ import numpy as np
 from scipy.optimize import dual_annealing
 
 from . import _checks
-from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, decision_bounds, decision_size, default_seed, library_seeds
+from .decision import (
+    DEFAULT_TORQUES,
+    TORQUE_LIMIT,
+    decision_bounds,
+    decision_size,
+    default_seed,
+    library_seeds,
+    with_timing,
+)
 from .errors import PinospineError
 from .fixed_points import FixedPointTable
+from .formulation import DEFAULT, Formulation
+from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
 from .models import load_model
 from .records import GaitResult
@@ -94,6 +104,7 @@ class SearchResult:
     wall_time: float = 0.0
     seed_origin: str = "builtin"
     stage_evaluations: dict[str, int] = field(default_factory=dict)
+    formulation: Formulation = DEFAULT
 
 
 class _Stop(Exception):
@@ -105,8 +116,9 @@ class _Objective:
 
     def __init__(self, m, speed, sf, table, value: Callable[[GaitResult], float], stage: str, budget: int,
                  history: list, t0: float, progress, samples_per_step: int, fixed: np.ndarray | None = None,
-                 mask: np.ndarray | None = None):
+                 mask: np.ndarray | None = None, formulation: Formulation = DEFAULT):
         self.m, self.speed, self.sf, self.table = m, speed, sf, table
+        self.formulation = formulation
         self.value, self.stage, self.budget = value, stage, budget
         self.history, self.t0, self.progress = history, t0, progress
         self.samples = samples_per_step
@@ -128,7 +140,7 @@ class _Objective:
             raise _Stop
         self.count += 1
         g = evaluate_gait(self.m, self.speed, self.sf, self.full(np.asarray(z, dtype=float)), table=self.table,
-                          samples_per_step=self.samples)
+                          samples_per_step=self.samples, formulation=self.formulation)
         f = penalised(g, self.value(g))
         if g.feasible and (self.best_feasible_cot is None
                            or g.cost_of_transport < self.best_feasible_cot.cost_of_transport):
@@ -174,8 +186,9 @@ def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) 
 
 def search_gait(model, speed: float, stride_frequency: float, seed=None, budget="quick", rng: int = 0,
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
-                active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False
-                ) -> SearchResult:
+                active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False,
+                formulation=None, timing: str | None = None, torque_mapping: str | None = None,
+                joint_limits: bool | None = None, force_limit: float | None = None) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -186,7 +199,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     seed : array_like, GaitResult, list of them, or None
         Extra starting decision vector(s). The built-in symmetric seeds
         (:func:`pinospine.default_seed`) and the nearest shipped seed of the model
-        (:func:`pinospine.decision.library_seed`) are always candidates; the candidate with the
+        (:func:`pinospine.decision.library_seeds`) are always candidates; the candidate with the
         lowest stage-1 objective starts the search.
     budget : {"quick", "standard", "paper"} or int
         Gait evaluations: quick 300 + 150, standard 3000 + 1500, paper 20000 + 10000, or a
@@ -204,6 +217,10 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     constructive : bool
         Also build a seed stance-first with :func:`pinospine.seeding.constructive_seed`
         (about 1-3 minutes; finds feasible gaits where the other seeds are far from it).
+    formulation, timing, torque_mapping, joint_limits, force_limit
+        The modelling choices (:func:`pinospine.evaluate_gait`, :mod:`pinospine.formulation`).
+        Seeds in either decision layout are converted to the formulation's (free timing: the
+        mean-speed timing of their waypoints).
 
     Returns
     -------
@@ -215,15 +232,19 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
         raise PinospineError(f"rng must be an integer seed, got {rng!r}")
     n1, n2 = budget_split(budget)
+    form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            force_limit=... if force_limit is None else force_limit)
     torques = dict(DEFAULT_TORQUES)
     if active_torques:
         torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
-    base = decision_size(m)
-    candidates = _seeds(m, speed, sf, seed, torques, base)
+    base = decision_size(m, timing=form.timing)
+    candidates = _seeds(m, speed, sf, seed, torques, base, form)
     if constructive:
         from .seeding import constructive_seed
 
-        candidates.append(("constructive", constructive_seed(m, speed, sf, rng=int(rng)).x))
+        built = constructive_seed(m, speed, sf, rng=int(rng), formulation=form).x
+        candidates.append(("constructive", with_timing(m, speed, sf, built,
+                                                        form.timing)))
     table = table if table is not None else FixedPointTable(None)
     t0 = time.perf_counter()
     history: list[dict] = []
@@ -235,7 +256,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
                    leave=False)
     try:
         sel = _Objective(m, speed, sf, table, lambda g: g.selection_objective, "selection", n1 + len(candidates),
-                         history, t0, bar, samples_per_step)
+                         history, t0, bar, samples_per_step, formulation=form)
         scored = [(sel(x), origin, x) for origin, x in candidates]
         _, origin, x0 = min(scored, key=lambda s: s[0])
         gen = np.random.default_rng(rng)
@@ -245,19 +266,19 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         mask[torque_idx] = False  # stage 1 keeps the torques fixed (hand-tuned in §3.1.9)
         sel.fixed, sel.mask = x0.copy(), mask
         half = max(1, n1 // 2)
-        b40 = decision_bounds(m, x0[:base], 40.0, stride_length=sl)
+        b40 = decision_bounds(m, x0[:base], 40.0, stride_length=sl, timing_range=0.5)
         _anneal(sel, b40, x0[mask], gen, half)
         centre = sel.best.decision if sel.best is not None else x0
         centre = _with_torques(centre, x0, base)
         sel.fixed = centre.copy()
         sel.budget = n1 + len(candidates)
-        b20 = decision_bounds(m, centre[:base], 20.0, stride_length=sl)
+        b20 = decision_bounds(m, centre[:base], 20.0, stride_length=sl, timing_range=0.25)
         _anneal(sel, b20, centre[mask], gen, n1 - half)
         stage1 = sel.best
         x1 = _with_torques(stage1.decision, centre, base)
         opt = _Objective(m, speed, sf, table, lambda g: g.cost_of_transport, "optimisation", n2, history, t0, bar,
-                         samples_per_step)
-        b25 = decision_bounds(m, x1, 2.5, foot_range=0.05, stride_length=sl)
+                         samples_per_step, formulation=form)
+        b25 = decision_bounds(m, x1, 2.5, foot_range=0.05, stride_length=sl, timing_range=0.05)
         if not optimise_torques:
             b25[base] = (x1[base], x1[base])
             b25[base + 1] = (x1[base + 1], x1[base + 1])
@@ -278,11 +299,11 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     if passed is not None and penalised(passed, passed.cost_of_transport) < penalised(stage2, stage2.cost_of_transport):
         stage2 = passed
     best_x = _with_torques(stage2.decision, x1, base)
-    final = evaluate_gait(m, speed, sf, best_x, table=table, samples_per_step=4)
-    first = evaluate_gait(m, speed, sf, x1, table=table, samples_per_step=4)
+    final = evaluate_gait(m, speed, sf, best_x, table=table, samples_per_step=4, formulation=form)
+    first = evaluate_gait(m, speed, sf, x1, table=table, samples_per_step=4, formulation=form)
     return SearchResult(best=final, x=best_x, stages={"selection": first, "optimisation": final}, history=history,
                         evaluations=sel.count + opt.count, wall_time=time.perf_counter() - t0, seed_origin=origin,
-                        stage_evaluations={"selection": sel.count, "optimisation": opt.count})
+                        stage_evaluations={"selection": sel.count, "optimisation": opt.count}, formulation=form)
 
 
 def _with_torques(x, reference, base) -> np.ndarray:
@@ -292,11 +313,17 @@ def _with_torques(x, reference, base) -> np.ndarray:
     return np.concatenate([x, np.asarray(reference, dtype=float)[base:base + 2]])
 
 
-def _seeds(m, speed, sf, seed, torques, base) -> list[tuple[str, np.ndarray]]:
+def _seeds(m, speed, sf, seed, torques, base, form: Formulation) -> list[tuple[str, np.ndarray]]:
+    """The search's candidate starts, every one in ``form``'s layout with the torques (``base``
+    values and two torques). The legacy built-in seeds are always candidates (a formulation
+    without joint ranges reproduces the searches made before they existed); with joint ranges
+    the built-in seeds whose fore knee points back are added."""
     tq = np.array([torques["hip_rear"], torques["hip_front"]])
-    out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share), tq]))
-           for share in (0.2, 0.5)]
-    out += [("library", x) for x in library_seeds(m, speed, sf)]
+    knees = (False, True) if form.joint_limits else (False,)
+    out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share, timing=form.timing,
+                                                    anatomical_knees=anatomical), tq]))
+           for anatomical in knees for share in (0.2, 0.5)]
+    out += [("library", with_timing(m, speed, sf, x, form.timing)) for x in library_seeds(m, speed, sf, form)]
     if seed is None:
         return out
     items = seed if isinstance(seed, list) else [seed]
@@ -306,8 +333,11 @@ def _seeds(m, speed, sf, seed, torques, base) -> list[tuple[str, np.ndarray]]:
             origin, item = item
         x = item.decision if isinstance(item, GaitResult) else item
         x = np.asarray(x, dtype=float)
-        if x.ndim != 1 or len(x) not in (base, base + 2) or not np.all(np.isfinite(x)):
-            raise PinospineError(f"seed must be a finite decision vector of {base} or {base + 2} values, got shape "
+        legacy = decision_size(m)
+        if x.ndim != 1 or len(x) not in (legacy, legacy + 2, legacy + 3, legacy + 5) or not np.all(np.isfinite(x)):
+            raise PinospineError(f"seed must be a finite decision vector of {legacy} or {legacy + 2} values "
+                                 f"(mean-speed layout) or {legacy + 3} or {legacy + 5} (free timing), got shape "
                                  f"{x.shape}")
+        x = with_timing(m, speed, sf, x, form.timing)
         out.append((origin, _with_torques(x, tq, base) if len(x) == base + 2 else np.concatenate([x, tq])))
     return out

@@ -26,15 +26,18 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import dual_annealing, minimize
 
 from . import _checks
+from .constraints import joint_range_violations
 from .decision import TORQUE_LIMIT, decision_size
 from .errors import PinospineError
 from .fixed_points import FixedPointTable, solve_fixed_point
+from .formulation import LEGACY
+from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
 from .geometry import body_offsets
 from .models import load_model
@@ -262,7 +265,7 @@ class _Done(Exception):
 
 
 def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 2000,
-                 table: FixedPointTable | None = None) -> Stance:
+                 table: FixedPointTable | None = None, anatomical: bool = False) -> Stance:
     """Solve one stance subproblem: a compressive stance with sane boundary states.
 
     Over the parameters of :func:`stance_angles`: adaptive Nelder–Mead from the physics-built
@@ -282,6 +285,10 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
         Stance evaluations (one fixed point plus one simulation each, ~2 ms compiled).
     table : FixedPointTable, optional
         Private in-memory table by default.
+    anatomical : bool
+        Keep to the joint ranges (:data:`pinospine.constraints.JOINT_RANGES`): only the knee
+        branch a dog's leg has (rear stance: knee ahead of the lower leg, G < 0; front stance:
+        knee behind, G > 0), and the ranges' excess at both waypoints added to the penalty.
 
     Returns
     -------
@@ -292,6 +299,9 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
     speed = _checks.positive("speed", speed)
     table = table if table is not None else FixedPointTable(None)
     z0, box = _stance_start(m, foot)
+    nt = 1 if m.kind == "rigid" else 2
+    if anatomical:  # the bend (upper minus lower absolute angle) keeps the leg's knee direction
+        box[2 * nt + 2] = box[2 * nt + 3] = (0.0, 70.0) if foot == "rear" else (-70.0, 0.0)
     lo = np.array([b[0] for b in box])
     hi = np.array([b[1] for b in box])
     best = {"pen": math.inf, "z": z0.copy()}
@@ -303,7 +313,10 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
             raise _Done
         count[0] += 1
         z = np.clip(z, lo, hi)
-        pen = stance_penalty(simulate_stance(m, foot, *stance_angles(m, foot, z), speed, table=table), speed)
+        a, b, g = stance_angles(m, foot, z)
+        pen = stance_penalty(simulate_stance(m, foot, a, b, g, speed, table=table), speed)
+        if anatomical:
+            pen += range_penalty(m, a, b)
         if pen < best["pen"]:
             best["pen"], best["z"] = pen, z.copy()
         if pen <= 0.0:
@@ -313,12 +326,15 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
     n = len(z0)
     span = 0.15 * (hi - lo)
     local = min(int(budget) // 6, 300)
-    nt = 1 if m.kind == "rigid" else 2
     ahead = z0.copy()
     ahead[2 * nt + 2:2 * nt + 4] *= -1.0  # the other branch: knee ahead, G < 0
+    starts = (z0, ahead)
+    if anatomical:
+        starts = (ahead,) if foot == "rear" else (z0,)
+        best["z"] = starts[0].copy()
     # a local look around the two physics-built starts first (usually close), then the global
     # annealer, then a Nelder–Mead polish of the best point
-    for start in (z0, ahead):
+    for start in starts:
         if best["pen"] <= 0.0:
             break
         limit[0] = count[0] + local
@@ -353,6 +369,15 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
 
 
 # ---------------------------------------------------------------------------- full gait
+def range_penalty(model, *angle_sets) -> float:
+    """Excess of waypoint angle sets (thesis angles after x, z; rad) over the joint ranges
+    (:data:`pinospine.constraints.JOINT_RANGES`), in units of 10 degrees (0 inside)."""
+    Q = np.zeros((len(angle_sets), model.n))
+    Q[:, 2:] = np.asarray(angle_sets, dtype=float)
+    out = joint_range_violations(model.coordinates, "", Q)
+    return float(sum(abs(v - b) for _, v, b in out) / math.radians(10.0))
+
+
 def plausibility(model, decision) -> float:
     """Excess of the waypoint angles over plausible ranges (degrees / 10; 0 when plausible).
 
@@ -412,9 +437,10 @@ class _Search:
     """Gait evaluations in scaled variables around ``x0`` on a mask; remembers the best point,
     the best fresh-confirmed feasible point, and stops on budget or on a plausible feasible gait."""
 
-    def __init__(self, m, speed, sf, table, x0, free, budget, weight, progress):
+    def __init__(self, m, speed, sf, table, x0, free, budget, weight, progress, formulation=LEGACY):
         k = m.n - 2
         self.m, self.speed, self.sf, self.table = m, speed, sf, table
+        self.formulation = formulation
         self.x0, self.free, self.budget, self.weight = x0.copy(), free, budget, weight
         self.scale = np.concatenate([[math.radians(SCALE[0])] * (5 * k), [SCALE[1]], [SCALE[2]] * 2])[free]
         self.count, self.best, self.best_x, self.best_g = 0, math.inf, x0.copy(), None
@@ -432,7 +458,8 @@ class _Search:
             raise _Done
         self.count += 1
         x = self.full(y)
-        g = evaluate_gait(self.m, self.speed, self.sf, x, table=self.table, samples_per_step=1)
+        g = evaluate_gait(self.m, self.speed, self.sf, x, table=self.table, samples_per_step=1,
+                          formulation=self.formulation)
         val = gait_penalty(self.m, g, self.weight)
         if val < self.best:
             self.best, self.best_x, self.best_g = val, x, g
@@ -440,7 +467,7 @@ class _Search:
                 print(f"  {self.count:5d} penalty {val:.4f}", [(v.name, v.where, round(v.value, 3))
                                                               for v in g.violations][:4], flush=True)
         if g.feasible:
-            fresh = evaluate_gait(self.m, self.speed, self.sf, x, table=False)
+            fresh = evaluate_gait(self.m, self.speed, self.sf, x, table=False, formulation=self.formulation)
             if fresh.feasible:
                 p = plausibility(self.m, fresh.decision)
                 if self.feasible is None or p < self.feasible[0]:
@@ -469,7 +496,7 @@ def _nelder_mead(s: _Search, restarts: int = 4) -> None:
 
 
 def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int = 0, budget: int = 2000,
-                      progress: bool = False) -> SeedResult:
+                      progress: bool = False, formulation=None) -> SeedResult:
     """Build a (feasible, when it succeeds) bounding gait stance first (module docstring).
 
     Parameters
@@ -486,6 +513,12 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
         subproblem may also use up to ``budget`` (cheaper, ~2 ms) stance evaluations.
     progress : bool
         Print the improvements.
+    formulation : Formulation, dict or None
+        The modelling choices the seed must be feasible under (default: the default
+        formulation). The seed is built and returned in the mean-speed layout (its stances'
+        durations are kinematic), which is a stride of the free-timing formulation too
+        (:func:`pinospine.decision.with_timing`); with joint ranges the stances keep each
+        leg's knee direction.
 
     Returns
     -------
@@ -493,6 +526,7 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
         ``feasible`` only if a fresh ``evaluate_gait(..., table=False)`` of ``x`` is feasible.
     """
     m = load_model(model)
+    form = replace(make_formulation(formulation), timing="mean_speed")
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
@@ -506,7 +540,7 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
     stances = {}
     for foot in ("front", "rear"):
         ts = time.perf_counter()
-        st = solve_stance(m, foot, speed, rng=int(rng), budget=int(budget))
+        st = solve_stance(m, foot, speed, rng=int(rng), budget=int(budget), anatomical=form.joint_limits)
         stances[foot] = st
         total += st.evaluations
         stages.append({"name": f"stance_{foot}", "evaluations": st.evaluations, "penalty": st.penalty,
@@ -521,7 +555,7 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
     scan = []
     for t1b in (0.03, 0.05, 0.07, 0.09, 0.11, 0.13, 0.16, 0.2):
         x = assemble(m, speed, stances["front"], stances["rear"], t1b)
-        g = evaluate_gait(m, speed, sf, x, table=table, samples_per_step=1)
+        g = evaluate_gait(m, speed, sf, x, table=table, samples_per_step=1, formulation=form)
         scan.append((gait_penalty(m, g, weight), t1b, x))
     val, t1b, x = min(scan, key=lambda s: s[0])
     total += len(scan)
@@ -537,7 +571,7 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
     free[:k] = True
     free[5 * k] = True
     ts = time.perf_counter()
-    s = _Search(m, speed, sf, table, x, free, min(max(remaining // 5, 1), 400), weight, progress)
+    s = _Search(m, speed, sf, table, x, free, min(max(remaining // 5, 1), 400), weight, progress, form)
     _nelder_mead(s, restarts=1)
     total += s.count
     remaining -= s.count
@@ -547,14 +581,14 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
     # (4) everything
     if (found is None or found[0] > 0.0) and remaining > 0:
         ts = time.perf_counter()
-        s2 = _Search(m, speed, sf, table, x, np.ones(base + 2, dtype=bool), remaining, weight, progress)
+        s2 = _Search(m, speed, sf, table, x, np.ones(base + 2, dtype=bool), remaining, weight, progress, form)
         s2.feasible = found
         _nelder_mead(s2, restarts=10)
         total += s2.count
         stages.append({"name": "full", "evaluations": s2.count, "penalty": s2.best, "time": time.perf_counter() - ts})
         found = s2.feasible
         x = s2.best_x if found is None else found[1]
-    gait = found[2] if found is not None else evaluate_gait(m, speed, sf, x, table=False)
+    gait = found[2] if found is not None else evaluate_gait(m, speed, sf, x, table=False, formulation=form)
     stages[-1]["plausibility"] = plausibility(m, gait.decision)
     stages[-1]["returned_penalty"] = gait_penalty(m, gait)  # fresh; may exceed the stage's best
     stages[-1]["durations"] = {lab: float(t) for lab, t in gait.metrics.get("durations", {}).items()}

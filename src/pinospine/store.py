@@ -1,4 +1,12 @@
-"""The results store: one SQLite file, one row per (model, speed, stride frequency, stage).
+"""The results store: one SQLite file, one row per (model, speed, stride frequency, stage,
+formulation).
+
+The formulation (:mod:`pinospine.formulation`) is part of the key, so variants of one point
+live side by side; the ``formulation`` column holds its canonical text
+(:meth:`Formulation.key`) and ``physical`` is 0 for a non-physical one. A database written
+before formulations existed (schema 1) opens as well: written to, it is migrated in one
+transaction (its rows were computed under :data:`pinospine.formulation.LEGACY`); opened
+read-only, it is read as if migrated.
 
 Each finished sweep point is written in one transaction (both of its stages at once), so a
 run killed at any moment — Ctrl-C or ``kill -9`` — loses only the points in progress, and a
@@ -20,8 +28,10 @@ from importlib import metadata
 from pathlib import Path
 
 from .errors import PinospineError
+from .formulation import LEGACY, Formulation
+from .formulation import formulation as make_formulation
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 STAGES = ("selection", "optimisation")
 
 _COLUMNS = (
@@ -32,8 +42,10 @@ _COLUMNS = (
     ("max_vertical_impulse", "REAL"), ("max_impulsive_torque", "REAL"), ("max_impulsive_torque_joint", "TEXT"),
     ("max_impulsive_torque_where", "TEXT"), ("budget", "TEXT"), ("rng", "INTEGER"), ("seed_origin", "TEXT"),
     ("evaluations", "INTEGER"), ("wall_time", "REAL"), ("versions", "TEXT"), ("created", "REAL"),
-    ("gait", "TEXT NOT NULL"),
+    ("gait", "TEXT NOT NULL"), ("formulation", "TEXT NOT NULL"), ("physical", "INTEGER"),
+    ("restarts", "INTEGER"), ("seed_point", "TEXT"), ("attempts", "TEXT"),
 )
+KEY_COLUMNS = ("model", "speed", "stride_frequency", "stage", "formulation")
 COLUMNS = tuple(c for c, _ in _COLUMNS)
 SUMMARY_COLUMNS = tuple(c for c in COLUMNS if c not in ("gait", "versions"))
 
@@ -41,6 +53,11 @@ SUMMARY_COLUMNS = tuple(c for c in COLUMNS if c not in ("gait", "versions"))
 def key(value: float) -> float:
     """Grid values are stored rounded to 1e-6 so that 7.5 and 7.5000000001 are one point."""
     return round(float(value), 6)
+
+
+def formulation_key(formulation) -> str:
+    """The ``formulation`` column's text for a Formulation, its dict or text, or None (the default)."""
+    return make_formulation(formulation).key()
 
 
 def versions() -> dict[str, str]:
@@ -95,9 +112,10 @@ class ResultStore:
                 self.conn.execute("PRAGMA journal_mode=WAL")
             self.conn.execute("PRAGMA busy_timeout=60000")
             self.conn.row_factory = sqlite3.Row
+            self.table = "points"
             if not readonly:
                 self._init()
-            self._check()
+            self._check(readonly)
         except sqlite3.DatabaseError as exc:
             raise PinospineError(f"db: {str(self.path)!r} is not a readable pinospine results database ({exc})"
                                  ) from exc
@@ -109,31 +127,77 @@ class ResultStore:
             self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
             self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('application', 'pinospine')")
             cols = ", ".join(f"{c} {t}" for c, t in _COLUMNS)
+            version = self.conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+            exists = self.conn.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name='points'").fetchone()
+            if exists and version is not None and version[0] == "1":
+                self._migrate_v1(cols)
             self.conn.execute(f"CREATE TABLE IF NOT EXISTS points (id INTEGER PRIMARY KEY, {cols}, "
-                              "UNIQUE (model, speed, stride_frequency, stage))")
+                              f"UNIQUE ({', '.join(KEY_COLUMNS)}))")
 
-    def _check(self) -> None:
+    def _migrate_v1(self, cols: str) -> None:
+        """Schema 1 -> 2 inside the caller's transaction: the rows get LEGACY's formulation."""
+        old = [r[1] for r in self.conn.execute("PRAGMA table_info(points)").fetchall()]
+        common = [c for c in COLUMNS if c in old]
+        self.conn.execute(f"CREATE TABLE points_v2 (id INTEGER PRIMARY KEY, {cols}, UNIQUE ({', '.join(KEY_COLUMNS)}))")
+        self.conn.execute(f"INSERT INTO points_v2 ({', '.join(common)}, formulation, physical) "
+                          f"SELECT {', '.join(common)}, ?, 1 FROM points", (LEGACY.key(),))
+        self.conn.execute("DROP TABLE points")
+        self.conn.execute("ALTER TABLE points_v2 RENAME TO points")
+        self.conn.execute("UPDATE meta SET value=? WHERE key='schema_version'", (str(SCHEMA_VERSION),))
+
+    def _check(self, readonly: bool = False) -> None:
         try:
             row = self.conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
         except sqlite3.OperationalError as exc:
             raise PinospineError(f"db: {str(self.path)!r} is not a pinospine results database") from exc
+        if readonly and row is not None and row[0] == "1":
+            # a schema-1 file read without migrating it: its rows through a temporary view
+            old = {r[1] for r in self.conn.execute("PRAGMA table_info(points)").fetchall()}
+            sel = ", ".join(c if c in old else ("? AS formulation" if c == "formulation" else
+                                                ("1 AS physical" if c == "physical" else f"NULL AS {c}"))
+                            for c in COLUMNS)
+            legacy = LEGACY.key().replace("'", "''")
+            self.conn.execute(f"CREATE TEMP VIEW points_v2 AS SELECT id, {sel.replace('?', repr(legacy))} FROM points")
+            self.table = "temp.points_v2"
+            return
         if row is None or int(row[0]) != SCHEMA_VERSION:
             raise PinospineError(f"db: {str(self.path)!r} has schema version {row and row[0]}, expected "
                                  f"{SCHEMA_VERSION}")
 
     # ------------------------------------------------------------------ writing
-    def put_point(self, rows: Iterable[dict]) -> int:
-        """Store the rows of one finished point in one transaction; returns how many were new."""
+    def put_point(self, rows: Iterable[dict], replace: str = "never") -> int:
+        """Store the rows of one finished point in one transaction; returns how many were written.
+
+        ``replace="never"``: a point already stored is kept (its rows are not duplicated).
+        ``replace="better"``: the stored rows of the point are replaced when the new final row
+        is a better outcome (feasible where the stored one is not, or feasible with a lower
+        cost of transport), so a point re-searched after a neighbour became feasible keeps its
+        best result."""
         rows = list(rows)
         added = 0
         placeholders = ", ".join("?" for _ in COLUMNS)
+        replace = replace if replace in ("never", "better") else _bad_replace(replace)
         with self.conn:
             self.conn.execute("BEGIN IMMEDIATE")
+            if replace == "better" and rows:
+                final = dict(rows[-1])
+                fkey = formulation_key(final.get("formulation"))
+                old = self.conn.execute(
+                    f"SELECT feasible, cost_of_transport, violation_measure FROM {self.table} WHERE model=? "
+                    "AND speed=? AND stride_frequency=? AND stage=? AND formulation=?",
+                    (final["model"], key(final["speed"]), key(final["stride_frequency"]), STAGES[-1], fkey)).fetchone()
+                if old is not None and _outcome(final) < _outcome({"feasible": old[0], "cost_of_transport": old[1],
+                                                                   "violation_measure": old[2]}):
+                    self.conn.execute(f"DELETE FROM {self.table} WHERE model=? AND speed=? AND stride_frequency=? "
+                                      "AND formulation=?",
+                                      (final["model"], key(final["speed"]), key(final["stride_frequency"]), fkey))
             for r in rows:
                 r = dict(r)
                 r["speed"], r["stride_frequency"] = key(r["speed"]), key(r["stride_frequency"])
                 r.setdefault("created", time.time())
                 r.setdefault("versions", json.dumps(versions()))
+                r["formulation"] = formulation_key(r.get("formulation"))
+                r.setdefault("physical", json.loads(r["formulation"])["torque_mapping"] == "physical")
                 values = [_sql(r.get(c)) for c in COLUMNS]
                 cur = self.conn.execute(f"INSERT OR IGNORE INTO points ({', '.join(COLUMNS)}) VALUES ({placeholders})",
                                         values)
@@ -141,31 +205,90 @@ class ResultStore:
         return added
 
     # ------------------------------------------------------------------ reading
-    def has(self, model: str, speed: float, stride_frequency: float, stage: str = STAGES[-1]) -> bool:
-        row = self.conn.execute("SELECT 1 FROM points WHERE model=? AND speed=? AND stride_frequency=? AND stage=?",
-                                (model, key(speed), key(stride_frequency), stage)).fetchone()
+    def has(self, model: str, speed: float, stride_frequency: float, stage: str = STAGES[-1],
+            formulation=None) -> bool:
+        """Whether the point is stored (``formulation``: a Formulation, its dict or text; None:
+        the default formulation)."""
+        row = self.conn.execute(f"SELECT 1 FROM {self.table} WHERE model=? AND speed=? AND stride_frequency=? "
+                                "AND stage=? AND formulation=?",
+                                (model, key(speed), key(stride_frequency), stage, formulation_key(formulation))
+                                ).fetchone()
         return row is not None
 
-    def finished(self, model: str) -> list[tuple[float, float]]:
-        """(speed, stride frequency) of every finished point of ``model``."""
-        rows = self.conn.execute("SELECT speed, stride_frequency FROM points WHERE model=? AND stage=?",
-                                 (model, STAGES[-1])).fetchall()
+    def finished(self, model: str, formulation=None) -> list[tuple[float, float]]:
+        """(speed, stride frequency) of every finished point of ``model`` under ``formulation``
+        (None: the default formulation)."""
+        rows = self.conn.execute(f"SELECT speed, stride_frequency FROM {self.table} WHERE model=? AND stage=? "
+                                 "AND formulation=?", (model, STAGES[-1], formulation_key(formulation))).fetchall()
         return [(r[0], r[1]) for r in rows]
 
-    def get(self, model: str, speed: float, stride_frequency: float, stage: str = STAGES[-1]) -> StoredPoint | None:
-        row = self.conn.execute("SELECT * FROM points WHERE model=? AND speed=? AND stride_frequency=? AND stage=?",
-                                (model, key(speed), key(stride_frequency), stage)).fetchone()
+    def get(self, model: str, speed: float, stride_frequency: float, stage: str = STAGES[-1],
+            formulation=None) -> StoredPoint | None:
+        row = self.conn.execute(f"SELECT * FROM {self.table} WHERE model=? AND speed=? AND stride_frequency=? "
+                                "AND stage=? AND formulation=?",
+                                (model, key(speed), key(stride_frequency), stage, formulation_key(formulation))
+                                ).fetchone()
         return None if row is None else StoredPoint(dict(row))
 
-    def points(self, model: str | None = None, with_gait: bool = False) -> list[dict]:
+    def formulations(self) -> list[Formulation]:
+        """Every formulation the store holds points of."""
+        rows = self.conn.execute(f"SELECT DISTINCT formulation FROM {self.table} ORDER BY formulation").fetchall()
+        return [make_formulation(r[0]) for r in rows]
+
+    def points(self, model: str | None = None, with_gait: bool = False, formulation=...) -> list[dict]:
+        """Stored rows (dicts), ordered by formulation, model, speed, stride frequency, stage;
+        ``formulation`` (a Formulation, dict, text or None for the default) selects one."""
         cols = "*" if with_gait else ", ".join(SUMMARY_COLUMNS)
-        sql = f"SELECT {cols} FROM points"
-        args: tuple = ()
+        sql = f"SELECT {cols} FROM {self.table}"
+        where, args = [], []
         if model is not None:
-            sql += " WHERE model=?"
-            args = (model,)
-        sql += " ORDER BY model, speed, stride_frequency, stage"
-        return [dict(r) for r in self.conn.execute(sql, args).fetchall()]
+            where.append("model=?")
+            args.append(model)
+        if formulation is not ...:
+            where.append("formulation=?")
+            args.append(formulation_key(formulation))
+        if where:
+            sql += " WHERE " + " AND ".join(where)
+        sql += " ORDER BY formulation, model, speed, stride_frequency, stage"
+        return [dict(r) for r in self.conn.execute(sql, tuple(args)).fetchall()]
+
+    def export_rows(self, path: str | Path, formulation=...) -> int:
+        """Write every stored row (gaits included) as gzip-compressed JSON lines to ``path``
+        (what :meth:`import_rows` reads; the form a finished study chunk is committed in).
+        Returns the number of rows written."""
+        import gzip
+
+        rows = self.points(with_gait=True, formulation=formulation)
+        p = Path(path)
+        tmp = p.with_name(p.name + ".tmp")
+        with gzip.open(tmp, "wt", encoding="utf-8") as f:
+            for r in rows:
+                r = dict(r)
+                r.pop("id", None)
+                f.write(json.dumps(r, sort_keys=True, allow_nan=True) + "\n")
+        tmp.replace(p)
+        return len(rows)
+
+    def import_rows(self, path: str | Path) -> int:
+        """Store the rows of an :meth:`export_rows` file, point by point (both stages in one
+        transaction, better outcomes replacing worse ones); returns the rows written."""
+        import gzip
+
+        points: dict[tuple, list[dict]] = {}
+        try:
+            with gzip.open(path, "rt", encoding="utf-8") as f:
+                for line in f:
+                    if line.strip():
+                        r = json.loads(line)
+                        k = (r["model"], key(r["speed"]), key(r["stride_frequency"]), r.get("formulation"))
+                        points.setdefault(k, []).append(r)
+        except (OSError, json.JSONDecodeError, KeyError) as exc:
+            raise PinospineError(f"path: {str(path)!r} is not a pinospine export ({exc})") from exc
+        written = 0
+        for rows in points.values():
+            rows.sort(key=lambda r: STAGES.index(r["stage"]) if r["stage"] in STAGES else -1)
+            written += self.put_point(rows, replace="better")
+        return written
 
     def close(self) -> None:
         self.conn.close()
@@ -175,6 +298,18 @@ class ResultStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _outcome(row: dict) -> tuple:
+    """Sort key of a point's final row: feasible first, then the lower cost of transport (the
+    lower violation measure among infeasible ones)."""
+    value = row.get("cost_of_transport") if row.get("feasible") else row.get("violation_measure")
+    value = math.inf if value is None or not math.isfinite(value) else float(value)
+    return (0 if row.get("feasible") else 1, value)
+
+
+def _bad_replace(value) -> str:
+    raise PinospineError(f"replace must be 'never' or 'better', got {value!r}")
 
 
 def _sql(v):
@@ -187,8 +322,10 @@ def _sql(v):
     return v
 
 
-def point_row(gait, stage: str, *, budget, rng, seed_origin: str, evaluations: int, wall_time: float) -> dict:
-    """The store row of one stage's best gait."""
+def point_row(gait, stage: str, *, budget, rng, seed_origin: str, evaluations: int, wall_time: float,
+              restarts: int = 0, seed_point: str | None = None, attempts: list | None = None) -> dict:
+    """The store row of one stage's best gait (``attempts``: the searches made for the point,
+    each ``{"budget", "rng", "seed_origin", "feasible", "cost_of_transport", "evaluations"}``)."""
     m = gait.metrics or {}
     torque = m.get("max_impulsive_torque") or {}
     return {
@@ -201,5 +338,7 @@ def point_row(gait, stage: str, *, budget, rng, seed_origin: str, evaluations: i
         "max_impulsive_torque": torque.get("value"), "max_impulsive_torque_joint": torque.get("joint"),
         "max_impulsive_torque_where": torque.get("where"), "budget": str(budget), "rng": rng,
         "seed_origin": seed_origin, "evaluations": evaluations, "wall_time": wall_time,
-        "gait": gait.to_json(trajectories=False),
+        "gait": gait.to_json(trajectories=False), "formulation": gait.formulation.key(),
+        "physical": gait.formulation.physical, "restarts": restarts, "seed_point": seed_point,
+        "attempts": attempts,
     }

@@ -22,10 +22,11 @@ import numpy as np
 import pinocchio as pin
 
 from .closure import closure_features, closure_tangents, rotate_apex
-from .constraints import CONSTRAINTS
+from .constraints import CONSTRAINTS, joint_range_violations
 from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .energetics import selection_objective, stride_metrics
 from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, _solve, end_state_error, refresh_jacobian
+from .formulation import Formulation
 from .geometry import StrideGeometry, body_offsets
 from .models import GRAVITY, QuadrupedModel
 from .phases import MAX_STEP, n_steps_for, simulate_phase, trajectory_on_grid
@@ -74,18 +75,22 @@ class StrideProblem:
     table : FixedPointTable or None
         Warm starts and the evaluation memos (accuracy checks, stride hints); None: none.
     samples_per_step : int
-    force_limit : float or None
-        N*s; enforce the impulse magnitude bound when given.
+    formulation : Formulation
+        The modelling choices (:mod:`pinospine.formulation`).
+    timing : (T2, T4, v_extended) or None
+        The free-timing values of the decision (None with mean-speed timing).
     """
 
     def __init__(self, model: QuadrupedModel, speed: float, stride_frequency: float, decision: np.ndarray,
                  angles: dict[str, np.ndarray], torques: dict[str, float], geometry: StrideGeometry, *,
-                 closure: str, table: FixedPointTable | None, samples_per_step: int, force_limit: float | None):
+                 closure: str, table: FixedPointTable | None, samples_per_step: int, formulation: Formulation,
+                 timing: tuple[float, float, float] | None = None):
         self.m, self.speed, self.sf = model, speed, stride_frequency
         self.sl = speed / stride_frequency
         self.decision, self.angles, self.torques, self.geo = decision, angles, torques, geometry
         self.closure, self.table, self.samples_per_step = closure, table, samples_per_step
-        self.force_limit = force_limit
+        self.formulation, self.timing = formulation, timing
+        self.force_limit = formulation.force_limit
         self.stance_torque = {"2": {"hip_front": torques["hip_front"]}, "4": {"hip_rear": torques["hip_rear"]}}
         # largest RK step per phase (None: the phase kind's default)
         self.steps: dict[str, float | None] = {
@@ -97,7 +102,10 @@ class StrideProblem:
         self.metrics = {"durations": geometry.durations, "apex_height": geometry.apex_height,
                         "foot_front": geometry.foot_front, "foot_rear": geometry.foot_rear}
         self.common = dict(model=model.name, kind=model.kind, coordinates=model.coordinates, joints=model.joints,
-                           speed=speed, stride_frequency=stride_frequency, active_torques=torques)
+                           speed=speed, stride_frequency=stride_frequency, active_torques=torques,
+                           formulation=formulation)
+        if timing is not None:
+            self.metrics["phase_speeds"] = geometry.phase_speeds
         self.closure_key = self.hint = None
 
     # ------------------------------------------------------------------ results without dynamics
@@ -120,7 +128,7 @@ class StrideProblem:
         through a search."""
         if self.closure != "solve" or self.table is None:
             return
-        self.closure_key = closure_features(self.m, self.decision, self.speed, self.sf, self.torques)
+        self.closure_key = closure_features(self.m, self.decision, self.speed, self.sf, self.torques, self.timing)
         found = self.table.stride_hint(self.m.name, self.closure_key)
         if found is None:
             return
@@ -337,6 +345,9 @@ class StrideProblem:
                 ratio = stance_friction[label] = friction_ratio(fx, fz)
                 if friction.violated(ratio):
                     viol.append(Violation("stance_friction", label, ratio, friction.bound))
+            if self.formulation.joint_limits:
+                for where, value, bound in joint_range_violations(self.m.coordinates, label, tr.q):
+                    viol.append(Violation("joint_range", where, value, bound))
         return stance_min_force, stance_friction
 
     def transitions(self, cfg: dict, phases: dict[str, PhaseResult], viol: list[Violation]):

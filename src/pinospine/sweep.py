@@ -19,6 +19,7 @@ forks its workers from the coordinating process when that has a single thread (t
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -30,17 +31,26 @@ from pathlib import Path
 import numpy as np
 
 from . import _checks
+from .continuation import Frontier, PointPolicy, neighbour_seeds
 from .errors import PinospineError
+from .formulation import DEFAULT, Formulation
+from .formulation import formulation as make_formulation
 from .models import BUILTIN_MODELS
-from .store import ResultStore, key, point_row
+from .store import STAGES, ResultStore, key, point_row
 
 REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
 PAPER_SPEEDS = tuple(np.round(np.arange(6.0, 9.0 + 1e-9, 0.5), 6))
 PAPER_FREQUENCIES = {"rigid": tuple(np.round(np.arange(0.9, 3.0 + 1e-9, 0.3), 6)),
                      "articulated": tuple(np.round(np.arange(2.2, 4.5 + 1e-9, 0.23), 6))}
+# budgets: the per-point ladder (docs/search.md, "Coverage"); fallback: a constructive seed on
+# the last rung of a point with no feasible neighbour
 PRESETS = {
-    "quick": {"speeds": (7.5,), "frequencies": {"rigid": (1.5, 2.1), "articulated": (3.0, 3.6)}, "budget": "quick"},
-    "paper": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budget": "paper"},
+    "quick": {"speeds": (7.5,), "frequencies": {"rigid": (1.5, 2.1), "articulated": (3.0, 3.6)},
+              "budgets": ("quick",)},
+    "standard": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("quick", "standard"),
+                 "fallback": True},
+    "paper": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("standard", "paper"),
+              "fallback": True},
 }
 
 
@@ -72,13 +82,17 @@ class SweepPoint:
 
 @dataclass
 class SweepReport:
-    """What a sweep did: ``done`` (computed now), ``skipped`` (already stored), ``failed``."""
+    """What a sweep did: ``done`` (computed now, one entry per search of a point, retries
+    included), ``skipped`` (already stored), ``failed`` (crashed), ``retried`` (infeasible
+    points searched again after a neighbour became feasible)."""
 
     db: str
     done: list[dict] = field(default_factory=list)
     skipped: list[SweepPoint] = field(default_factory=list)
     failed: list[tuple[SweepPoint, str]] = field(default_factory=list)
     wall_time: float = 0.0
+    formulation: Formulation = DEFAULT
+    retried: list[SweepPoint] = field(default_factory=list)
 
 
 def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") -> list[SweepPoint]:
@@ -102,36 +116,89 @@ def _kind(name: str) -> str:
 
 
 def run_point(model: str, speed: float, stride_frequency: float, budget, rng: int, seeds: list,
-              optimise_torques: bool = True, constructive: bool = False) -> list[dict]:
-    """Search one point and return its store rows (runs in a worker process)."""
+              optimise_torques: bool = True, constructive: bool = False, formulation=None,
+              policy: PointPolicy | None = None) -> list[dict]:
+    """Search one point and return its store rows (runs in a worker process).
+
+    With a ``policy`` the point is searched rung by rung of its budget ladder (annealer seed
+    ``policy.rng + attempt``) until a feasible gait is found; the best attempt (feasible first,
+    then the lowest cost of transport, else the least violation measure) gives the rows, which
+    record every attempt. Without one, one search at ``budget`` and ``rng``."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .search import search_gait
 
+    if policy is None:
+        policy = PointPolicy(budgets=(budget,), rng=rng, constructive="always" if constructive else "never")
+    has_feasible_seed = any(isinstance(s, tuple) and s[0].startswith("neighbour") and len(s) == 3 and s[2]
+                            for s in seeds)
+    seeds = [(s[0], s[1]) if isinstance(s, tuple) else s for s in seeds]
     t0 = time.perf_counter()
-    r = search_gait(model, speed, stride_frequency, seed=seeds or None, budget=budget, rng=rng,
-                    optimise_torques=optimise_torques, progress=False, constructive=constructive)
+    attempts, best, evaluations = [], None, 0
+    for i, b in enumerate(policy.budgets):
+        cons = policy.constructive == "always" or (policy.constructive == "fallback" and not has_feasible_seed
+                                                   and i == len(policy.budgets) - 1)
+        r = search_gait(model, speed, stride_frequency, seed=seeds or None, budget=b, rng=policy.rng + i,
+                        optimise_torques=optimise_torques, progress=False, constructive=cons,
+                        formulation=formulation)
+        evaluations += r.evaluations
+        g = r.best
+        attempts.append({"budget": str(b), "rng": policy.rng + i, "seed_origin": r.seed_origin,
+                         "constructive": cons, "evaluations": r.evaluations, "feasible": g.feasible,
+                         "cost_of_transport": g.cost_of_transport, "violation_measure": g.violation_measure,
+                         "wall_time": r.wall_time})
+        if best is None or _better(g, best[0].best):
+            best = (r, i)
+        if g.feasible:
+            break
+    r, i = best
     wall = time.perf_counter() - t0
-    common = dict(budget=budget, rng=rng, seed_origin=r.seed_origin, wall_time=wall)
+    origin = r.seed_origin
+    seed_point = origin.split("@", 1)[1] if origin.startswith("neighbour@") else None
+    common = dict(budget=attempts[i]["budget"], rng=policy.rng + i, seed_origin=origin, wall_time=wall,
+                  restarts=len(attempts) - 1, seed_point=seed_point, attempts=attempts)
     return [point_row(r.stages["selection"], "selection", evaluations=r.stage_evaluations["selection"], **common),
-            point_row(r.stages["optimisation"], "optimisation", evaluations=r.evaluations, **common)]
+            point_row(r.stages["optimisation"], "optimisation", evaluations=evaluations, **common)]
 
 
-def _neighbour_seed(store: ResultStore, pt: SweepPoint) -> list:
-    best = None
-    for s, f in store.finished(pt.model):
-        d = ((s - pt.speed) / 0.5) ** 2 + ((f - pt.stride_frequency) / 0.3) ** 2
-        if d > 0 and (best is None or d < best[0]):
-            best = (d, s, f)
-    if best is None:
-        return []
-    row = store.get(pt.model, best[1], best[2])
-    return [("neighbour", row.gait_document["decision"])]
+def _better(g, h) -> bool:
+    """Whether gait ``g`` is a better outcome for a point than ``h``."""
+    if g.feasible != h.feasible:
+        return g.feasible
+    if g.feasible:
+        return g.cost_of_transport < h.cost_of_transport
+    return g.violation_measure < h.violation_measure
+
+
+def _stored_neighbours(store: ResultStore, model: str, formulation) -> dict[tuple[float, float], dict]:
+    """``{(speed, sf): {"feasible", "complete", "decision"}}`` of the stored final rows."""
+    out = {}
+    for row in store.points(model, with_gait=True, formulation=formulation):
+        if row["stage"] != STAGES[-1]:
+            continue
+        out[(row["speed"], row["stride_frequency"])] = {"feasible": bool(row["feasible"]),
+                                                        "complete": bool(row["complete"]),
+                                                        "decision": json.loads(row["gait"])["decision"]}
+    return out
+
+
+def _neighbour_seed(store: ResultStore, pt: SweepPoint, formulation=None) -> list:
+    """Seeds from the stored neighbours of ``pt`` (:func:`pinospine.continuation.neighbour_seeds`),
+    each ``(origin, decision, feasible)``."""
+    rows = _stored_neighbours(store, pt.model, formulation)
+    seeds = neighbour_seeds(rows, (pt.speed, pt.stride_frequency))
+    out = []
+    for origin, x in seeds:
+        sp, sf = (float(v) for v in origin.split("@", 1)[1].split(","))
+        out.append((origin, x, rows[(key(sp), key(sf))]["feasible"]))
+    return out
 
 
 def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None, preset: str = "quick",
           budget=None, db: str | Path = "results.sqlite", workers: int | None = None, scheduler: str | None = None,
-          rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool = False
-          ) -> SweepReport:
+          rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool | str = False,
+          *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
+          joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
+          max_retries: int | None = None) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -140,11 +207,12 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         Model names (``"rigid"``, ``"articulated"``).
     speeds, stride_frequencies : iterables of float, optional
         The grid (default: the preset's; stride frequencies per model).
-    preset : {"quick", "paper"}
-        quick: 2 points per model at the quick budget; paper: speeds 6-9 m/s by 0.5, stride
-        frequencies 0.9-3.0 /s (rigid) and 2.2-4.5 /s (articulated), paper budget.
+    preset : {"quick", "standard", "paper"}
+        quick: 2 points per model at the quick budget; standard and paper: speeds 6-9 m/s by
+        0.5, stride frequencies 0.9-3.0 /s (rigid) and 2.2-4.5 /s (articulated), with the
+        budget ladders of :data:`PRESETS`.
     budget : str or int, optional
-        Overrides the preset's budget.
+        One search per point at this budget (overrides the preset's ladder).
     db : path
         SQLite results store (created if missing).
     workers : int, optional
@@ -152,27 +220,47 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     scheduler : str, optional
         ``tcp://host:port`` of a Dask distributed scheduler: run there instead.
     rng : int
-        Seed of every point's annealer.
-    constructive : bool
-        Also build every point's seed stance-first (:func:`pinospine.seeding.constructive_seed`;
-        minutes per point).
+        Annealer seed of every point's first attempt (attempt ``i`` uses ``rng + i``).
+    constructive : bool or {"never", "fallback", "always"}
+        Build a seed stance-first (:func:`pinospine.seeding.constructive_seed`; minutes per
+        point): True = always; ``"fallback"`` = on the last rung of a point without a feasible
+        neighbour; False (default) = the preset's choice (fallback for the standard and paper
+        ladders, never for quick or a single ``budget``).
+    formulation, timing, torque_mapping, joint_limits, force_limit
+        The modelling choices (:mod:`pinospine.formulation`); the store keys points by them.
+    budgets : sequence, optional
+        The escalating per-point budget ladder (:class:`pinospine.continuation.PointPolicy`).
+    max_retries : int, optional
+        Re-searches of an infeasible point when a neighbour becomes feasible (default: 1 with a
+        ladder, 0 with a single ``budget``).
     """
     models = tuple(models)
     for mname in models:
         _checks.choice("model", mname, BUILTIN_MODELS)
-    budget = budget if budget is not None else PRESETS[_checks.choice("preset", preset, tuple(PRESETS))]["budget"]
-    from .search import budget_split
-
-    budget_split(budget)  # validate
+    preset = _checks.choice("preset", preset, tuple(PRESETS))
+    if budget is not None and budgets is not None:
+        raise PinospineError("give budget (one search per point) or budgets (a ladder), not both")
+    if budgets is not None:
+        ladder = tuple(budgets)
+    else:
+        ladder = (budget,) if budget is not None else PRESETS[preset]["budgets"]
+    if isinstance(constructive, bool):
+        constructive = "always" if constructive else ("fallback" if budget is None and budgets is None
+                                                       and PRESETS[preset].get("fallback") else "never")
+    retries = max_retries if max_retries is not None else (1 if len(ladder) > 1 else 0)
+    policy = PointPolicy(budgets=ladder, rng=rng, constructive=constructive, max_retries=retries)
+    form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            force_limit=... if force_limit is None else force_limit)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise PinospineError(f"workers must be a positive integer, got {workers!r}")
     points = grid(models, speeds, stride_frequencies, preset)
     store = ResultStore(db)
-    report = SweepReport(str(db))
+    report = SweepReport(str(db), formulation=form)
     t0 = time.perf_counter()
     todo = []
     for pt in points:
-        (report.skipped if store.has(pt.model, pt.speed, pt.stride_frequency) else todo).append(pt)
+        (report.skipped if store.has(pt.model, pt.speed, pt.stride_frequency, formulation=form) else todo).append(pt)
+    frontiers = _frontiers(store, points, todo, form)
     nworkers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
     pool = None
     bar = None
@@ -185,10 +273,11 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
             from tqdm import tqdm
 
             bar = tqdm(total=len(todo), desc="sweep", unit="point")
+        run = _Runner(store, frontiers, policy, form, optimise_torques, report, bar)
         if scheduler:
-            _run_dask(store, todo, budget, rng, (optimise_torques, constructive), scheduler, report, bar)
+            run.dask(scheduler)
         else:
-            _run_local(store, todo, budget, rng, (optimise_torques, constructive), nworkers, report, bar, pool)
+            run.local(nworkers, pool)
     finally:
         if bar is not None:
             bar.close()
@@ -199,14 +288,124 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     return report
 
 
-def _record(store, pt, rows, report, bar):
-    store.put_point(rows)
-    final = rows[-1]
-    report.done.append({"model": pt.model, "speed": pt.speed, "stride_frequency": pt.stride_frequency,
-                        "feasible": bool(final["feasible"]), "cost_of_transport": final["cost_of_transport"],
-                        "wall_time": final["wall_time"]})
-    if bar is not None:
-        bar.update(1)
+def _frontiers(store, points, todo, form) -> dict[str, Frontier]:
+    """One :class:`Frontier` per model: its pending points and what the store already holds."""
+    out = {}
+    for mname in dict.fromkeys(p.model for p in points):
+        ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
+        pending = [(p.speed, p.stride_frequency) for p in todo if p.model == mname]
+        fr = Frontier(ref, pending)
+        for q, row in _stored_neighbours(store, mname, form).items():  # stored points, on the grid or not
+            fr.done[q] = row["feasible"]
+        out[mname] = fr
+    return out
+
+
+class _Runner:
+    """The coordinator: takes points from the frontiers, submits them, stores what finishes."""
+
+    def __init__(self, store, frontiers, policy, form, optimise_torques, report, bar):
+        self.store, self.frontiers, self.policy, self.form = store, frontiers, policy, form
+        self.optimise_torques, self.report, self.bar = optimise_torques, report, bar
+        self.total = sum(len(f.pending) for f in frontiers.values())
+
+    def next(self, workers: int) -> SweepPoint | None:
+        """The next point: per model in turn, the frontier's choice; the last ``2 x workers``
+        points of the sweep longest stride period first (:func:`schedule`)."""
+        pending = [(m, p) for m, f in self.frontiers.items() for p in f.pending]
+        if not pending:
+            return None
+        if workers > 1 and len(pending) <= 2 * workers and not any(f.retries for f in self.frontiers.values()):
+            mname, p = max(pending, key=lambda mp: 1.0 / mp[1][1])
+            fr = self.frontiers[mname]
+            fr.pending.remove(p)
+            fr.running.add(p)
+            return SweepPoint(mname, p[0], p[1])
+        mname = min(self.frontiers, key=lambda m: (not self.frontiers[m].pending,
+                                                    len(self.frontiers[m].running)))
+        p = self.frontiers[mname].take()
+        return SweepPoint(mname, p[0], p[1])
+
+    def args(self, pt: SweepPoint) -> tuple:
+        return (pt.model, pt.speed, pt.stride_frequency, self.policy.budgets[0], self.policy.rng,
+                _neighbour_seed(self.store, pt, self.form), self.optimise_torques, False, self.form, self.policy)
+
+    def record(self, pt: SweepPoint, rows: list[dict]) -> None:
+        self.store.put_point(rows, replace="better")
+        final = rows[-1]
+        self.report.done.append({"model": pt.model, "speed": pt.speed, "stride_frequency": pt.stride_frequency,
+                                 "feasible": bool(final["feasible"]), "cost_of_transport": final["cost_of_transport"],
+                                 "wall_time": final["wall_time"], "restarts": final["restarts"],
+                                 "seed_origin": final["seed_origin"]})
+        again = self.frontiers[pt.model].finish((pt.speed, pt.stride_frequency), bool(final["feasible"]),
+                                                self.policy.max_retries)
+        self.report.retried += [SweepPoint(pt.model, q[0], q[1]) for q in again]
+        if self.bar is not None:
+            self.bar.total = self.total + len(self.report.retried)
+            self.bar.update(1)
+
+    def failed(self, pt: SweepPoint, exc: BaseException) -> None:
+        self.report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
+        self.frontiers[pt.model].running.discard((pt.speed, pt.stride_frequency))
+
+    def local(self, workers: int, pool=None) -> None:
+        if pool is None:  # here, one point at a time
+            while (pt := self.next(1)) is not None:
+                try:
+                    rows = run_point(*self.args(pt))
+                except Exception as exc:  # a point that crashes is reported, the sweep goes on
+                    self.failed(pt, exc)
+                    continue
+                self.record(pt, rows)
+            return
+        running = {}
+        while True:
+            while len(running) < workers and (pt := self.next(workers)) is not None:
+                running[pool.submit(run_point, *self.args(pt))] = pt
+            if not running:
+                return
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                pt = running.pop(fut)
+                try:
+                    rows = fut.result()
+                except Exception as exc:
+                    self.failed(pt, exc)
+                    continue
+                self.record(pt, rows)
+
+    def dask(self, scheduler: str) -> None:
+        try:
+            from distributed import Client
+            from distributed import wait as dwait
+        except ImportError as exc:  # pragma: no cover - depends on the installation
+            raise PinospineError("scheduler: Dask distributed is not installed (pip install 'pinospine[cluster]')"
+                                 ) from exc
+        try:
+            client = Client(scheduler, timeout=30)
+        except OSError as exc:
+            raise PinospineError(f"scheduler: cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
+        try:
+            nworkers = max(1, len(client.scheduler_info().get("workers", {})))
+            running = {}
+            while True:
+                while len(running) < nworkers and (pt := self.next(nworkers)) is not None:
+                    fut = client.submit(run_point, *self.args(pt), retries=3, pure=False,
+                                        key=f"pinospine-point-{uuid.uuid4().hex}")
+                    running[fut] = pt
+                if not running:
+                    return
+                done = dwait(list(running), return_when="FIRST_COMPLETED").done
+                for fut in done:
+                    pt = running.pop(fut)
+                    try:
+                        rows = fut.result()
+                    except Exception as exc:
+                        self.failed(pt, exc)
+                        continue
+                    self.record(pt, rows)
+        finally:
+            client.close()
 
 
 def schedule(points: list[SweepPoint], workers: int) -> list[SweepPoint]:
@@ -247,74 +446,3 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     return pool
-
-
-def _run_local(store, todo, budget, rng, optimise_torques, workers, report, bar, pool=None):
-    # optimise_torques: the (optimise_torques, constructive) options passed on to run_point;
-    # pool: the running process pool of `workers` processes (None: run here, one point at a time)
-    if pool is None:
-        for pt in todo:
-            try:
-                rows = run_point(pt.model, pt.speed, pt.stride_frequency, budget, rng, _neighbour_seed(store, pt),
-                                 *optimise_torques)
-            except Exception as exc:  # a point that crashes is reported, the sweep goes on
-                report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
-                continue
-            _record(store, pt, rows, report, bar)
-        return
-    queue = schedule(todo, workers)
-    running = {}
-    while queue or running:
-        while queue and len(running) < workers:
-            pt = queue.pop(0)
-            fut = pool.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
-                              _neighbour_seed(store, pt), *optimise_torques)
-            running[fut] = pt
-        finished, _ = wait(running, return_when=FIRST_COMPLETED)
-        for fut in finished:
-            pt = running.pop(fut)
-            try:
-                rows = fut.result()
-            except Exception as exc:
-                report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
-                continue
-            _record(store, pt, rows, report, bar)
-
-
-def _run_dask(store, todo, budget, rng, optimise_torques, scheduler, report, bar):
-    try:
-        from distributed import Client, as_completed
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise PinospineError("scheduler: Dask distributed is not installed (pip install 'pinospine[cluster]')"
-                             ) from exc
-    try:
-        client = Client(scheduler, timeout=30)
-    except OSError as exc:
-        raise PinospineError(f"scheduler: cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
-    try:
-        nworkers = max(1, len(client.scheduler_info().get("workers", {})))
-        queue = list(todo)
-        futures = {}
-        ac = as_completed()
-
-        def submit(pt):
-            fut = client.submit(run_point, pt.model, pt.speed, pt.stride_frequency, budget, rng,
-                                _neighbour_seed(store, pt), *optimise_torques, retries=3, pure=False,
-                                key=f"pinospine-point-{uuid.uuid4().hex}")
-            futures[fut.key] = pt
-            ac.add(fut)
-
-        for _ in range(min(len(queue), nworkers)):
-            submit(queue.pop(0))
-        for fut in ac:
-            pt = futures.pop(fut.key)
-            try:
-                rows = fut.result()
-            except Exception as exc:
-                report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
-            else:
-                _record(store, pt, rows, report, bar)
-            if queue:
-                submit(queue.pop(0))
-    finally:
-        client.close()

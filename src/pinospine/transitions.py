@@ -53,12 +53,19 @@ def stride_jumps(m, rows: list) -> list[tuple]:
         eng = engine(m)
         const = _JUMP_CONSTANTS[m] = (np.ascontiguousarray(m._P, dtype=float),
                                       np.ascontiguousarray(np.array(m.cmap.joint_columns), dtype=float),
+                                      np.ascontiguousarray(np.array(m._stance_joint_columns), dtype=float),
                                       eng.sample_points["flight"], {"rear": 0, "front": 1, None: -1})
-    P, JC, points, row_of = const
-    Q = np.array([r[0] for r in rows])
-    Vb = np.array([r[1] for r in rows])
-    Va = np.array([r[2] for r in rows])
-    X, H, Vf, E, W = kernel.jumps("flight", Q, Vb, Va, [row_of[r[3]] for r in rows], P, JC, points)
+    P, JC, JC_stance, points, row_of = const
+    if m.torque_mapping == "physical":
+        X, H, Vf, E, W = _kernel_jumps(kernel, rows, P, JC, points, row_of)
+    else:  # the stance transitions' joint columns differ from mid-flight's: one call per group
+        groups = ([i for i, r in enumerate(rows) if r[3] is not None], [i for i, r in enumerate(rows) if r[3] is None])
+        parts = [(idx, _kernel_jumps(kernel, [rows[i] for i in idx], P, cols, points, row_of))
+                 for idx, cols in zip(groups, (JC_stance, JC), strict=True) if idx]
+        X, H, Vf, E, W = (np.empty((len(rows),) + a.shape[1:]) for a in parts[0][1])
+        for idx, res in parts:
+            for out_arr, a in zip((X, H, Vf, E, W), res, strict=True):
+                out_arr[idx] = a
     joints = m.joints
     nj = len(joints)
     out = []
@@ -77,6 +84,13 @@ def stride_jumps(m, rows: list) -> list[tuple]:
             vf_b, vf_a = Vf[i, :2].copy(), Vf[i, 2:].copy()
         out.append((imp, float(E[i, 1] - E[i, 0]), work, vf_b, vf_a))
     return out
+
+
+def _kernel_jumps(kernel, rows, P, JC, points, row_of):
+    Q = np.array([r[0] for r in rows])
+    Vb = np.array([r[1] for r in rows])
+    Va = np.array([r[2] for r in rows])
+    return kernel.jumps("flight", Q, Vb, Va, [row_of[r[3]] for r in rows], P, JC, points)
 
 
 _JUMP_CONSTANTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # per model: P, JC, foot points, rows

@@ -1,0 +1,125 @@
+"""The modelling choices that could decide the answer, as explicit options (docs/formulation.md,
+"Formulation options").
+
+A :class:`Formulation` is the set of choices a stride is evaluated under; every gait records
+it (the JSON ``formulation`` object, with exactly these keys), the results store keys its
+points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as a keyword.
+
+``timing``
+    ``"free"`` (default): the stance durations ``T2``, ``T4`` and the extended flight's forward
+    speed are decision variables (``timing.T2``, ``timing.T4``, ``timing.v_extended``); the
+    period stays exactly ``1/SF`` and the stride exactly ``SL`` (the gathered flight takes up
+    the rest of the period). ``"mean_speed"``: every phase lasts its centre-of-mass travel at
+    the mean speed (no speed change within the stride is possible).
+``torque_mapping``
+    ``"physical"`` (default): a hip torque acts between the torso and the thigh only.
+    ``"dissertation"``: as Appendix B's ``DgsT``, the stance hip torques and the stance
+    transitions' hip impulses also act with ``-G`` on the torso angle (a moment the ground
+    never supplies: **not physical**, for measuring how much the dissertation's results
+    depend on it).
+``joint_limits``
+    ``True`` (default): the anatomical ranges of :data:`pinospine.constraints.JOINT_RANGES`
+    (torso pitch, spine bend, hips, knees and the knee direction of each leg) are constraints
+    on every trajectory sample. ``False``: no joint ranges.
+``force_limit``
+    ``None`` (default): the foot impulse magnitude is reported only; a number (N*s, e.g. the
+    50 of §3.1.8.1) makes it a constraint.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+
+from .errors import PinospineError
+
+TIMINGS = ("free", "mean_speed")
+TORQUE_MAPPINGS = ("physical", "dissertation")
+KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit")
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """One set of modelling choices (module docstring). Immutable; hashable. A value outside
+    the choices raises :class:`~pinospine.PinospineError` (a ``ValueError``) naming them."""
+
+    timing: str = "free"
+    torque_mapping: str = "physical"
+    joint_limits: bool = True
+    force_limit: float | None = None
+
+    def __post_init__(self):
+        if self.timing not in TIMINGS:
+            raise PinospineError(f"timing must be one of {', '.join(map(repr, TIMINGS))}; got {self.timing!r}")
+        if self.torque_mapping not in TORQUE_MAPPINGS:
+            raise PinospineError(f"torque_mapping must be one of {', '.join(map(repr, TORQUE_MAPPINGS))}; "
+                             f"got {self.torque_mapping!r}")
+        if not isinstance(self.joint_limits, bool):
+            raise PinospineError(f"joint_limits must be True or False; got {self.joint_limits!r}")
+        fl = self.force_limit
+        if fl is not None:
+            if isinstance(fl, bool) or not isinstance(fl, int | float) or not math.isfinite(fl) or fl <= 0:
+                raise PinospineError(f"force_limit must be None or a positive number of N*s; got {fl!r}")
+            object.__setattr__(self, "force_limit", float(fl))
+
+    @property
+    def physical(self) -> bool:
+        """False when a non-physical option (the dissertation's torque mapping) is on."""
+        return self.torque_mapping == "physical"
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def key(self) -> str:
+        """Canonical text of the choices (the results store's key column)."""
+        return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+
+    def label(self) -> str:
+        """Short human-readable name, e.g. ``free timing, joint limits`` (non-physical options
+        say so)."""
+        parts = [f"{self.timing.replace('_', '-')} timing", "joint limits" if self.joint_limits else "no joint limits"]
+        if self.torque_mapping != "physical":
+            parts.append("dissertation torque mapping (NON-PHYSICAL)")
+        if self.force_limit is not None:
+            parts.append(f"force limit {self.force_limit:g} N*s")
+        return ", ".join(parts)
+
+
+DEFAULT = Formulation()
+# What the project computed before the options existed (and what a gait document without a
+# ``formulation`` object was evaluated under).
+LEGACY = Formulation(timing="mean_speed", torque_mapping="physical", joint_limits=False, force_limit=None)
+
+
+def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=None, force_limit=...) -> Formulation:
+    """A :class:`Formulation` from ``value`` (a Formulation, a dict with its keys, its
+    :meth:`~Formulation.key` text, or None for the default) with the keyword options given
+    (not None) replacing its fields. Unknown keys or values raise ``PinospineError`` naming
+    the choices."""
+    if value is None:
+        base = DEFAULT
+    elif isinstance(value, Formulation):
+        base = value
+    else:
+        if isinstance(value, str):
+            try:
+                value = json.loads(value)
+            except json.JSONDecodeError as exc:
+                raise PinospineError(f"formulation: not a formulation ({value!r})") from exc
+        if not isinstance(value, dict):
+            raise PinospineError(f"formulation must be a Formulation, a dict or None; got {value!r}")
+        unknown = set(value) - set(KEYS)
+        if unknown:
+            raise PinospineError(f"formulation: unknown keys {sorted(unknown)}; expected {', '.join(KEYS)}")
+        base = Formulation(**{k: value[k] for k in KEYS if k in value})
+    changes = {k: v for k, v in (("timing", timing), ("torque_mapping", torque_mapping),
+                                 ("joint_limits", joint_limits)) if v is not None}
+    if force_limit is not ...:
+        changes["force_limit"] = force_limit
+    if not changes:
+        return base
+    return Formulation(**{**base.to_dict(), **changes})
+
+
+__all__ = ["DEFAULT", "Formulation", "KEYS", "LEGACY", "TIMINGS", "TORQUE_MAPPINGS", "formulation"]

@@ -1,0 +1,186 @@
+"""The formulation options: their values, where they are recorded, and the physics each one
+changes (checked against an independent law, not against the code's own output)."""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+
+import numpy as np
+import pytest
+
+import pinospine as ps
+from pinospine.formulation import DEFAULT, KEYS, LEGACY, Formulation, formulation
+from pinospine.models import GRAVITY, with_torque_mapping
+from pinospine.store import ResultStore
+
+
+def test_defaults_and_keys():
+    assert DEFAULT == Formulation("free", "physical", True, None)
+    assert LEGACY == Formulation("mean_speed", "physical", False, None)
+    assert tuple(DEFAULT.to_dict()) == KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit")
+    assert formulation(DEFAULT.key()) == DEFAULT and formulation(LEGACY.to_dict()) == LEGACY
+    assert formulation(None, force_limit=50) == Formulation(force_limit=50.0)
+
+
+@pytest.mark.parametrize(("kw", "names"), [
+    ({"timing": "fast"}, "'free', 'mean_speed'"),
+    ({"torque_mapping": "cheetah"}, "'physical', 'dissertation'"),
+    ({"joint_limits": "yes"}, "True or False"),
+    ({"force_limit": -5.0}, "positive number"),
+])
+def test_unknown_values_are_refused_naming_the_choices(kw, names):
+    with pytest.raises(ValueError, match=names):
+        Formulation(**kw)
+    m = ps.load_model("rigid")
+    with pytest.raises(ValueError, match=names):
+        ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m), **kw)
+    with pytest.raises(ValueError, match="unknown keys"):
+        formulation({"timing": "free", "spine": True})
+
+
+def test_gait_documents_record_their_formulation():
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, force_limit=50.0)
+    d = json.loads(g.to_json(trajectories=False))
+    assert d["schema"] == "pinospine.gait/1"
+    assert d["formulation"] == {"timing": "free", "torque_mapping": "physical", "joint_limits": True,
+                                "force_limit": 50.0}
+    assert d["physical"] is True and "notice" not in d
+    assert ps.load_gait(d).formulation == d["formulation"]
+    assert len(d["decision"]) == len(ps.decision_names(m, timing="free"))
+
+
+def test_store_keeps_variants_of_a_point_side_by_side(tmp_path):
+    m = ps.load_model("rigid")
+    from pinospine.store import point_row
+
+    db = tmp_path / "v.sqlite"
+    with ResultStore(db) as store:
+        for form in (DEFAULT, LEGACY, Formulation(torque_mapping="dissertation")):
+            x = ps.default_seed(m, 7.5, 1.5, timing=form.timing)
+            g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, formulation=form)
+            common = dict(budget="quick", rng=0, seed_origin="builtin", evaluations=1, wall_time=0.0)
+            assert store.put_point([point_row(g, "selection", **common), point_row(g, "optimisation", **common)]) == 2
+        assert len(store.points()) == 6
+        assert store.has("rigid", 7.5, 1.5) and store.has("rigid", 7.5, 1.5, formulation=LEGACY)
+        assert not store.has("rigid", 7.5, 1.5, formulation=Formulation(force_limit=50))
+        assert set(store.formulations()) == {DEFAULT, LEGACY, Formulation(torque_mapping="dissertation")}
+        physical = {r["formulation"]: r["physical"] for r in store.points()}
+        assert physical[Formulation(torque_mapping="dissertation").key()] == 0
+        assert physical[DEFAULT.key()] == 1
+
+
+def _schema1(path):
+    """A results database as schema 1 wrote it (no formulation column)."""
+    with sqlite3.connect(path) as c:
+        c.execute("CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT)")
+        c.execute("INSERT INTO meta VALUES ('schema_version', '1'), ('application', 'pinospine')")
+        c.execute("CREATE TABLE points (id INTEGER PRIMARY KEY, model TEXT NOT NULL, speed REAL NOT NULL, "
+                  "stride_frequency REAL NOT NULL, stage TEXT NOT NULL, feasible INTEGER NOT NULL, "
+                  "complete INTEGER NOT NULL, cost_of_transport REAL, gait TEXT NOT NULL, "
+                  "UNIQUE (model, speed, stride_frequency, stage))")
+        for stage in ("selection", "optimisation"):
+            c.execute("INSERT INTO points (model, speed, stride_frequency, stage, feasible, complete, "
+                      "cost_of_transport, gait) VALUES ('rigid', 7.5, 1.5, ?, 1, 1, 0.15, '{}')", (stage,))
+
+
+def test_a_schema_1_database_opens_read_only_and_migrates_on_write(tmp_path):
+    db = tmp_path / "old.sqlite"
+    _schema1(db)
+    with ResultStore(db, readonly=True) as store:  # read as if migrated, the file untouched
+        rows = store.points()
+        assert len(rows) == 2 and {r["formulation"] for r in rows} == {LEGACY.key()}
+        assert store.has("rigid", 7.5, 1.5, formulation=LEGACY) and not store.has("rigid", 7.5, 1.5)
+    with sqlite3.connect(db) as c:
+        assert c.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0] == "1"
+    with ResultStore(db) as store:  # written to: migrated, rows kept under LEGACY
+        assert store.get("rigid", 7.5, 1.5, formulation=LEGACY).cost_of_transport == 0.15
+        assert len(store.points(formulation=LEGACY)) == 2
+    with sqlite3.connect(db) as c:
+        assert c.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()[0] == "2"
+
+
+def _foot_angular_momentum(m, q, qd, foot_xz):
+    """Angular momentum about a ground point (kg*m^2/s, counter-clockwise), from the centroidal
+    momentum: L_G + (r_G - r_foot) x p."""
+    px, pz, lg = m.momentum(q, qd)
+    cx, cz = m.com(q)
+    dx, dz = cx - foot_xz[0], cz - foot_xz[1]
+    return lg + dx * pz - dz * px
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+@pytest.mark.parametrize("foot", ["rear", "front"])
+def test_dissertation_mapping_is_an_external_moment_on_the_torso(kind, foot):
+    """Over a stance the angular momentum about the pinned foot changes by the moment of gravity
+    integrated over time (the ankle is passive) -- and, with the dissertation's mapping, by
+    -G T more: its hip torque acts as an external moment on the torso (the law of angular
+    momentum about a fixed point; the dynamics are Pinocchio's)."""
+    m = ps.load_model(kind)
+    md = with_torque_mapping(m, "dissertation")
+    assert md.torque_mapping == "dissertation" and md.physical_model is m
+    assert ps.load_model(kind, torque_mapping="dissertation") is md
+    sf = 1.5 if kind == "rigid" else 3.0
+    g = ps.evaluate_gait(m, 7.5, sf, ps.default_seed(m, 7.5, sf), table=False)
+    label = "2" if foot == "front" else "4"
+    p = g.phases[label]
+    joint = "hip_front" if foot == "front" else "hip_rear"
+    torque = 40.0
+    out = {}
+    for model in (m, md):
+        tr = ps.simulate_phase(model, f"{foot}_stance", p.q0, p.qd0, p.duration, {joint: torque},
+                               samples_per_step=8, max_step=1e-3)
+        foot_xz = m.feet(p.q0)[foot]
+        L = np.array([_foot_angular_momentum(m, q, qd, foot_xz) for q, qd in zip(tr.q, tr.qd, strict=True)])
+        moment = np.array([-m.total_mass * GRAVITY * (m.com(q)[0] - foot_xz[0]) for q in tr.q])
+        integral = float(np.sum(0.5 * (moment[1:] + moment[:-1]) * np.diff(tr.t)))
+        out[model.torque_mapping] = L[-1] - L[0] - integral
+    assert abs(out["physical"]) < 1e-5
+    assert out["dissertation"] == pytest.approx(-torque * p.duration, rel=1e-4)
+
+
+def test_dissertation_mapping_changes_stance_transition_impulses_only():
+    """The stance transitions' joint columns carry -1 on the torso angle for the hips; the
+    mid-flight ones are physical (joint impulses there cannot change the angular momentum)."""
+    m = ps.load_model("articulated")
+    md = with_torque_mapping(m, "dissertation")
+    q = np.zeros(m.n)
+    q[1] = 0.6
+    cols_p, cols_d = m.impulse_columns(q, "rear"), md.impulse_columns(q, "rear")
+    diff = cols_d - cols_p
+    j_r, j_f = m.joints.index("hip_rear"), m.joints.index("hip_front")
+    th1, th2 = m.coordinates.index("theta1"), m.coordinates.index("theta2")
+    expected = np.zeros_like(diff)
+    expected[th1, j_r] = expected[th2, j_f] = -1.0
+    np.testing.assert_array_equal(diff, expected)
+    np.testing.assert_array_equal(md.impulse_columns(q), m.impulse_columns(q))  # mid-flight: physical
+
+
+def test_free_timing_keeps_the_period_and_stride_exact():
+    """Free timing changes the durations and the phases' forward speeds, never the period or the
+    stride length; the extended flight moves at the decision's speed in both halves."""
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    names = ps.decision_names(m)
+    x[names.index("timing.T2")] *= 1.3
+    x[names.index("timing.T4")] *= 0.8
+    x[names.index("timing.v_extended")] = 7.9
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, joint_limits=False)
+    assert g.complete
+    d = g.metrics["durations"]
+    assert sum(d.values()) == pytest.approx(1 / 1.5, rel=1e-12)
+    assert d["2"] == pytest.approx(x[names.index("timing.T2")]) and d["4"] == pytest.approx(x[names.index("timing.T4")])
+    # the centre of mass: apex at x = 0, next apex at x = SL, forward speed 7.9 in both halves of 1b/1a
+    for label in ("1b", "1a"):
+        ph = g.phases[label]
+        c0, c1 = m.com(ph.q0)[0], m.com(ph.q1)[0]
+        assert (c1 - c0) / ph.duration == pytest.approx(7.9, rel=1e-9)
+        assert m.momentum(ph.q0, ph.qd0)[0] / m.total_mass == pytest.approx(7.9, rel=1e-9)
+    assert m.com(g.phases["1a"].q1)[0] - m.com(g.phases["1b"].q0)[0] == pytest.approx(7.5 / 1.5, rel=1e-12)
+    speeds = g.metrics["phase_speeds"]
+    travel = sum(speeds[lab] * d[lab] for lab in d)
+    assert travel == pytest.approx(7.5 / 1.5, rel=1e-9)
+    assert math.isfinite(g.cost_of_transport)
