@@ -227,6 +227,25 @@ def cmd_import(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from pinospine import study
+
+    if args.action == "run":
+        for name in args.variant:
+            out = study.run_variant(name, args.minutes, workers=args.workers, preset=args.preset,
+                                    progress=not args.quiet)
+            print(json.dumps(out))
+        return 0
+    if args.action == "outputs":
+        for name in args.variant:
+            print(f"{name}: {study.write_outputs(name)} points")
+        return 0
+    from pinospine.study_report import write_report
+
+    print(f"wrote {write_report()}")
+    return 0
+
+
 def cmd_demo(args) -> int:
     import pinospine as ps
     from pinospine.store import ResultStore, point_row
@@ -347,6 +366,18 @@ def build_parser() -> argparse.ArgumentParser:
     im.add_argument("file", help="the .jsonl.gz export")
     im.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     im.set_defaults(func=cmd_import)
+
+    st = sub.add_parser("study", help="the rigid-versus-spine study under each formulation variant (docs/study.md)")
+    st.add_argument("action", choices=["run", "outputs", "report"],
+                    help="run: compute (or continue) variants for --minutes and write their docs/study files; "
+                         "outputs: rewrite those files from the databases; report: write docs/study.md")
+    st.add_argument("variant", nargs="*", default=["default"], help="variant names (pinospine.study.VARIANTS)")
+    st.add_argument("--minutes", type=float, default=60.0, help="no point starts after this (default: %(default)s)")
+    st.add_argument("--workers", type=int, help="local worker processes (default: every core)")
+    st.add_argument("--preset", default="standard", choices=["quick", "standard", "paper"],
+                    help="budget ladder (default: %(default)s)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
+    st.set_defaults(func=cmd_study)
 
     b = sub.add_parser("bench", help="the benchmark suite (from a source checkout)")
     b.add_argument("--quick", action="store_true")

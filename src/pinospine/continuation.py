@@ -111,12 +111,21 @@ class Frontier:
         self.running.add(p)
         return p
 
-    def finish(self, p: tuple[float, float], feasible: bool, max_retries: int) -> list[tuple[float, float]]:
-        """Record point ``p``'s outcome; returns the infeasible finished neighbours queued again
-        because ``p`` is feasible (each at most ``max_retries`` times)."""
+    def finish(self, p: tuple[float, float], feasible: bool, max_retries: int,
+               seeded_from=()) -> list[tuple[float, float]]:
+        """Record point ``p``'s outcome; returns the points queued again: when ``p`` is
+        feasible, its infeasible finished neighbours; when it is not, ``p`` itself if a
+        neighbour became feasible while it ran (one that is not in ``seeded_from``, the
+        points its seeds came from). Each point at most ``max_retries`` times."""
         self.running.discard(p)
         self.done[p] = bool(feasible) or self.done.get(p, False)
         if not feasible:
+            late = [q for q in self.feasible_points()
+                    if q not in set(seeded_from) and 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
+            if late and self.retries.get(p, 0) < max_retries:
+                self.retries[p] = self.retries.get(p, 0) + 1
+                self.pending.append(p)
+                return [p]
             return []
         again = []
         for q, ok in list(self.done.items()):

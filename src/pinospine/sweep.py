@@ -93,6 +93,7 @@ class SweepReport:
     wall_time: float = 0.0
     formulation: Formulation = DEFAULT
     retried: list[SweepPoint] = field(default_factory=list)
+    pending: list[SweepPoint] = field(default_factory=list)
 
 
 def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") -> list[SweepPoint]:
@@ -103,7 +104,10 @@ def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") ->
     points = []
     for mname in models:
         sp = tuple(speeds) if speeds is not None else p["speeds"]
-        fr = tuple(stride_frequencies) if stride_frequencies is not None else p["frequencies"][_kind(mname)]
+        if isinstance(stride_frequencies, dict):  # per model
+            fr = tuple(stride_frequencies[mname])
+        else:
+            fr = tuple(stride_frequencies) if stride_frequencies is not None else p["frequencies"][_kind(mname)]
         ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
         pts = [SweepPoint(mname, key(s), key(f)) for s in sp for f in fr]
         pts.sort(key=lambda q: (abs(q.speed - ref[0]) / 0.5) ** 2 + (abs(q.stride_frequency - ref[1]) / 0.3) ** 2)
@@ -198,7 +202,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool | str = False,
           *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
           joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
-          max_retries: int | None = None) -> SweepReport:
+          max_retries: int | None = None, time_limit: float | None = None) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -206,7 +210,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     models : iterable of str
         Model names (``"rigid"``, ``"articulated"``).
     speeds, stride_frequencies : iterables of float, optional
-        The grid (default: the preset's; stride frequencies per model).
+        The grid (default: the preset's; stride frequencies per model, or a dict model ->
+        stride frequencies).
     preset : {"quick", "standard", "paper"}
         quick: 2 points per model at the quick budget; standard and paper: speeds 6-9 m/s by
         0.5, stride frequencies 0.9-3.0 /s (rigid) and 2.2-4.5 /s (articulated), with the
@@ -233,6 +238,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     max_retries : int, optional
         Re-searches of an infeasible point when a neighbour becomes feasible (default: 1 with a
         ladder, 0 with a single ``budget``).
+    time_limit : float, optional
+        Seconds: no point is started after this (the points in progress finish and are stored;
+        the rest stay for a rerun, listed in ``report.pending``). For sweeps split into chunks.
     """
     models = tuple(models)
     for mname in models:
@@ -274,6 +282,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
 
             bar = tqdm(total=len(todo), desc="sweep", unit="point")
         run = _Runner(store, frontiers, policy, form, optimise_torques, report, bar)
+        if time_limit is not None:
+            run.deadline = t0 + _checks.positive("time_limit", time_limit)
         if scheduler:
             run.dask(scheduler)
         else:
@@ -285,6 +295,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
             pool.shutdown(wait=True, cancel_futures=True)
         store.close()
     report.wall_time = time.perf_counter() - t0
+    report.pending = [SweepPoint(m, p[0], p[1]) for m, f in frontiers.items() for p in f.pending]
     return report
 
 
@@ -308,12 +319,14 @@ class _Runner:
         self.store, self.frontiers, self.policy, self.form = store, frontiers, policy, form
         self.optimise_torques, self.report, self.bar = optimise_torques, report, bar
         self.total = sum(len(f.pending) for f in frontiers.values())
+        self.deadline = math.inf
+        self.seeded: dict[SweepPoint, set] = {}  # point -> the feasible points its seeds came from
 
     def next(self, workers: int) -> SweepPoint | None:
         """The next point: per model in turn, the frontier's choice; the last ``2 x workers``
         points of the sweep longest stride period first (:func:`schedule`)."""
         pending = [(m, p) for m, f in self.frontiers.items() for p in f.pending]
-        if not pending:
+        if not pending or time.perf_counter() > self.deadline:
             return None
         if workers > 1 and len(pending) <= 2 * workers and not any(f.retries for f in self.frontiers.values()):
             mname, p = max(pending, key=lambda mp: 1.0 / mp[1][1])
@@ -327,8 +340,10 @@ class _Runner:
         return SweepPoint(mname, p[0], p[1])
 
     def args(self, pt: SweepPoint) -> tuple:
-        return (pt.model, pt.speed, pt.stride_frequency, self.policy.budgets[0], self.policy.rng,
-                _neighbour_seed(self.store, pt, self.form), self.optimise_torques, False, self.form, self.policy)
+        seeds = _neighbour_seed(self.store, pt, self.form)
+        self.seeded[pt] = {tuple(float(v) for v in s[0].split("@", 1)[1].split(",")) for s in seeds if s[2]}
+        return (pt.model, pt.speed, pt.stride_frequency, self.policy.budgets[0], self.policy.rng, seeds,
+                self.optimise_torques, False, self.form, self.policy)
 
     def record(self, pt: SweepPoint, rows: list[dict]) -> None:
         self.store.put_point(rows, replace="better")
@@ -338,7 +353,7 @@ class _Runner:
                                  "wall_time": final["wall_time"], "restarts": final["restarts"],
                                  "seed_origin": final["seed_origin"]})
         again = self.frontiers[pt.model].finish((pt.speed, pt.stride_frequency), bool(final["feasible"]),
-                                                self.policy.max_retries)
+                                                self.policy.max_retries, self.seeded.pop(pt, ()))
         self.report.retried += [SweepPoint(pt.model, q[0], q[1]) for q in again]
         if self.bar is not None:
             self.bar.total = self.total + len(self.report.retried)

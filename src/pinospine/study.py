@@ -1,0 +1,167 @@
+"""The study: the rigid-versus-spine answer under each formulation variant (docs/study.md).
+
+Each variant is a formulation (:mod:`pinospine.formulation`) and a grid (the dissertation's,
+or every other speed and stride frequency of it). A variant is computed by
+:func:`run_variant` in chunks that fit a session (``minutes``): its sweep resumes from its
+results database, and each chunk ends by writing what a later session (possibly on another
+machine, without the database) resumes from and what the report reads:
+
+- ``docs/study/<variant>.csv``: one row per stored point (final stage), the summary columns
+  the report's tables come from;
+- ``docs/study/<variant>.jsonl.gz``: every stored row with its gait (``pinospine import``
+  reads it; :func:`run_variant` imports it when the database is missing).
+
+The databases themselves (``study/<variant>.sqlite``) are not committed.
+:func:`pinospine.study_report.write_report` writes ``docs/study.md`` from the CSV files.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import PinospineError
+from .formulation import DEFAULT, LEGACY, Formulation
+from .store import STAGES, ResultStore
+from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS, sweep
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One formulation of the study and the grid it is computed on."""
+
+    name: str
+    formulation: Formulation
+    thin: bool  # every other speed and stride frequency of the dissertation's grid
+    purpose: str
+
+    def speeds(self) -> tuple[float, ...]:
+        return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
+
+    def frequencies(self, model: str) -> tuple[float, ...]:
+        f = PAPER_FREQUENCIES[model]
+        return f[::2] if self.thin else f
+
+
+VARIANTS: dict[str, Variant] = {v.name: v for v in (
+    Variant("default", DEFAULT, False, "the default formulation: free timing, physical torque mapping, joint ranges"),
+    Variant("legacy", LEGACY, True, "the formulation before the options: mean-speed timing, no joint ranges"),
+    Variant("dissertation_mapping", Formulation("mean_speed", "dissertation", False, None), True,
+            "the dissertation's formulation as written: mean-speed timing, Appendix B's NON-PHYSICAL torque "
+            "mapping, no joint ranges"),
+    Variant("mean_speed", Formulation("mean_speed", "physical", True, None), True,
+            "the default with mean-speed timing: isolates what free timing changes"),
+    Variant("force_limit", Formulation("free", "physical", True, 50.0), True,
+            "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
+)}
+
+SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
+           "violation_measure", "max_impulse_force", "max_vertical_impulse", "max_impulsive_torque",
+           "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
+           "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "budget", "rng", "restarts",
+           "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
+
+
+def variant(name: str) -> Variant:
+    if name not in VARIANTS:
+        raise PinospineError(f"variant must be one of {', '.join(VARIANTS)}; got {name!r}")
+    return VARIANTS[name]
+
+
+def paths(name: str, root: str | Path = ".") -> dict[str, Path]:
+    root = Path(root)
+    return {"db": root / "study" / f"{name}.sqlite", "csv": root / "docs" / "study" / f"{name}.csv",
+            "export": root / "docs" / "study" / f"{name}.jsonl.gz"}
+
+
+def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
+                preset: str = "standard", models=("rigid", "articulated"), progress: bool = True,
+                rng: int = 0) -> dict:
+    """Compute (or continue) variant ``name`` for at most ``minutes`` (no point starts after
+    that), then write its CSV summary and compressed export. Returns what was done."""
+    v = variant(name)
+    p = paths(name, root)
+    p["db"].parent.mkdir(parents=True, exist_ok=True)
+    p["csv"].parent.mkdir(parents=True, exist_ok=True)
+    imported = 0
+    if not p["db"].exists() and p["export"].exists():  # a new machine: resume from the committed export
+        with ResultStore(p["db"]) as store:
+            imported = store.import_rows(p["export"])
+    out = {"variant": name, "imported": imported}
+    # both models in one sweep: the coordinator alternates between their frontiers
+    rep = sweep(list(models), v.speeds(), {m: v.frequencies(m) for m in models}, preset=preset, db=p["db"],
+                workers=workers, rng=rng, progress=progress, formulation=v.formulation, time_limit=minutes * 60.0)
+    out.update({"done": len(rep.done), "feasible": sum(d["feasible"] for d in rep.done), "skipped": len(rep.skipped),
+                "pending": len(rep.pending), "failed": len(rep.failed), "retried": len(rep.retried),
+                "wall_time": rep.wall_time})
+    write_outputs(name, root)
+    return out
+
+
+def write_outputs(name: str, root: str | Path = ".") -> int:
+    """Write variant ``name``'s CSV summary and compressed export from its database."""
+    p = paths(name, root)
+    with ResultStore(p["db"], readonly=True) as store:
+        rows = summary_rows(store, variant(name).formulation)
+        store.export_rows(p["export"], formulation=variant(name).formulation)
+    tmp = p["csv"].with_name(p["csv"].name + ".tmp")
+    with tmp.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(SUMMARY))
+        w.writeheader()
+        w.writerows(rows)
+    tmp.replace(p["csv"])
+    return len(rows)
+
+
+def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
+    """One summary dict per stored point (final stage) of ``formulation``, with what the
+    report needs from its gait document (stance fraction, the part of the stride that does the
+    most work, the largest joint impulses at mid-flight and at the stance transitions)."""
+    out = []
+    for r in store.points(with_gait=True, formulation=formulation):
+        if r["stage"] != STAGES[-1]:
+            continue
+        g = json.loads(r["gait"])
+        met = g.get("metrics") or {}
+        shares = met.get("work_shares") or {}
+        dom = max(shares.items(), key=lambda kv: kv[1] if kv[1] is not None else -1.0, default=(None, None))
+        mid, stance = math.nan, math.nan
+        for t in g.get("transitions", []):
+            joints = [abs(v) for v in (t.get("impulses") or {}).get("joints", {}).values()]
+            if not joints:
+                continue
+            if t["label"] == "1a1b":
+                mid = max(joints)
+            else:
+                stance = max(max(joints), stance) if math.isfinite(stance) else max(joints)
+        row = {k: r.get(k) for k in SUMMARY if k in r}
+        row.update({"stance_fraction": met.get("stance_fraction"), "dominant_part": dom[0], "dominant_share": dom[1],
+                    "midflight_joint_impulse": mid, "stance_joint_impulse": stance,
+                    "feasible": int(bool(r["feasible"])), "complete": int(bool(r["complete"]))})
+        out.append(row)
+    out.sort(key=lambda row: (row["model"], row["speed"], row["stride_frequency"]))
+    return out
+
+
+def read_summary(name: str, root: str | Path = ".") -> list[dict]:
+    """The committed CSV summary of variant ``name`` (numbers as floats; [] when none yet)."""
+    path = paths(name, root)["csv"]
+    if not path.exists():
+        return []
+    rows = []
+    with path.open(newline="") as f:
+        for r in csv.DictReader(f):
+            for k, val in r.items():
+                if k in ("model", "max_impulsive_torque_joint", "max_impulsive_torque_where", "dominant_part",
+                         "budget", "seed_origin", "seed_point", "formulation"):
+                    continue
+                r[k] = float(val) if val not in ("", None) else math.nan
+            rows.append(r)
+    return rows
+
+
+__all__ = ["VARIANTS", "Variant", "paths", "read_summary", "run_variant", "summary_rows", "variant",
+           "write_outputs"]
