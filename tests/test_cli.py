@@ -11,7 +11,7 @@ import pytest
 
 from pinospine.cli import main
 
-SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "bench"]
+SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "import", "study", "bench"]
 
 
 def run(*args, timeout=300):
@@ -78,3 +78,30 @@ def test_unknown_model_and_unreadable_db(tmp_path, capsys):
     assert junk.read_bytes() == before  # nothing stored is touched
     assert main(["show", "--db", str(tmp_path / "none.sqlite")]) == 2
     assert not (tmp_path / "none.sqlite").exists()
+
+
+def test_formulation_flags_reach_the_result(tmp_path, capsys):
+    js, db = tmp_path / "g.json", tmp_path / "r.sqlite"
+    code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
+                 "--timing", "mean_speed", "--no-joint-limits", "--torque-mapping", "dissertation",
+                 "--force-limit", "50", "--json", str(js), "--db", str(db), "--quiet"])
+    assert code == 0
+    doc = json.loads(js.read_text())
+    assert doc["formulation"] == {"timing": "mean_speed", "torque_mapping": "dissertation", "joint_limits": False,
+                                  "force_limit": 50.0}
+    assert doc["physical"] is False and "NON-PHYSICAL" in capsys.readouterr().out
+    assert main(["show", "--db", str(db)]) == 0
+    assert "NON-PHYSICAL" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("args", "needle"), [
+    (["--timing", "fast"], "--timing"),
+    (["--force-limit", "-3"], "--force-limit"),
+    (["--torque-mapping", "cheetah"], "--torque-mapping"),
+])
+def test_bad_formulation_flags_are_refused(args, needle, capsys):
+    with pytest.raises(SystemExit) as exc:
+        code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", *args])
+        raise SystemExit(code)
+    assert exc.value.code == 2
+    assert needle in capsys.readouterr().err

@@ -100,7 +100,8 @@ class Frontier:
         when there is none), then to the reference point."""
         feas = self.feasible_points()
         near = min((grid_distance(p, q) for q in feas), default=math.inf)
-        return (near, grid_distance(p, self.reference))
+        # rounded: 0.3 / 0.3 steps are not exactly 1 in floating point, and ties must be ties
+        return (round(near, 9), round(grid_distance(p, self.reference), 9))
 
     def take(self) -> tuple[float, float] | None:
         """Remove and return the pending point to search next (None when none is pending)."""

@@ -104,6 +104,7 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
 def write_outputs(name: str, root: str | Path = ".") -> int:
     """Write variant ``name``'s CSV summary and compressed export from its database."""
     p = paths(name, root)
+    p["csv"].parent.mkdir(parents=True, exist_ok=True)
     with ResultStore(p["db"], readonly=True) as store:
         rows = summary_rows(store, variant(name).formulation)
         store.export_rows(p["export"], formulation=variant(name).formulation)

@@ -1,0 +1,244 @@
+"""``docs/study.md`` from the committed study summaries (``docs/study/<variant>.csv``).
+
+Every table and every number in the page is computed here from those files
+(``pinospine study report``); nothing is typed by hand. The page says how complete each
+variant is, so a partial study reads as one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .constraints import IMPULSE_LIMIT
+from .study import VARIANTS, paths, read_summary
+from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
+
+MODELS = ("rigid", "articulated")
+
+
+def _f(v, spec=".3f") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "–"
+    return format(v, spec)
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    out = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
+    out += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(out)
+
+
+def best_by_speed(rows: list[dict]) -> dict[tuple[str, float], dict]:
+    """``{(model, speed): the feasible row of least CoT}``."""
+    out = {}
+    for r in rows:
+        if not r["feasible"] or not math.isfinite(r["cost_of_transport"]):
+            continue
+        k = (r["model"], r["speed"])
+        if k not in out or r["cost_of_transport"] < out[k]["cost_of_transport"]:
+            out[k] = r
+    return out
+
+
+def coverage(rows: list[dict], model: str, speed: float | None = None) -> tuple[int, int]:
+    sel = [r for r in rows if r["model"] == model and (speed is None or r["speed"] == speed)]
+    return sum(1 for r in sel if r["feasible"]), len(sel)
+
+
+def impulse_limited_cot(rows: list[dict], model: str, speed: float, limit: float = IMPULSE_LIMIT):
+    """The dissertation's after-the-fact correction (§3.1.8.1): fit the largest vertical impulse
+    and the CoT of the feasible points of one speed against stride frequency (straight lines,
+    least squares) and read the CoT where the fitted impulse reaches ``limit``. Returns
+    ``(stride frequency, CoT)`` or None (fewer than 3 feasible points, a flat impulse fit, or a
+    crossing outside the stride frequencies computed)."""
+    sel = [r for r in rows if r["model"] == model and r["speed"] == speed and r["feasible"]
+           and math.isfinite(r["max_vertical_impulse"]) and math.isfinite(r["cost_of_transport"])]
+    if len(sel) < 3:
+        return None
+    sf = np.array([r["stride_frequency"] for r in sel])
+    imp = np.abs(np.array([r["max_vertical_impulse"] for r in sel]))
+    cot = np.array([r["cost_of_transport"] for r in sel])
+    a1, b1 = np.polyfit(sf, imp, 1)
+    a2, b2 = np.polyfit(sf, cot, 1)
+    if abs(a1) < 1e-12:
+        return None
+    x = (limit - b1) / a1
+    if not (sf.min() - 1e-9 <= x <= sf.max() + 1e-9):
+        return None
+    return float(x), float(a2 * x + b2)
+
+
+def variant_section(name: str, rows: list[dict]) -> str:
+    v = VARIANTS[name]
+    lines = [f"### `{name}` — {v.purpose}", ""]
+    f = v.formulation
+    lines.append(f"Formulation: `{f.key()}`{'' if f.physical else ' — **NON-PHYSICAL**'}; grid: "
+                 f"{'every other speed and stride frequency of' if v.thin else 'all of'} the dissertation's.")
+    total = {m: len(v.speeds()) * len(v.frequencies(m)) for m in MODELS}
+    done = {m: coverage(rows, m) for m in MODELS}
+    lines.append("Stored: " + "; ".join(f"{m} {done[m][1]} of {total[m]} points, {done[m][0]} feasible "
+                                          f"({_f(100 * done[m][0] / total[m], '.0f')} % of the grid)"
+                                          for m in MODELS) + ".")
+    lines.append("")
+    best = best_by_speed(rows)
+    header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
+              "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
+              "largest work share"]
+    table = []
+    for m in MODELS:
+        for s in v.speeds():
+            k, n = coverage(rows, m, s)
+            b = best.get((m, s))
+            if b is None:
+                table.append([m, _f(s, "g"), f"{k} / {n}"] + ["–"] * 7)
+                continue
+            table.append([m, _f(s, "g"), f"{k} / {n}", _f(b["cost_of_transport"], ".4f"),
+                          _f(b["stride_frequency"], "g"), _f(abs(b["max_vertical_impulse"]), ".1f"),
+                          f"{_f(b['max_impulsive_torque'], '.2f')} ({b['max_impulsive_torque_joint']}@"
+                          f"{b['max_impulsive_torque_where']})", _f(b["midflight_joint_impulse"], ".2f"),
+                          _f(b["stance_fraction"], ".2f"),
+                          f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %"])
+    lines.append(_table(header, table))
+    lines.append("")
+    lines.append(ratio_table(rows, v.speeds()))
+    lines.append("")
+    lines.append(answer(name, rows, v.speeds()))
+    return "\n".join(lines)
+
+
+def ratios(rows: list[dict], speeds) -> dict[float, float]:
+    best = best_by_speed(rows)
+    out = {}
+    for s in speeds:
+        r, a = best.get(("rigid", s)), best.get(("articulated", s))
+        if r is not None and a is not None:
+            out[s] = a["cost_of_transport"] / r["cost_of_transport"]
+    return out
+
+
+def ratio_table(rows: list[dict], speeds) -> str:
+    rat = ratios(rows, speeds)
+    limited = {}
+    for s in speeds:
+        rr = impulse_limited_cot(rows, "rigid", s)
+        aa = impulse_limited_cot(rows, "articulated", s)
+        limited[s] = (rr, aa)
+    table = []
+    for s in speeds:
+        rr, aa = limited[s]
+        lim = (aa[1] / rr[1]) if (rr and aa and rr[1] > 0) else math.nan
+        table.append([_f(s, "g"), _f(rat.get(s, math.nan), ".2f"),
+                      _f(rr[1], ".4f") if rr else "–", _f(aa[1], ".4f") if aa else "–", _f(lim, ".2f")])
+    return _table(["speed m/s", "articulated / rigid best CoT",
+                   f"rigid CoT at {IMPULSE_LIMIT:g} N·s (fit)", f"articulated CoT at {IMPULSE_LIMIT:g} N·s (fit)",
+                   "ratio at the impulse bound (fit)"], table)
+
+
+def crossover(rat: dict[float, float]) -> float | None:
+    """The speed where the articulated/rigid ratio crosses 1 (linear between computed speeds)."""
+    items = sorted(rat.items())
+    for (s0, r0), (s1, r1) in zip(items, items[1:], strict=False):
+        if (r0 - 1.0) * (r1 - 1.0) < 0:
+            return s0 + (1.0 - r0) * (s1 - s0) / (r1 - r0)
+    return None
+
+
+def answer(name: str, rows: list[dict], speeds) -> str:
+    rat = ratios(rows, speeds)
+    if not rat:
+        return (f"**Answer under `{name}`:** not yet — no speed has a feasible gait of both models in the stored "
+                "points.")
+    cheaper = [s for s, r in rat.items() if r < 1.0]
+    lo, hi = min(rat.values()), max(rat.values())
+    cross = crossover(rat)
+    text = (f"**Answer under `{name}`:** at the {len(rat)} speed(s) where both models have a feasible gait, the "
+            f"articulated back's best cost of transport is {_f(lo, '.2f')}–{_f(hi, '.2f')} times the rigid back's; "
+            f"the spine is cheaper at {len(cheaper)} of them"
+            + (f" ({', '.join(_f(s, 'g') for s in cheaper)} m/s)" if cheaper else "") + ". ")
+    text += (f"The ratio crosses 1 near {_f(cross, '.2f')} m/s. " if cross is not None
+             else "The ratio does not cross 1 within the speeds computed. ")
+    missing = [s for s in speeds if s not in rat]
+    if missing:
+        text += (f"No comparison yet at {', '.join(_f(s, 'g') for s in missing)} m/s (a model without a feasible "
+                 "gait there in the stored points).")
+    return text
+
+
+def mechanism(all_rows: dict[str, list[dict]]) -> str:
+    """Numbers that show what differs between variants at each model's best gaits: the mean
+    share of the work done by the transitions (impulses) and by the stances, the stance
+    fraction, the mid-flight joint impulse."""
+    table = []
+    for name, rows in all_rows.items():
+        best = best_by_speed(rows)
+        for m in MODELS:
+            bs = [b for (mm, _), b in best.items() if mm == m]
+            if not bs:
+                continue
+            cot = np.mean([b["cost_of_transport"] for b in bs])
+            stance = np.mean([b["stance_fraction"] for b in bs])
+            mid = np.nanmean([b["midflight_joint_impulse"] for b in bs])
+            imp = np.mean([abs(b["max_vertical_impulse"]) for b in bs])
+            parts = defaultdict(int)
+            for b in bs:
+                parts[b["dominant_part"]] += 1
+            dom = ", ".join(f"{k} ×{n}" for k, n in sorted(parts.items(), key=lambda kv: -kv[1]))
+            table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(imp, ".1f"), _f(mid, ".2f"),
+                          dom])
+    return _table(["variant", "model", "speeds with a gait", "mean best CoT", "mean stance fraction",
+                   "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
+                   "largest work share (count over speeds)"], table)
+
+
+def render(root: str | Path = ".") -> str:
+    all_rows = {name: read_summary(name, root) for name in VARIANTS}
+    lines = ["# The study: does the spine make bounding cheaper?", "",
+             "Generated by `pinospine study report` from `docs/study/<variant>.csv` (one row per stored point, "
+             "written by `pinospine study run VARIANT`). Every number below is computed from those files; the "
+             "gaits themselves are in `docs/study/<variant>.jsonl.gz` (`pinospine import` loads them into a "
+             "results database for re-checking, plotting or playback).", "",
+             f"Grid: speeds {', '.join(_f(s, 'g') for s in PAPER_SPEEDS)} m/s; stride frequencies "
+             f"{_f(PAPER_FREQUENCIES['rigid'][0], 'g')}–{_f(PAPER_FREQUENCIES['rigid'][-1], 'g')} /s (rigid) and "
+             f"{_f(PAPER_FREQUENCIES['articulated'][0], 'g')}–{_f(PAPER_FREQUENCIES['articulated'][-1], 'g')} /s "
+             "(articulated). Per point: the `standard` ladder (a quick search, then a standard one with the next "
+             "annealer seed while infeasible; a constructive seed on the last rung of a point with no feasible "
+             "neighbour; neighbours' gaits as seeds in both directions; one retry after a neighbour becomes "
+             "feasible).", ""]
+    lines += ["## Status", ""]
+    st = []
+    for name, v in VARIANTS.items():
+        rows = all_rows[name]
+        exists = paths(name, root)["csv"].exists()
+        cells = []
+        for m in MODELS:
+            k, n = coverage(rows, m)
+            total = len(v.speeds()) * len(v.frequencies(m))
+            cells.append(f"{n}/{total} stored, {k} feasible")
+        st.append([f"`{name}`", "yes" if exists else "not run yet"] + cells)
+    lines.append(_table(["variant", "computed", "rigid", "articulated"], st))
+    lines += ["", "## Results by variant", ""]
+    for name in VARIANTS:
+        if all_rows[name]:
+            lines += [variant_section(name, all_rows[name]), ""]
+        else:
+            lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
+    lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(root: str | Path = ".") -> Path:
+    path = Path(root) / "docs" / "study.md"
+    text = render(root)
+    interp = Path(root) / "docs" / "study-notes.md"
+    if interp.exists():  # the hand-written reading of the generated numbers, appended as it is
+        text += "\n" + interp.read_text()
+    path.write_text(text)
+    return path
+
+
+__all__ = ["answer", "best_by_speed", "coverage", "crossover", "impulse_limited_cot", "ratios", "render",
+           "write_report"]

@@ -1,0 +1,64 @@
+"""The study's outputs: CSV summaries and exports from a results database, and docs/study.md
+computed from them (its numbers are the CSV's, its fits an independent least-squares line)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pinospine as ps
+from pinospine import study, study_report
+from pinospine.store import ResultStore
+
+
+@pytest.fixture(scope="module")
+def root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("study")
+    p = study.paths("legacy", root)
+    p["db"].parent.mkdir(parents=True)
+    ps.sweep(["rigid", "articulated"], [7.5], {"rigid": [1.5], "articulated": [3.0]}, budget=4, db=p["db"],
+             workers=1, progress=False, formulation=study.VARIANTS["legacy"].formulation)
+    assert study.write_outputs("legacy", root) == 2
+    return root
+
+
+def test_outputs_hold_every_stored_point(root):
+    rows = study.read_summary("legacy", root)
+    assert {(r["model"], r["speed"], r["stride_frequency"]) for r in rows} == {("rigid", 7.5, 1.5),
+                                                                               ("articulated", 7.5, 3.0)}
+    with ResultStore(study.paths("legacy", root)["db"], readonly=True) as store:
+        for r in rows:
+            stored = store.get(r["model"], r["speed"], r["stride_frequency"],
+                               formulation=study.VARIANTS["legacy"].formulation)
+            assert r["cost_of_transport"] == pytest.approx(stored.cost_of_transport, rel=1e-15)
+            assert bool(r["feasible"]) == bool(stored.feasible)
+    fresh = root / "fresh.sqlite"
+    with ResultStore(fresh) as store:  # the export alone restores the points (a new machine)
+        assert store.import_rows(study.paths("legacy", root)["export"]) == 4
+
+
+def test_report_numbers_come_from_the_summaries(root):
+    text = study_report.render(root)
+    rows = study.read_summary("legacy", root)
+    for r in rows:
+        if r["feasible"]:
+            assert f"{r['cost_of_transport']:.4f}" in text
+    assert "Not computed yet." in text  # the variants without a summary say so
+    assert "`default`" in text and "not run yet" in text
+
+
+def test_impulse_limited_cot_is_the_crossing_of_two_fitted_lines():
+    rows = [{"model": "rigid", "speed": 7.5, "stride_frequency": sf, "feasible": 1.0,
+             "max_vertical_impulse": 80.0 - 20.0 * sf, "cost_of_transport": 0.1 + 0.05 * sf}
+            for sf in (1.2, 1.5, 1.8, 2.1)]
+    sf, cot = study_report.impulse_limited_cot(rows, "rigid", 7.5)
+    assert sf == pytest.approx(1.5) and cot == pytest.approx(0.175)
+    assert study_report.impulse_limited_cot(rows[:2], "rigid", 7.5) is None  # too few points
+    assert study_report.crossover({6.0: 1.5, 7.0: 0.5}) == pytest.approx(6.5)
+    assert study_report.crossover({6.0: 1.5, 7.0: 1.2}) is None
+    rat = study_report.ratios([dict(r, model=m, cost_of_transport=c) for r in rows[:1]
+                               for m, c in (("rigid", 0.2), ("articulated", 0.3))], [7.5])
+    assert rat[7.5] == pytest.approx(1.5)
+    assert math.isfinite(np.mean(list(rat.values())))
