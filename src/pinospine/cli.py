@@ -236,6 +236,11 @@ def cmd_study(args) -> int:
                                     progress=not args.quiet)
             print(json.dumps(out))
         return 0
+    if args.action == "convergence":
+        for name in args.variant:
+            n = study.convergence(args.minutes, workers=args.workers, variant_name=name, progress=not args.quiet)
+            print(f"{name}: {n} searches")
+        return 0
     if args.action == "outputs":
         for name in args.variant:
             print(f"{name}: {study.write_outputs(name)} points")
@@ -368,8 +373,9 @@ def build_parser() -> argparse.ArgumentParser:
     im.set_defaults(func=cmd_import)
 
     st = sub.add_parser("study", help="the rigid-versus-spine study under each formulation variant (docs/study.md)")
-    st.add_argument("action", choices=["run", "outputs", "report"],
+    st.add_argument("action", choices=["run", "convergence", "outputs", "report"],
                     help="run: compute (or continue) variants for --minutes and write their docs/study files; "
+                         "convergence: best CoT against budget and rng at six points per model; "
                          "outputs: rewrite those files from the databases; report: write docs/study.md")
     st.add_argument("variant", nargs="*", default=["default"], help="variant names (pinospine.study.VARIANTS)")
     st.add_argument("--minutes", type=float, default=60.0, help="no point starts after this (default: %(default)s)")

@@ -147,6 +147,91 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
     return out
 
 
+# Six points per model spread over the grid (low / middle / high speed, low / high stride
+# frequency), for the convergence check in search effort.
+CONVERGENCE_POINTS = {
+    "rigid": ((6.0, 1.2), (6.0, 2.4), (7.5, 1.5), (7.5, 2.7), (9.0, 1.2), (9.0, 2.4)),
+    "articulated": ((6.0, 2.43), (6.0, 3.81), (7.5, 2.89), (7.5, 4.27), (9.0, 2.43), (9.0, 3.81)),
+}
+CONVERGENCE_BUDGETS = ("quick", "standard", "paper")
+
+
+def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
+                rngs=(0, 1, 2), budgets=CONVERGENCE_BUDGETS, variant_name: str = "default",
+                progress: bool = True) -> int:
+    """Search each of :data:`CONVERGENCE_POINTS` at every budget and annealer seed (the same
+    starts each time: the built-in and shipped seeds and the gaits the variant's study stored
+    at the point's neighbours, not at the point itself), appending one row per search to
+    ``docs/study/convergence-<variant>.csv``; searches already in that file are skipped, and no
+    search starts after ``minutes``. Returns the number of searches made."""
+    import os
+    import time as _time
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    v = variant(variant_name)
+    path = Path(root) / "docs" / "study" / f"convergence-{variant_name}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    done = set()
+    if path.exists():
+        with path.open(newline="") as f:
+            done = {(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"], int(r["rng"]))
+                    for r in csv.DictReader(f)}
+    stored = {}
+    db = paths(variant_name, root)["db"]
+    if db.exists():
+        with ResultStore(db, readonly=True) as store:
+            for m in CONVERGENCE_POINTS:
+                stored[m] = {(r["speed"], r["stride_frequency"]): {"feasible": bool(r["feasible"]),
+                                                                   "complete": bool(r["complete"]),
+                                                                   "decision": json.loads(r["gait"])["decision"]}
+                             for r in store.points(m, with_gait=True, formulation=v.formulation)
+                             if r["stage"] == STAGES[-1]}
+    from .continuation import neighbour_seeds
+
+    jobs = []
+    for m, pts in CONVERGENCE_POINTS.items():
+        for sp, sf in pts:
+            seeds = neighbour_seeds(stored.get(m, {}), (sp, sf))
+            for b in budgets:
+                for r in rngs:
+                    if (m, sp, sf, str(b), r) not in done:
+                        jobs.append((m, sp, sf, b, r, seeds, v.formulation))
+    fields = ["model", "speed", "stride_frequency", "budget", "rng", "feasible", "cost_of_transport",
+              "violation_measure", "evaluations", "wall_time", "seed_origin"]
+    new = not path.exists()
+    t_end = _time.perf_counter() + minutes * 60.0
+    count = 0
+    with path.open("a", newline="") as f, ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        w = csv.DictWriter(f, fieldnames=fields)
+        if new:
+            w.writeheader()
+        running = set()
+        while jobs or running:
+            while jobs and len(running) < (workers or os.cpu_count() or 1) and _time.perf_counter() < t_end:
+                running.add(pool.submit(_convergence_search, *jobs.pop(0)))
+            if not running:
+                break
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                w.writerow(fut.result())
+                f.flush()
+                count += 1
+                if progress:
+                    print(f"convergence: {count} searches", flush=True)
+    return count
+
+
+def _convergence_search(model, speed, sf, budget, rng, seeds, form) -> dict:
+    from .search import search_gait
+
+    r = search_gait(model, speed, sf, seed=seeds or None, budget=budget, rng=rng, progress=False, formulation=form)
+    g = r.best
+    return {"model": model, "speed": speed, "stride_frequency": sf, "budget": str(budget), "rng": rng,
+            "feasible": int(g.feasible), "cost_of_transport": g.cost_of_transport,
+            "violation_measure": g.violation_measure, "evaluations": r.evaluations, "wall_time": r.wall_time,
+            "seed_origin": r.seed_origin}
+
+
 def read_summary(name: str, root: str | Path = ".") -> list[dict]:
     """The committed CSV summary of variant ``name`` (numbers as floats; [] when none yet)."""
     path = paths(name, root)["csv"]
@@ -164,5 +249,5 @@ def read_summary(name: str, root: str | Path = ".") -> list[dict]:
     return rows
 
 
-__all__ = ["VARIANTS", "Variant", "paths", "read_summary", "run_variant", "summary_rows", "variant",
-           "write_outputs"]
+__all__ = ["CONVERGENCE_POINTS", "VARIANTS", "Variant", "convergence", "paths", "read_summary", "run_variant",
+           "summary_rows", "variant", "write_outputs"]

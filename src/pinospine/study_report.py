@@ -194,6 +194,44 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
                    "largest work share (count over speeds)"], table)
 
 
+def convergence_section(root: str | Path, variant_name: str = "default") -> str:
+    """Best CoT against search effort at the convergence points (docs/study/convergence-*.csv):
+    per point and budget the least feasible CoT over the annealer seeds and its spread (max -
+    min over the feasible seeds, relative to the least), and how far the least CoT moved from
+    one budget to the next."""
+    import csv
+
+    path = Path(root) / "docs" / "study" / f"convergence-{variant_name}.csv"
+    if not path.exists():
+        return f"Not computed yet (`pinospine study convergence {variant_name}`)."
+    by = defaultdict(list)
+    with path.open(newline="") as f:
+        for r in csv.DictReader(f):
+            by[(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"])].append(r)
+    budgets = ("quick", "standard", "paper")
+    table = []
+    for (m, sp, sf) in sorted({k[:3] for k in by}):
+        cells, prev, moves = [], None, []
+        for b in budgets:
+            rs = by.get((m, sp, sf, b), [])
+            cots = [float(r["cost_of_transport"]) for r in rs if r["feasible"] == "1"]
+            if not rs:
+                cells.append("–")
+                continue
+            if not cots:
+                cells.append(f"none feasible ({len(rs)} rng)")
+                continue
+            lo = min(cots)
+            spread = (max(cots) - lo) / lo if lo > 0 else math.nan
+            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %)")
+            if prev is not None:
+                moves.append(f"{100 * (lo - prev) / prev:+.1f} %")
+            prev = lo
+        table.append([m, _f(sp, "g"), _f(sf, "g")] + cells + [", ".join(moves) or "–"])
+    return _table(["model", "speed m/s", "SF 1/s"] + [f"best CoT, {b}" for b in budgets]
+                  + ["change of the best between budgets"], table)
+
+
 def render(root: str | Path = ".") -> str:
     all_rows = {name: read_summary(name, root) for name in VARIANTS}
     lines = ["# The study: does the spine make bounding cheaper?", "",
@@ -227,6 +265,10 @@ def render(root: str | Path = ".") -> str:
         else:
             lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
+    lines += ["## Convergence in search effort (`default`)", "",
+              "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
+              "with three annealer seeds from the same starts (`pinospine study convergence`).", "",
+              convergence_section(root), ""]
     return "\n".join(lines) + "\n"
 
 
