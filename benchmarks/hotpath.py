@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 
 import pinospine as ps
-from pinospine.fixed_points import FixedPointTable
+from pinospine.fixed_point_table import FixedPointTable
 from pinospine.fixed_points import _features as table_features
 from pinospine.phases import engine, n_steps_for
 

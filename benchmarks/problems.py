@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import pinospine as ps
-from pinospine.fixed_points import FixedPointTable
+from pinospine.fixed_point_table import FixedPointTable
 from pinospine.phases import FOOT_OF, engine, make_kernel, n_steps_for
 
 REFERENCE_POINTS = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}

@@ -9,7 +9,7 @@ import pytest
 from conftest import pinned_velocity, random_state
 
 import pinospine as ps
-from pinospine.fixed_points import FixedPointTable
+from pinospine.fixed_point_table import FixedPointTable
 
 
 def start_state(model, phase, rng):
@@ -115,7 +115,7 @@ def test_compiled_table_lookup_matches_numpy():
     """The table's lookup in one compiled call ranks as the numpy reference does (same entries,
     same squared distances to rounding), exact hits first, for banks below and above the size
     where it pre-ranks by |f|^2 - 2 f.x."""
-    from pinospine.fixed_points import _Bank, _nearest_rows
+    from pinospine.fixed_point_table import _Bank, _nearest_rows
 
     if _nearest_rows() is None:
         pytest.skip("the compiled extension is not built")

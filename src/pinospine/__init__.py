@@ -8,7 +8,8 @@ counter-clockwise positive); the conventions are ``docs/conventions.md`` in the 
 from .coordinates import COORDINATES, FEET, JOINTS
 from .decision import decision_bounds, decision_names, default_seed
 from .errors import ImpulseError, ModelError, PinospineError
-from .fixed_points import FixedPoint, FixedPointTable, solve_fixed_point
+from .fixed_point_table import FixedPointTable
+from .fixed_points import FixedPoint, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase

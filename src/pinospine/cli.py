@@ -118,7 +118,7 @@ def _summary_rows(results):
 
 def cmd_search(args) -> int:
     import pinospine as ps
-    from pinospine.store import ResultStore, point_row
+    from pinospine.store import ResultStore, search_rows
 
     speed = _finite(args.speed, "speed")
     sf = _finite(args.stride_frequency, "stride-frequency")
@@ -130,10 +130,7 @@ def cmd_search(args) -> int:
     if args.json:
         r.best.to_json(args.json)
     if store is not None:
-        common = dict(budget=args.budget or "quick", rng=args.rng, seed_origin=r.seed_origin, wall_time=r.wall_time)
-        store.put_point([point_row(r.stages["selection"], "selection", evaluations=r.stage_evaluations["selection"],
-                                   **common),
-                         point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
+        store.put_point(search_rows(r, budget=args.budget or "quick", rng=args.rng))
         store.close()
     print(_summary_rows([(args.model, speed, sf, r.best)]))
     print(f"{r.evaluations} evaluations in {r.wall_time:.1f} s; seed: {r.seed_origin}; formulation: {form.label()}")
@@ -253,7 +250,7 @@ def cmd_study(args) -> int:
 
 def cmd_demo(args) -> int:
     import pinospine as ps
-    from pinospine.store import ResultStore, point_row
+    from pinospine.store import ResultStore, search_rows
     from pinospine.sweep import REFERENCE
 
     out = Path(args.out)
@@ -266,10 +263,7 @@ def cmd_demo(args) -> int:
             if not args.quiet:
                 print(f"searching {name} at {speed} m/s, {sf} strides/s (budget {args.budget}) ...", file=sys.stderr)
             r = ps.search_gait(name, speed, sf, budget=_budget(args.budget), rng=args.rng, progress=not args.quiet)
-            common = dict(budget=args.budget, rng=args.rng, seed_origin=r.seed_origin, wall_time=r.wall_time)
-            store.put_point([point_row(r.stages["selection"], "selection",
-                                       evaluations=r.stage_evaluations["selection"], **common),
-                             point_row(r.best, "optimisation", evaluations=r.evaluations, **common)])
+            store.put_point(search_rows(r, budget=args.budget, rng=args.rng))
             r.best.to_json(out / f"{name}_gait.json")
             if r.best.complete:
                 from .plots import save_gait_figures

@@ -29,7 +29,7 @@ from .cycle import PHASE_KIND, PHASE_LABELS, TRANSITION_FOOT, TRANSITION_LABELS
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, split
 from .energetics import selection_objective
 from .errors import PinospineError
-from .fixed_points import FixedPointTable, default_table
+from .fixed_point_table import FixedPointTable, default_table
 from .formulation import Formulation
 from .formulation import formulation as make_formulation
 from .geometry import StrideGeometry, stride_geometry

@@ -38,7 +38,7 @@ from .decision import (
     with_timing,
 )
 from .errors import PinospineError
-from .fixed_points import FixedPointTable
+from .fixed_point_table import FixedPointTable
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .gait import evaluate_gait

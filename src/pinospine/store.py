@@ -322,6 +322,21 @@ def _sql(v):
     return v
 
 
+def search_rows(result, *, budget, rng, wall_time: float | None = None, restarts: int = 0,
+                seed_point: str | None = None, attempts: list | None = None,
+                evaluations: int | None = None) -> list[dict]:
+    """The two store rows (selection, optimisation) of one :class:`~pinospine.SearchResult`
+    (``evaluations``: the point's total when several searches were made, default the
+    result's own)."""
+    common = dict(budget=budget, rng=rng, seed_origin=result.seed_origin,
+                  wall_time=result.wall_time if wall_time is None else wall_time, restarts=restarts,
+                  seed_point=seed_point, attempts=attempts)
+    return [point_row(result.stages["selection"], "selection", evaluations=result.stage_evaluations["selection"],
+                      **common),
+            point_row(result.best, "optimisation",
+                      evaluations=result.evaluations if evaluations is None else evaluations, **common)]
+
+
 def point_row(gait, stage: str, *, budget, rng, seed_origin: str, evaluations: int, wall_time: float,
               restarts: int = 0, seed_point: str | None = None, attempts: list | None = None) -> dict:
     """The store row of one stage's best gait (``attempts``: the searches made for the point,

@@ -25,7 +25,8 @@ from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, joint_range_violations
 from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .energetics import selection_objective, stride_metrics
-from .fixed_points import TOLERANCE, FixedPoint, FixedPointTable, _solve, end_state_error, refresh_jacobian
+from .fixed_point_table import FixedPointTable
+from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
 from .geometry import StrideGeometry, body_offsets
 from .models import GRAVITY, QuadrupedModel
@@ -50,8 +51,6 @@ JACOBIAN_FRESH = 1e-3  # m, rad: a flight Jacobian taken where the residual was 
 CLOSURE_SOLVED = 1e-9  # |dL| / max(m v a, 1): the solved closure's stopping test
 CLOSURE_ITERATIONS = 10
 MOMENT_ARM = 0.3  # m, the momentum scale m v a uses a = 0.3 m, the hip-to-centre distance
-EXACT_HINT = 1e-24  # squared feature distance of "the same stride" in the table's stride hints
-MEMO_CAPACITY = 50000  # accuracy checks remembered by a table before its memo is cleared
 
 
 class StrideProblem:
@@ -129,11 +128,11 @@ class StrideProblem:
         if self.closure != "solve" or self.table is None:
             return
         self.closure_key = closure_features(self.m, self.decision, self.speed, self.sf, self.torques, self.timing)
-        found = self.table.stride_hint(self.m.name, self.closure_key)
+        found = self.table.memo.stride_hint(self.m.name, self.closure_key)
         if found is None:
             return
         self.hint = found[1]
-        if found[0] < EXACT_HINT:
+        if found[0] < EXACT_TABLE_HIT:  # the same stride re-evaluated
             for i, label in enumerate(PHASE_LABELS):
                 h = float(self.hint[1 + i])
                 self.steps[label] = None if h == MAX_STEP[PHASE_KIND[label]] else h
@@ -155,7 +154,7 @@ class StrideProblem:
         """Halve the phase's step until the fixed point's end state changes by <= ACCURACY on a
         grid 1.5 times as fine (at most MAX_REFINEMENTS times); the step then stays for the phase."""
         m, geo, steps = self.m, self.geo, self.steps
-        memo = self.table.accuracy_checks if self.table is not None else None
+        memo = self.table.memo if self.table is not None else None
         kind = PHASE_KIND[label]
         for _ in range(MAX_REFINEMENTS + 1):
             if not fp.converged:
@@ -164,15 +163,13 @@ class StrideProblem:
             # and step: a shared table memoises it (a re-evaluated gait is not re-checked)
             key = (m.name, kind, q_start.tobytes(), fp.qd0.tobytes(), geo.durations[label],
                    tuple(sorted((self.stance_torque.get(label) or {}).items())), steps[label])
-            err = memo.get(key) if memo is not None else None
+            err = memo.accuracy(key) if memo is not None else None
             if err is None:
                 err = end_state_error(m, kind, q_start, fp.qd0, geo.durations[label],
                                       self.stance_torque.get(label), steps[label], reference=(fp.q1, fp.qd1),
                                       velocity_time=geo.durations[label])
                 if memo is not None:
-                    if len(memo) > MEMO_CAPACITY:
-                        memo.clear()
-                    memo[key] = err
+                    memo.remember_accuracy(key, err)
             if err <= ACCURACY:
                 self.accepted.add(label)
                 return fp
@@ -279,7 +276,7 @@ class StrideProblem:
         fps["1b"], fps["1a"] = f1b, f1a
         if (self.closure_key is not None and math.isfinite(dl) and self.closed(dl)
                 and len(self.accepted) == len(PHASE_LABELS)):
-            self.table.add_stride_hint(m.name, self.closure_key, np.array(
+            self.table.memo.add_stride_hint(m.name, self.closure_key, np.array(
                 [float(q1b[2])] + [self.steps[lab] or MAX_STEP[PHASE_KIND[lab]] for lab in PHASE_LABELS]))
         cfg = dict(cfg)
         cfg["1b"] = q1b

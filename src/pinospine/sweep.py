@@ -36,7 +36,7 @@ from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .models import BUILTIN_MODELS
-from .store import STAGES, ResultStore, key, point_row
+from .store import STAGES, ResultStore, key, search_rows
 
 REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
 PAPER_SPEEDS = tuple(np.round(np.arange(6.0, 9.0 + 1e-9, 0.5), 6))
@@ -158,10 +158,8 @@ def run_point(model: str, speed: float, stride_frequency: float, budget, rng: in
     wall = time.perf_counter() - t0
     origin = r.seed_origin
     seed_point = origin.split("@", 1)[1] if origin.startswith("neighbour@") else None
-    common = dict(budget=attempts[i]["budget"], rng=policy.rng + i, seed_origin=origin, wall_time=wall,
-                  restarts=len(attempts) - 1, seed_point=seed_point, attempts=attempts)
-    return [point_row(r.stages["selection"], "selection", evaluations=r.stage_evaluations["selection"], **common),
-            point_row(r.stages["optimisation"], "optimisation", evaluations=evaluations, **common)]
+    return search_rows(r, budget=attempts[i]["budget"], rng=policy.rng + i, wall_time=wall,
+                       restarts=len(attempts) - 1, seed_point=seed_point, attempts=attempts, evaluations=evaluations)
 
 
 def _better(g, h) -> bool:
