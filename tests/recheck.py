@@ -13,9 +13,34 @@ def ref_model(kind):
     return lagrange.get_model(kind, 0.4625 / 8) if kind == "articulated" else lagrange.get_model("rigid")
 
 
+def _dissertation(ref, doc):
+    """``ref`` whose hip torques also act with -G on the torso angle (Appendix B's DgsT, the
+    document's non-physical torque mapping), written here from the mapping's definition."""
+    import copy
+
+    coords = doc["coordinates"]
+    torso = {"hip_rear": "theta" if doc["kind"] == "rigid" else "theta1",
+             "hip_front": "theta" if doc["kind"] == "rigid" else "theta2"}
+    plain = ref.generalized_torques
+    out = copy.copy(ref)
+
+    def generalized_torques(torques=None):
+        Q = plain(torques)
+        for joint, g in (torques or {}).items():
+            if joint in torso:
+                Q[coords.index(torso[joint])] -= g
+        return Q
+
+    out.generalized_torques = generalized_torques
+    return out
+
+
 def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
-    """Assert that ``doc`` is internally consistent; return the recomputed totals."""
-    ref = ref_model(doc["kind"])
+    """Assert that ``doc`` is internally consistent; return the recomputed totals (the
+    document's ``formulation`` says how its joint torques act)."""
+    physical = ref = ref_model(doc["kind"])
+    if (doc.get("formulation") or {}).get("torque_mapping") == "dissertation":
+        ref = _dissertation(ref, doc)
     n = len(doc["coordinates"])
     for p in doc["phases"]:
         q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
@@ -36,7 +61,8 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
     for t in doc["transitions"]:
         q = np.array(t["q"])
         dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
-        gen = ref.generalized_torques(t["impulses"]["joints"])
+        # (mid-flight joint impulses act physically under either mapping)
+        gen = (ref if t["foot"] is not None else physical).generalized_torques(t["impulses"]["joints"])
         if t["foot"] is not None:
             gen = gen + ref.foot_jacobian(q, t["foot"]).T @ np.array(t["impulses"]["force"])
             lower = "alpha1" if t["foot"] == "rear" else "alpha4"

@@ -102,3 +102,10 @@ def test_export_and_import_round_trip(tmp_path):
     with pytest.raises(ps.PinospineError, match="not a pinospine export"):
         (tmp_path / "bad.gz").write_bytes(b"nope")
         ResultStore(db2).import_rows(tmp_path / "bad.gz")
+
+
+def test_retries_stay_on_the_grid_asked_for():
+    fr = Frontier((7.5, 1.5), [(7.5, 1.5)], grid={(7.5, 1.5)})
+    fr.done[(7.5, 1.8)] = False  # a stored point of another sweep
+    p = fr.take()
+    assert fr.finish(p, True, 1) == []  # the off-grid infeasible neighbour is not searched again

@@ -184,3 +184,54 @@ def test_free_timing_keeps_the_period_and_stride_exact():
     travel = sum(speeds[lab] * d[lab] for lab in d)
     assert travel == pytest.approx(7.5 / 1.5, rel=1e-9)
     assert math.isfinite(g.cost_of_transport)
+
+
+def test_a_dissertation_mapping_gait_rechecks_independently():
+    """The sympy/Lagrange reference with DgsT's extra term written in (tests/recheck.py)
+    reproduces a gait evaluated under the dissertation's mapping: stances, impulses, work."""
+    from recheck import recheck
+
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5, timing="mean_speed", anatomical_knees=False)
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, formulation=LEGACY, torque_mapping="dissertation",
+                         samples_per_step=1)
+    assert g.complete
+    recheck(json.loads(g.to_json()))
+
+
+def test_seeds_from_another_point_get_this_points_timing():
+    """A free-timing seed found at 7.5 m/s carries its timing to 6 m/s scaled (durations x
+    7.5/6, extended-flight speed x 6/7.5) and, as another candidate, the mean-speed timing of
+    its own waypoints at 6 m/s; a seed whose stance would run backwards is dropped."""
+    from pinospine.decision import mean_speed_timing, timed_candidates
+
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    names = ps.decision_names(m)
+    i = names.index("timing.T2")
+    # the mean-speed timing, carried and scaled, is the mean-speed timing of the new point
+    assert len(timed_candidates(m, 6.0, 1.5, x, "free", at=(7.5, 1.5))) == 1
+    x[i], x[i + 2] = 1.2 * x[i], 7.9  # a timing of its own
+    cands = timed_candidates(m, 6.0, 1.5, x, "free", at=(7.5, 1.5))
+    assert len(cands) == 2
+    np.testing.assert_allclose(cands[0][i:i + 3], mean_speed_timing(m, 6.0, 1.5, x))
+    np.testing.assert_allclose(cands[1][i:i + 3], [x[i] * 7.5 / 6.0, x[i + 1] * 7.5 / 6.0, 7.9 * 6.0 / 7.5],
+                               rtol=1e-12)
+    np.testing.assert_array_equal(cands[1][:i], x[:i])  # the waypoints and the foot plant are the seed's
+    # front stance waypoints swapped: its centre of mass would move backwards at the mean speed
+    k = m.n - 2
+    back = x.copy()
+    back[k:2 * k], back[2 * k:3 * k] = x[2 * k:3 * k], x[k:2 * k]
+    assert mean_speed_timing(m, 6.0, 1.5, back)[0] < 0
+    cands = timed_candidates(m, 6.0, 1.5, back, "free", at=(7.5, 1.5))
+    assert len(cands) == 1 and cands[0][i] > 0  # only the carried timing is left
+
+
+def test_a_stance_that_runs_backwards_under_free_timing_is_infeasible():
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    names = ps.decision_names(m)
+    x[names.index("timing.T2")] = 0.2
+    x[names.index("timing.T4")] = 0.2  # the gathered flight gets what is left of the period
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False)
+    assert any(v.name in ("duration", "forward_travel") for v in g.violations)

@@ -70,7 +70,10 @@ class Constraint:
     tolerance: float = 0.0
 
     def violated(self, value: float, bound: float | None = None) -> bool:
-        """True when ``value`` is past the bound (beyond the tolerance) or not a number."""
+        """True when ``value`` is past the bound (beyond the tolerance) or not a number (one-sided
+        constraints; a range is checked by :func:`joint_range_violations`)."""
+        if self.side == "range":
+            raise ValueError(f"{self.name} is a range: check it with joint_range_violations")
         b = self.bound if bound is None else bound
         if self.side == "lower":
             return not value >= b - self.tolerance
@@ -118,6 +121,8 @@ def _rows() -> tuple[Constraint, ...]:
           "the touching-down foot moves downward (vz <= 0)", FOOT_DIRECTION_TOLERANCE),
         c("liftoff_direction", "lower", 0.0, 0.5, "23, 41a", "added", "m/s",
           "the lifting foot leaves upward (vz >= 0 after the impulse)", FOOT_DIRECTION_TOLERANCE),
+        c("forward_travel", "lower", 0.0, 1.0, "phase", "added", "m/s",
+          "every phase's mean forward centre-of-mass speed is >= 0 (free timing; the mean-speed rule implies it)"),
         c("joint_range", "range", None, math.radians(10.0), "phase:quantity", "added", "rad",
           "every trajectory sample inside the anatomical range of each quantity of JOINT_RANGES "
           "(with joint_limits=True); the value is the sample furthest outside, the bound the limit it passes"),

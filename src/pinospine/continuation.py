@@ -91,6 +91,7 @@ class Frontier:
     done: dict[tuple[float, float], bool] = field(default_factory=dict)  # point -> feasible
     running: set = field(default_factory=set)
     retries: dict[tuple[float, float], int] = field(default_factory=dict)
+    grid: set | None = None  # the sweep's points (retries stay on it); None: any
 
     def feasible_points(self) -> list[tuple[float, float]]:
         return [p for p, ok in self.done.items() if ok]
@@ -115,9 +116,9 @@ class Frontier:
     def finish(self, p: tuple[float, float], feasible: bool, max_retries: int,
                seeded_from=()) -> list[tuple[float, float]]:
         """Record point ``p``'s outcome; returns the points queued again: when ``p`` is
-        feasible, its infeasible finished neighbours; when it is not, ``p`` itself if a
-        neighbour became feasible while it ran (one that is not in ``seeded_from``, the
-        points its seeds came from). Each point at most ``max_retries`` times."""
+        feasible, its infeasible finished neighbours on the grid; when it is not, ``p`` itself
+        if a neighbour became feasible while it ran (one not in ``seeded_from``: every feasible
+        neighbour there was when it was submitted). Each point at most ``max_retries`` times."""
         self.running.discard(p)
         self.done[p] = bool(feasible) or self.done.get(p, False)
         if not feasible:
@@ -132,6 +133,8 @@ class Frontier:
         for q, ok in list(self.done.items()):
             if ok or q in self.running or q in self.pending or grid_distance(p, q) > NEIGHBOUR_RADIUS:
                 continue
+            if self.grid is not None and q not in self.grid:  # a stored point the sweep was not asked for
+                continue
             if self.retries.get(q, 0) < max_retries:
                 self.retries[q] = self.retries.get(q, 0) + 1
                 self.pending.append(q)
@@ -143,7 +146,8 @@ def neighbour_seeds(rows: dict[tuple[float, float], dict], p: tuple[float, float
     """Seeds for point ``p`` from the stored final rows of its neighbours (``{(speed, sf): row}``
     with ``feasible`` and the gait's ``decision``): feasible ones first, nearest first, at most
     :data:`MAX_NEIGHBOUR_SEEDS`; an infeasible complete neighbour only when no feasible one is
-    near. Each seed is ``("neighbour@SPEED,SF", decision)``."""
+    near. Each seed is ``("neighbour@SPEED,SF", decision)`` (:func:`neighbours_of` gives the
+    points themselves)."""
     near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
     feas = sorted((d, q, r) for d, q, r in near if r["feasible"])
     chosen = feas[:MAX_NEIGHBOUR_SEEDS]
@@ -153,4 +157,20 @@ def neighbour_seeds(rows: dict[tuple[float, float], dict], p: tuple[float, float
     return [(f"neighbour@{q[0]:g},{q[1]:g}", r["decision"]) for _, q, r in chosen]
 
 
-__all__ = ["CONSTRUCTIVE", "Frontier", "NEIGHBOUR_RADIUS", "PointPolicy", "grid_distance", "neighbour_seeds"]
+def neighbours_of(rows: dict[tuple[float, float], dict], p: tuple[float, float]) -> list[tuple[float, float]]:
+    """The points :func:`neighbour_seeds` takes its seeds from, in the same order."""
+    near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
+    feas = sorted((d, q) for d, q, r in near if r["feasible"])[:MAX_NEIGHBOUR_SEEDS]
+    if feas:
+        return [q for _, q in feas]
+    rest = sorted((d, q) for d, q, r in near if r.get("complete"))[:1]
+    return [q for _, q in rest]
+
+
+def feasible_neighbours(rows: dict[tuple[float, float], dict], p: tuple[float, float]) -> set:
+    """Every feasible stored point within :data:`NEIGHBOUR_RADIUS` of ``p``."""
+    return {q for q, r in rows.items() if r["feasible"] and 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS}
+
+
+__all__ = ["CONSTRUCTIVE", "Frontier", "NEIGHBOUR_RADIUS", "PointPolicy", "feasible_neighbours", "grid_distance",
+           "neighbour_seeds", "neighbours_of"]

@@ -278,9 +278,9 @@ def seed_library(model, formulation=None) -> list[dict]:
     return entries
 
 
-def library_seeds(model, speed: float, stride_frequency: float, formulation=None) -> list[np.ndarray]:
-    """The shipped seeds at the grid point nearest to ``(speed, stride_frequency)``
-    (:func:`seed_library`'s choice of entries for ``formulation``)."""
+def library_entries(model, speed: float, stride_frequency: float, formulation=None) -> list[dict]:
+    """The shipped seed entries (:func:`seed_library`) at the grid point nearest to ``(speed,
+    stride_frequency)``."""
     entries = seed_library(model, formulation)
     if not entries:
         return []
@@ -289,4 +289,37 @@ def library_seeds(model, speed: float, stride_frequency: float, formulation=None
         return ((e["speed"] - speed) / 0.5) ** 2 + ((e["stride_frequency"] - stride_frequency) / 0.3) ** 2
 
     d0 = min(dist(e) for e in entries)
-    return [e["decision"].copy() for e in entries if dist(e) <= d0 + 1e-12]
+    return [e for e in entries if dist(e) <= d0 + 1e-12]
+
+
+def library_seeds(model, speed: float, stride_frequency: float, formulation=None) -> list[np.ndarray]:
+    """The decision vectors of :func:`library_entries`."""
+    return [e["decision"].copy() for e in library_entries(model, speed, stride_frequency, formulation)]
+
+
+def timed_candidates(model, speed: float, stride_frequency: float, x, timing="free", at=None) -> list[np.ndarray]:
+    """Starts for a search at ``(speed, stride_frequency)`` made from decision ``x`` (either
+    layout, with or without torques) found at ``at = (speed0, stride_frequency0)`` (None: not
+    known), in ``timing``'s layout.
+
+    Mean-speed timing: ``x`` without its timing values. Free timing: the waypoints with the
+    mean-speed timing *of this point* (:func:`mean_speed_timing`), and, when ``x`` carries
+    timing values, those values carried over — scaled to this speed when ``at`` is known (stance
+    durations x ``speed0 / speed``, extended-flight speed x ``speed / speed0``: the same
+    waypoints covered at the new speed), as they are otherwise. Candidates with a non-positive
+    or non-finite timing value (a stance whose centre of mass would move backwards) are
+    dropped, so the list may be empty."""
+    if _timing(timing) == "mean_speed":
+        return [with_timing(model, speed, stride_frequency, x, "mean_speed")]
+    arr = np.asarray(x, dtype=float)
+    legacy = decision_size(model)
+    out = [with_timing(model, speed, stride_frequency, with_timing(model, speed, stride_frequency, arr, "mean_speed"))]
+    if len(arr) in (legacy + 3, legacy + 5):
+        t2, t4, ve = arr[legacy:legacy + 3]
+        if at is not None and at[0] > 0:
+            r = float(at[0]) / float(speed)
+            t2, t4, ve = t2 * r, t4 * r, ve / r
+        carried = with_timing(model, speed, stride_frequency, arr, "free", values=(t2, t4, ve))
+        if not np.allclose(carried[legacy:legacy + 3], out[0][legacy:legacy + 3], rtol=1e-12, atol=0.0):
+            out.append(carried)
+    return [c for c in out if np.all(np.isfinite(c[legacy:legacy + 3])) and np.all(c[legacy:legacy + 3] > 0.0)]

@@ -58,7 +58,11 @@ def stride_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, v
     for lab, tq in stance_torque.items():
         ((j, g),) = tq.items()
         c = m.coordinates.index("alpha2" if j == "hip_rear" else "alpha3")
-        stance_work[lab] = {j: float(g * (phases[lab].q1[c] - phases[lab].q0[c]))}
+        work = g * (phases[lab].q1[c] - phases[lab].q0[c])
+        extra = m._torso_extra.get(j)  # the dissertation's torque mapping: -G on the torso angle too
+        if extra is not None:
+            work += g * float(extra @ (phases[lab].q1 - phases[lab].q0))
+        stance_work[lab] = {j: float(work)}
     return {
         # the fixed point's end state (shooting grid) against the dense re-simulation (grid
         # samples_per_step times finer): an estimate of the integration error per phase

@@ -206,15 +206,11 @@ class FixedPointTable:
         self._mem[key] = bank
         return bank
 
-    def nearest(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
-                ) -> list[tuple[float, np.ndarray]]:
-        """Up to ``k`` stored ``(squared distance, qd0)`` nearest to ``features``."""
-        return [(d2, v) for d2, v, _ in self.nearest_with_jacobians(model, phase, features, n, k)]
-
     def nearest_with_jacobians(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
                                ) -> list[tuple[float, np.ndarray, np.ndarray | None]]:
-        """Like :meth:`nearest`, each with the working Jacobian (system coordinates) its solve
-        ended with when this process solved it (None otherwise: not persisted)."""
+        """Up to ``k`` stored ``(squared distance, qd0, working Jacobian)`` nearest to
+        ``features``; the Jacobian (system coordinates) is the one its solve ended with when this
+        process solved it (None otherwise: not persisted)."""
         return [(d2, v, self._matrix(*where)) for d2, v, where in self._nearest_entries(model, phase, features, n, k)]
 
     def _nearest_entries(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3

@@ -1,11 +1,14 @@
 """The stride's geometry: its five waypoint configurations, the foot plants, the apex height
 and the five phase durations, from the decision vector, before any dynamics
-(docs/formulation.md, "Closure", steps 1-5).
+(docs/formulation.md, "Closure", steps 1-5, and "Formulation options").
 
 The centre of mass starts at the apex ``(0, h)`` with zero vertical velocity and ends at
-``(SL, h)``; every phase lasts the time its centre of mass needs to advance at the mean speed,
-so the durations add up to exactly ``1/SF``; phase 1b's free fall fixes ``h``, phase 1a's
-rise to the next apex fixes the rear foot plant.
+``(SL, h)``; the two halves of the extended flight move forward at one speed (the mean speed,
+or with free timing the decision's ``v_extended``); phase 1b's free fall fixes ``h``, phase
+1a's rise to the next apex fixes the rear foot plant. Under the mean-speed rule every other
+phase lasts the time its centre of mass needs to advance at the mean speed; with free timing
+the stances last the decision's ``T2``, ``T4`` and the gathered flight the rest of the period.
+Either way the durations add up to exactly ``1/SF``.
 """
 
 from __future__ import annotations
@@ -120,12 +123,16 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
             viol.append(Violation("duration", label, float(t), shortest.bound))
     configs = {w: np.concatenate([b, angles[w]]) for w, b in
                (("1b", base1b), ("2", base2), ("3", base3), ("4", base4), ("1a", base1a))}
+    speeds = {"1b": v, "2": (com3_x - com2[0]) / durations["2"] if durations["2"] > 0 else math.nan,
+              "3": (com4_x - com3_x) / durations["3"] if durations["3"] > 0 else math.nan,
+              "4": (com1a_x - com4_x) / durations["4"] if durations["4"] > 0 else math.nan, "1a": v}
+    if timing is not None:  # (under the mean-speed rule every phase advances at v by construction)
+        ahead = CONSTRAINTS["forward_travel"]
+        for label, u in speeds.items():
+            if math.isfinite(u) and ahead.violated(u):
+                viol.append(Violation("forward_travel", label, float(u), ahead.bound))
     return StrideGeometry(configs, durations, float(h), float(foot_front), float(foot_rear), viol,
-                          {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])},
-                          {"1b": v, "2": (com3_x - com2[0]) / durations["2"] if durations["2"] > 0 else math.nan,
-                           "3": (com4_x - com3_x) / durations["3"] if durations["3"] > 0 else math.nan,
-                           "4": (com1a_x - com4_x) / durations["4"] if durations["4"] > 0 else math.nan,
-                           "1a": v})
+                          {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])}, speeds)
 
 
 

@@ -185,6 +185,7 @@ class QuadrupedModel:
             if pin_model.joints[jid].nv != 1 or pin_model.joints[jid].nq != 1:
                 raise ModelError(f"model {name!r}: joint {names[jid]!r} must be revolute (nq = nv = 1)")
             by_v[pin_model.joints[jid].idx_v] = names[jid]
+        _check_planar(pin_model, source)  # the planar chain the API promises, physical bodies
         slots = [by_v[i] for i in range(pin_model.nv)]
         self.cmap: CoordinateMap = build_map(self.kind, slots)
         self.coordinates: tuple[str, ...] = COORDINATES[self.kind]
@@ -505,6 +506,53 @@ def _load_urdf(path: Path, name: str) -> QuadrupedModel:
     except OSError as exc:
         raise ModelError(f"model: cannot read URDF file {str(path)!r}: {exc.strerror or exc}") from exc
     return model_from_urdf_string(text, name=name, source=str(path))
+
+
+_PLANE_TOL = 1e-9  # m, and the same for direction cosines: "in the sagittal plane"
+
+
+def _check_planar(pm: pin.Model, source: str) -> None:
+    """Refuse a model that is not the planar chain the API promises, with the reason: every
+    body below the planar root needs a finite positive mass, a finite symmetric
+    positive-definite inertia and its centre of mass in the sagittal (x-z) plane; every joint
+    turns about the y axis and sits in that plane; the feet lie in it."""
+    for j in range(len(ROOT_JOINTS) + 1, pm.njoints):
+        name = pm.names[j]
+        joint = pm.joints[j]
+        axis = None
+        if joint.shortname() == "JointModelRY":
+            axis = np.array([0.0, 1.0, 0.0])
+        elif joint.shortname() == "JointModelRevoluteUnaligned":
+            axis = np.asarray(joint.extract().axis, dtype=float)
+        if axis is None or abs(abs(axis[1]) - 1.0) > _PLANE_TOL:
+            raise ModelError(f"model: joint {name!r} in {source} must turn about the y axis (the sagittal plane's "
+                             f"normal); it is a {joint.shortname()}{'' if axis is None else f' with axis {axis}'}")
+        placement = pm.jointPlacements[j]
+        R, t = placement.rotation, placement.translation
+        if not (np.all(np.isfinite(t)) and abs(t[1]) <= _PLANE_TOL
+                and abs(R[1, 1] - 1.0) <= _PLANE_TOL and max(abs(R[0, 1]), abs(R[1, 0]), abs(R[1, 2]), abs(R[2, 1]))
+                <= _PLANE_TOL):
+            raise ModelError(f"model: joint {name!r} in {source} must sit in the x-z plane and turn only about y; "
+                             f"its origin is xyz {t.tolist()} with rotation {R.round(6).tolist()}")
+    for j in range(len(ROOT_JOINTS), pm.njoints):
+        name, inertia = pm.names[j], pm.inertias[j]
+        mass, lever, rot = inertia.mass, np.asarray(inertia.lever), np.asarray(inertia.inertia)
+        if not (math.isfinite(mass) and mass > 0.0):
+            raise ModelError(f"model: the body on joint {name!r} in {source} has mass {mass!r}; expected a finite "
+                             "positive mass (kg)")
+        if not (np.all(np.isfinite(lever)) and abs(lever[1]) <= _PLANE_TOL):
+            raise ModelError(f"model: the body on joint {name!r} in {source} has its centre of mass at "
+                             f"{lever.tolist()} (joint frame); expected a finite point with y = 0")
+        if not np.all(np.isfinite(rot)) or np.max(np.abs(rot - rot.T)) > 1e-12 * max(1.0, np.max(np.abs(rot))) \
+                or np.linalg.eigvalsh(0.5 * (rot + rot.T)).min() <= 0.0:
+            raise ModelError(f"model: the body on joint {name!r} in {source} has inertia {rot.round(9).tolist()} "
+                             "(kg*m^2 about its centre of mass); expected a finite symmetric positive-definite matrix")
+    for f in pm.frames:
+        if f.name in ("foot_rear", "foot_front"):
+            t = pm.frames[pm.getFrameId(f.name)].placement.translation
+            if not (np.all(np.isfinite(t)) and abs(t[1]) <= _PLANE_TOL):
+                raise ModelError(f"model: frame {f.name!r} in {source} must lie in the x-z plane; it is at "
+                                 f"{t.tolist()}")
 
 
 def model_from_urdf_string(xml: str, name: str = "custom", source: str = "<string>") -> QuadrupedModel:

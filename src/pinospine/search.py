@@ -34,7 +34,8 @@ from .decision import (
     decision_bounds,
     decision_size,
     default_seed,
-    library_seeds,
+    library_entries,
+    timed_candidates,
     with_timing,
 )
 from .errors import PinospineError
@@ -317,27 +318,38 @@ def _seeds(m, speed, sf, seed, torques, base, form: Formulation) -> list[tuple[s
     """The search's candidate starts, every one in ``form``'s layout with the torques (``base``
     values and two torques). The legacy built-in seeds are always candidates (a formulation
     without joint ranges reproduces the searches made before they existed); with joint ranges
-    the built-in seeds whose fore knee points back are added."""
+    the built-in seeds whose fore knee points back are added. Seeds found at another point
+    (shipped ones, neighbours' ``("neighbour@SPEED,SF", x)`` or ``("neighbour", x, (speed,
+    sf))``) get this point's timing (:func:`pinospine.decision.timed_candidates`)."""
     tq = np.array([torques["hip_rear"], torques["hip_front"]])
     knees = (False, True) if form.joint_limits else (False,)
     out = [("builtin", np.concatenate([default_seed(m, speed, sf, extended_share=share, timing=form.timing,
                                                     anatomical_knees=anatomical), tq]))
            for anatomical in knees for share in (0.2, 0.5)]
-    out += [("library", with_timing(m, speed, sf, x, form.timing)) for x in library_seeds(m, speed, sf, form)]
+    for e in library_entries(m, speed, sf, form):
+        out += [("library", x) for x in timed_candidates(m, speed, sf, e["decision"], form.timing,
+                                                         at=(e["speed"], e["stride_frequency"]))]
     if seed is None:
         return out
     items = seed if isinstance(seed, list) else [seed]
+    legacy = decision_size(m)
     for item in items:
-        origin = "given"
-        if isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str):
-            origin, item = item
-        x = item.decision if isinstance(item, GaitResult) else item
-        x = np.asarray(x, dtype=float)
-        legacy = decision_size(m)
+        origin, at = "given", None
+        if isinstance(item, tuple) and len(item) in (2, 3) and isinstance(item[0], str):
+            origin, item = item[0], item[1]
+        if isinstance(item, GaitResult):
+            at = (item.speed, item.stride_frequency)
+            item = item.decision
+        x = np.asarray(item, dtype=float)
         if x.ndim != 1 or len(x) not in (legacy, legacy + 2, legacy + 3, legacy + 5) or not np.all(np.isfinite(x)):
             raise PinospineError(f"seed must be a finite decision vector of {legacy} or {legacy + 2} values "
                                  f"(mean-speed layout) or {legacy + 3} or {legacy + 5} (free timing), got shape "
                                  f"{x.shape}")
-        x = with_timing(m, speed, sf, x, form.timing)
-        out.append((origin, _with_torques(x, tq, base) if len(x) == base + 2 else np.concatenate([x, tq])))
+        if origin.startswith("neighbour@"):
+            try:
+                at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
+            except ValueError:
+                at = None
+        for c in timed_candidates(m, speed, sf, x, form.timing, at=at):
+            out.append((origin, _with_torques(c, tq, base) if len(c) == base + 2 else np.concatenate([c, tq])))
     return out

@@ -40,7 +40,7 @@ from .formulation import LEGACY
 from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
 from .geometry import body_offsets
-from .models import load_model
+from .models import load_model, model_for
 from .phases import simulate_phase
 from .records import GaitResult
 
@@ -525,8 +525,8 @@ def constructive_seed(model, speed: float, stride_frequency: float, *, rng: int 
     SeedResult
         ``feasible`` only if a fresh ``evaluate_gait(..., table=False)`` of ``x`` is feasible.
     """
-    m = load_model(model)
     form = replace(make_formulation(formulation), timing="mean_speed")
+    m = model_for(load_model(model), form)  # the stances solve under the formulation's torque mapping
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     if isinstance(rng, bool) or not isinstance(rng, int | np.integer):

@@ -156,8 +156,8 @@ class ResultStore:
             sel = ", ".join(c if c in old else ("? AS formulation" if c == "formulation" else
                                                 ("1 AS physical" if c == "physical" else f"NULL AS {c}"))
                             for c in COLUMNS)
-            legacy = LEGACY.key().replace("'", "''")
-            self.conn.execute(f"CREATE TEMP VIEW points_v2 AS SELECT id, {sel.replace('?', repr(legacy))} FROM points")
+            literal = "'" + LEGACY.key().replace("'", "''") + "'"  # an SQL string literal (views take no parameters)
+            self.conn.execute(f"CREATE TEMP VIEW points_v2 AS SELECT id, {sel.replace('?', literal)} FROM points")
             self.table = "temp.points_v2"
             return
         if row is None or int(row[0]) != SCHEMA_VERSION:

@@ -110,7 +110,13 @@ class StrideProblem:
     # ------------------------------------------------------------------ results without dynamics
     def incomplete(self, violations: list[Violation], decision: np.ndarray | None = None,
                    phases: dict | None = None) -> GaitResult:
-        """The result of a stride that did not complete, with its reasons."""
+        """The result of a stride that did not complete, with its reasons (and, with joint
+        ranges, the waypoints' range excess, so that incomplete strides rank by it too)."""
+        if self.formulation.joint_limits:
+            violations = list(violations)
+            for label, q in self.geo.configs.items():
+                for where, value, bound in joint_range_violations(self.m.coordinates, label, q[None, :]):
+                    violations.append(Violation("joint_range", where, value, bound))
         return GaitResult(decision=self.decision if decision is None else decision, complete=False,
                           violations=violations, phases=phases or {}, transitions={}, total_work=math.nan,
                           cost_of_transport=math.nan, selection_objective=math.nan, metrics=self.metrics,
@@ -128,7 +134,7 @@ class StrideProblem:
         if self.closure != "solve" or self.table is None:
             return
         self.closure_key = closure_features(self.m, self.decision, self.speed, self.sf, self.torques, self.timing)
-        found = self.table.memo.stride_hint(self.m.name, self.closure_key)
+        found = self.table.memo.stride_hint(f"{self.m.name}|{self.m.torque_mapping}", self.closure_key)
         if found is None:
             return
         self.hint = found[1]
@@ -161,7 +167,7 @@ class StrideProblem:
                 return fp
             # the check is a deterministic function of the phase's start state, duration, torques
             # and step: a shared table memoises it (a re-evaluated gait is not re-checked)
-            key = (m.name, kind, q_start.tobytes(), fp.qd0.tobytes(), geo.durations[label],
+            key = (m.name, m.torque_mapping, kind, q_start.tobytes(), fp.qd0.tobytes(), geo.durations[label],
                    tuple(sorted((self.stance_torque.get(label) or {}).items())), steps[label])
             err = memo.accuracy(key) if memo is not None else None
             if err is None:
@@ -276,7 +282,7 @@ class StrideProblem:
         fps["1b"], fps["1a"] = f1b, f1a
         if (self.closure_key is not None and math.isfinite(dl) and self.closed(dl)
                 and len(self.accepted) == len(PHASE_LABELS)):
-            self.table.memo.add_stride_hint(m.name, self.closure_key, np.array(
+            self.table.memo.add_stride_hint(f"{m.name}|{m.torque_mapping}", self.closure_key, np.array(
                 [float(q1b[2])] + [self.steps[lab] or MAX_STEP[PHASE_KIND[lab]] for lab in PHASE_LABELS]))
         cfg = dict(cfg)
         cfg["1b"] = q1b

@@ -25,13 +25,13 @@ import os
 import time
 import uuid
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from . import _checks
-from .continuation import Frontier, PointPolicy, neighbour_seeds
+from .continuation import Frontier, PointPolicy, feasible_neighbours, neighbour_seeds, neighbours_of
 from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
@@ -183,16 +183,14 @@ def _stored_neighbours(store: ResultStore, model: str, formulation) -> dict[tupl
     return out
 
 
-def _neighbour_seed(store: ResultStore, pt: SweepPoint, formulation=None) -> list:
+def _neighbour_seed(store: ResultStore, pt: SweepPoint, formulation=None) -> tuple[list, set]:
     """Seeds from the stored neighbours of ``pt`` (:func:`pinospine.continuation.neighbour_seeds`),
-    each ``(origin, decision, feasible)``."""
+    each ``(origin, decision, feasible)``, and every feasible neighbour stored now."""
     rows = _stored_neighbours(store, pt.model, formulation)
-    seeds = neighbour_seeds(rows, (pt.speed, pt.stride_frequency))
-    out = []
-    for origin, x in seeds:
-        sp, sf = (float(v) for v in origin.split("@", 1)[1].split(","))
-        out.append((origin, x, rows[(key(sp), key(sf))]["feasible"]))
-    return out
+    p = (pt.speed, pt.stride_frequency)
+    seeds = neighbour_seeds(rows, p)
+    out = [(origin, x, rows[q]["feasible"]) for (origin, x), q in zip(seeds, neighbours_of(rows, p), strict=True)]
+    return out, feasible_neighbours(rows, p)
 
 
 def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None, preset: str = "quick",
@@ -303,7 +301,7 @@ def _frontiers(store, points, todo, form) -> dict[str, Frontier]:
     for mname in dict.fromkeys(p.model for p in points):
         ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
         pending = [(p.speed, p.stride_frequency) for p in todo if p.model == mname]
-        fr = Frontier(ref, pending)
+        fr = Frontier(ref, pending, grid={(p.speed, p.stride_frequency) for p in points if p.model == mname})
         for q, row in _stored_neighbours(store, mname, form).items():  # stored points, on the grid or not
             fr.done[q] = row["feasible"]
         out[mname] = fr
@@ -338,10 +336,15 @@ class _Runner:
         return SweepPoint(mname, p[0], p[1])
 
     def args(self, pt: SweepPoint) -> tuple:
-        seeds = _neighbour_seed(self.store, pt, self.form)
-        self.seeded[pt] = {tuple(float(v) for v in s[0].split("@", 1)[1].split(",")) for s in seeds if s[2]}
-        return (pt.model, pt.speed, pt.stride_frequency, self.policy.budgets[0], self.policy.rng, seeds,
-                self.optimise_torques, False, self.form, self.policy)
+        seeds, feasible = _neighbour_seed(self.store, pt, self.form)
+        self.seeded[pt] = feasible
+        # a retried point searches with other annealer seeds than its earlier attempts
+        retry = self.frontiers[pt.model].retries.get((pt.speed, pt.stride_frequency), 0)
+        policy = self.policy
+        if retry:
+            policy = replace(policy, rng=policy.rng + retry * len(policy.budgets))
+        return (pt.model, pt.speed, pt.stride_frequency, policy.budgets[0], policy.rng, seeds,
+                self.optimise_torques, False, self.form, policy)
 
     def record(self, pt: SweepPoint, rows: list[dict]) -> None:
         self.store.put_point(rows, replace="better")
