@@ -27,6 +27,7 @@ import numpy as np
 from . import _checks
 from .cycle import PHASE_KIND, PHASE_LABELS, TRANSITION_FOOT, TRANSITION_LABELS
 from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, split
+from .documents import LoadedGait, gait_document, load_gait
 from .energetics import selection_objective
 from .errors import PinospineError
 from .fixed_point_table import FixedPointTable, default_table
@@ -34,16 +35,7 @@ from .formulation import Formulation
 from .formulation import formulation as make_formulation
 from .geometry import StrideGeometry, stride_geometry
 from .models import load_model, model_for
-from .records import (
-    SCHEMA,
-    GaitResult,
-    LoadedGait,
-    PhaseResult,
-    TransitionResult,
-    Violation,
-    gait_document,
-    load_gait,
-)
+from .records import SCHEMA, GaitResult, PhaseResult, TransitionResult, Violation
 from .stride import StrideProblem
 
 

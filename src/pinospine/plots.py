@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from .cycle import PHASE_LABELS, TRANSITION_LABELS
+from .documents import gait_document
 from .models import load_model
-from .records import gait_document
 
 
 def _figure(*args, **kwargs):

@@ -2,7 +2,7 @@
 
 :class:`GaitResult` (with its :class:`PhaseResult`, :class:`TransitionResult` and
 :class:`Violation` parts) is what :func:`pinospine.evaluate_gait` returns; it serialises to the
-``pinospine.gait/1`` document that :func:`load_gait` reads back as a :class:`LoadedGait`.
+``pinospine.gait/1`` document that :func:`pinospine.documents.load_gait` reads back.
 Records are immutable; arrays are thesis coordinates in SI units.
 """
 
@@ -262,58 +262,3 @@ def _jsonable(obj):
     if isinstance(obj, np.bool_):
         return bool(obj)
     return obj
-
-
-
-# ------------------------------------------------------------------------------ loading
-@dataclass(frozen=True, eq=False)
-class LoadedGait:
-    """A gait read back from its JSON document (:func:`load_gait`): the document as ``data``
-    and its arrays as numpy arrays under ``phases`` / ``transitions`` (keyed by label)."""
-
-    data: dict
-    phases: dict[str, dict]
-    transitions: dict[str, dict]
-
-    def __getattr__(self, name):
-        try:
-            return self.data[name]
-        except KeyError as exc:
-            raise AttributeError(name) from exc
-
-
-def gait_document(gait) -> dict:
-    """The JSON document (with trajectories) of a GaitResult, a LoadedGait, a dict or a path."""
-    if isinstance(gait, GaitResult):
-        return gait.to_dict(trajectories=True)
-    if isinstance(gait, LoadedGait):
-        return gait.data
-    if isinstance(gait, dict):
-        return gait
-    return load_gait(gait).data
-
-
-def load_gait(source: str | Path | dict) -> LoadedGait:
-    """Read a gait JSON document (path, JSON text or dict) written by :meth:`GaitResult.to_json`."""
-    if isinstance(source, dict):
-        data = source
-    else:
-        text = None
-        if isinstance(source, Path) or (isinstance(source, str) and not source.lstrip().startswith("{")):
-            try:
-                text = Path(source).read_text()
-            except OSError as exc:
-                raise PinospineError(f"source: cannot read gait file {str(source)!r}: {exc.strerror or exc}") from exc
-        else:
-            text = source
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise PinospineError(f"source: not a JSON gait document ({exc})") from exc
-    if data.get("schema") != SCHEMA:
-        raise PinospineError(f"source: expected schema {SCHEMA!r}, got {data.get('schema')!r}")
-    arr = ("q0", "qd0", "q1", "qd1", "q", "qd_before", "qd_after")
-    phases = {p["label"]: {k: (np.asarray(v) if k in arr else v) for k, v in p.items()} for p in data["phases"]}
-    transitions = {t["label"]: {k: (np.asarray(v) if k in arr else v) for k, v in t.items()}
-                   for t in data["transitions"]}
-    return LoadedGait(data, phases, transitions)
