@@ -148,3 +148,30 @@ def test_two_local_workers_store_every_point(tmp_path):
     first = {d["stride_frequency"]: d["cost_of_transport"] for d in r1.done}
     two = {d["stride_frequency"]: d["cost_of_transport"] for d in r2.done}
     assert two[1.5] == pytest.approx(first[1.5], rel=1e-9, nan_ok=True)  # no neighbour seed in either run
+
+
+def test_killing_the_coordinator_leaves_no_worker_behind(tmp_path):
+    """kill -9 of a two-worker sweep's coordinating process: its workers notice (the kernel's
+    parent-death signal) and exit within seconds."""
+    psutil = pytest.importorskip("psutil")
+    db = tmp_path / "k.sqlite"
+    proc = subprocess.Popen([str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5",
+                             "--stride-frequencies", "1.5,1.8,2.1", "--budget", "3000", "--workers", "2",
+                             "--db", str(db), "--quiet", "--timing", "mean_speed", "--no-joint-limits"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        parent = psutil.Process(proc.pid)
+        deadline = time.time() + 60
+        children = []
+        while time.time() < deadline and len(children) < 2:
+            children = parent.children(recursive=True)
+            time.sleep(0.2)
+        assert len(children) >= 2, "the pool did not start"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        gone, alive = psutil.wait_procs(children, timeout=15)
+        assert not alive, [c.pid for c in alive]
+    finally:
+        if proc.poll() is None:
+            proc.kill()

@@ -446,6 +446,27 @@ def _start_method() -> str:
     return "spawn"
 
 
+def _orphan_guard() -> None:
+    """Worker initializer: on Linux, ask the kernel to end this worker when its parent (the
+    coordinating process) dies, even by ``kill -9`` (``prctl(PR_SET_PDEATHSIG, SIGTERM)``), and
+    end it at once if the parent is already gone. Elsewhere a no-op (the pool's own
+    broken-pipe detection remains)."""
+    import signal
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except OSError:  # pragma: no cover - no libc.so.6
+        return
+    if os.getppid() == 1:  # the parent died before the request took effect
+        os._exit(1)
+
+
 def _ready() -> int:
     return os.getpid()
 
@@ -454,7 +475,8 @@ def _start_pool(workers: int) -> ProcessPoolExecutor:
     """A process pool whose ``workers`` processes are running (one trivial task each)."""
     import multiprocessing as mp
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(_start_method()))
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(_start_method()),
+                               initializer=_orphan_guard)
     try:
         for fut in [pool.submit(_ready) for _ in range(workers)]:
             fut.result()
