@@ -105,3 +105,16 @@ def test_bad_formulation_flags_are_refused(args, needle, capsys):
         raise SystemExit(code)
     assert exc.value.code == 2
     assert needle in capsys.readouterr().err
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
+    d = tmp_path / "adir"
+    d.mkdir()
+    t0 = __import__("time").perf_counter()
+    code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "3000",
+                 "--json", str(d), "--quiet"])
+    assert code == 2 and "--json" in capsys.readouterr().err
+    assert __import__("time").perf_counter() - t0 < 5.0  # refused before a 3000-evaluation search
+    code = main(["sweep", "--model", "rigid", "--speeds", "7.5", "--stride-frequencies", "1.5", "--budget", "3000",
+                 "--db", str(d), "--quiet"])
+    assert code == 2 and "--db" in capsys.readouterr().err

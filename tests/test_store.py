@@ -70,3 +70,21 @@ def test_bad_databases(tmp_path):
     sqlite3.connect(other).execute("CREATE TABLE t (a)").connection.commit()
     with pytest.raises(ps.PinospineError, match="not a pinospine results database"):
         ResultStore(other, readonly=True)
+
+
+def test_someone_elses_database_is_never_written_to(tmp_path):
+    import sqlite3
+
+    other = tmp_path / "other.sqlite"
+    with sqlite3.connect(other) as c:
+        c.execute("CREATE TABLE patients (name TEXT)")
+    before = other.read_bytes()
+    with pytest.raises(ps.PinospineError, match="not a pinospine results store"):
+        ResultStore(other)
+    with pytest.raises(ps.PinospineError, match="not a pinospine results database"):
+        ResultStore(other, readonly=True)
+    with sqlite3.connect(other) as c:
+        assert [r[0] for r in c.execute("SELECT name FROM sqlite_master WHERE type='table'")] == ["patients"]
+    assert other.read_bytes() == before
+    with pytest.raises(ps.PinospineError, match="is a directory"):
+        ResultStore(tmp_path)

@@ -30,6 +30,25 @@ def _finite(text: str, name: str, positive: bool = True) -> float:
     return v
 
 
+def _output_file(path: str | None, flag: str) -> Path | None:
+    """Check an output file's path before any work: not a directory, its folder created on
+    purpose and writable. Returns the path (None when not given)."""
+    import os
+
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise PinospineError(f"{flag}: {path!r} is a directory; expected a file path")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PinospineError(f"{flag}: cannot create the folder of {path!r}: {exc.strerror or exc}") from exc
+    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise PinospineError(f"{flag}: {path!r} is not writable")
+    return p
+
+
 def _budget(text):
     if text is None:
         return None
@@ -122,16 +141,22 @@ def cmd_search(args) -> int:
 
     speed = _finite(args.speed, "speed")
     sf = _finite(args.stride_frequency, "stride-frequency")
+    json_path = _output_file(args.json, "--json")
+    _output_file(args.db, "--db")
     store = ResultStore(args.db) if args.db else None
     form = _formulation(args)
     r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
                        optimise_torques=not args.fixed_torques, progress=not args.quiet,
                        constructive=args.constructive, formulation=form)
-    if args.json:
-        r.best.to_json(args.json)
-    if store is not None:
+    if store is not None:  # the stored point first: a failing JSON write must not lose it
         store.put_point(search_rows(r, budget=args.budget or "quick", rng=args.rng))
         store.close()
+    if json_path is not None:
+        try:
+            r.best.to_json(json_path)
+        except OSError as exc:
+            raise PinospineError(f"--json: cannot write {str(json_path)!r}: {exc.strerror or exc} (the point is "
+                                 f"{'stored in ' + args.db if args.db else 'not stored'})") from exc
     print(_summary_rows([(args.model, speed, sf, r.best)]))
     print(f"{r.evaluations} evaluations in {r.wall_time:.1f} s; seed: {r.seed_origin}; formulation: {form.label()}")
     for v in r.best.violations:
@@ -146,6 +171,7 @@ def cmd_sweep(args) -> int:
     models = ("rigid", "articulated") if args.model == "both" else (args.model,)
     speeds = parse_grid(args.speeds, "--speeds") if args.speeds else None
     freqs = parse_grid(args.stride_frequencies, "--stride-frequencies") if args.stride_frequencies else None
+    _output_file(args.db, "--db")
     budgets = [_budget(b.strip()) for b in args.budgets.split(",")] if args.budgets else None
     constructive = args.constructive if args.constructive != "auto" else False
     if constructive == "yes":
@@ -187,6 +213,7 @@ def cmd_show(args) -> int:
 
 
 def cmd_export(args) -> int:
+    _output_file(args.out, "--out")
     if args.format == "jsonl.gz":
         if not args.out:
             raise PinospineError("--out: a file is needed for --format jsonl.gz")

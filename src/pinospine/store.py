@@ -103,12 +103,15 @@ class ResultStore:
         self.path = Path(path)
         if readonly and not self.path.is_file():
             raise PinospineError(f"db: no results database at {str(self.path)!r}")
+        if not readonly and self.path.is_dir():
+            raise PinospineError(f"db: {str(self.path)!r} is a directory, not a results database file")
         try:
             if readonly:
-                self.conn = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30.0, isolation_level=None)
+                self.conn = _connect_readonly(self.path)
             else:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
                 self.conn = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
+                self._refuse_foreign()  # before anything changes the file (even its journal mode)
                 self.conn.execute("PRAGMA journal_mode=WAL")
             self.conn.execute("PRAGMA busy_timeout=60000")
             self.conn.row_factory = sqlite3.Row
@@ -119,6 +122,23 @@ class ResultStore:
         except sqlite3.DatabaseError as exc:
             raise PinospineError(f"db: {str(self.path)!r} is not a readable pinospine results database ({exc})"
                                  ) from exc
+
+    def _refuse_foreign(self) -> None:
+        """Refuse an existing SQLite database that is not a pinospine store (never add tables to
+        someone else's database)."""
+        tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        if not tables:
+            return
+        app = None
+        if "meta" in tables:
+            try:
+                app = self.conn.execute("SELECT value FROM meta WHERE key='application'").fetchone()
+            except sqlite3.OperationalError:
+                app = None
+        if app is None or app[0] != "pinospine":
+            self.conn.close()
+            raise PinospineError(f"db: {str(self.path)!r} is an SQLite database but not a pinospine results store "
+                                 f"(tables {sorted(tables)}); refusing to add tables to it")
 
     def _init(self) -> None:
         with self.conn:
@@ -298,6 +318,19 @@ class ResultStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _connect_readonly(path: Path) -> sqlite3.Connection:
+    """A read-only connection: ``mode=ro``, or, where SQLite cannot even create its shared-memory
+    file beside a WAL database (a read-only folder or mount), ``immutable=1`` (the file is
+    read as it is, no other writer expected)."""
+    conn = sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=30.0, isolation_level=None)
+    try:
+        conn.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        return conn
+    except sqlite3.OperationalError:
+        conn.close()
+    return sqlite3.connect(f"file:{path}?mode=ro&immutable=1", uri=True, timeout=30.0, isolation_level=None)
 
 
 def _outcome(row: dict) -> tuple:
