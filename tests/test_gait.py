@@ -10,6 +10,7 @@ import pytest
 from recheck import recheck
 
 import pinospine as ps
+from pinospine.formulation import LEGACY
 
 REFERENCE_POINT = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
 
@@ -162,3 +163,21 @@ def test_energy_profile(seed_gait):
         assert np.ptp(tot) < 1e-6
     # the stride's energy closes: the end of 1a plus the mid-flight jump is the start of 1b
     assert e["total"][-1] + g.transitions["1a1b"].kinetic_energy_change == pytest.approx(e["total"][0], abs=1e-6)
+
+
+def test_bad_budgets_seeds_grids_and_durations_have_defined_answers():
+    m = ps.load_model("rigid")
+    with pytest.raises(ps.PinospineError, match="budget"):
+        ps.search_gait(m, 7.5, 1.5, budget=0, progress=False)
+    with pytest.raises(ps.PinospineError, match="rng"):
+        ps.search_gait(m, 7.5, 1.5, budget=4, rng=-1, progress=False)
+    with pytest.warns(UserWarning, match="far outside"):
+        ps.search_gait(m, 30.0, 1.5, budget=4, progress=False, formulation=LEGACY)
+    with pytest.raises(ps.PinospineError, match="more than 1000"):
+        ps.sweep(["rigid"], speeds=[6.0 + 0.001 * i for i in range(1001)], stride_frequencies=[1.5], budget=4)
+    with pytest.raises(ps.PinospineError, match="integration steps"):
+        ps.simulate_phase(m, "flight", np.r_[0.0, 1.0, np.zeros(5)], np.zeros(7), 1e4)
+    x = ps.default_seed(m, 7.5, 1.5, timing="mean_speed")
+    x[-1] = 30.0  # a front foot 30 m ahead: a descending flight of seconds
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, timing="mean_speed")
+    assert not g.complete and any(v.name == "duration_limit" for v in g.violations)

@@ -179,7 +179,7 @@ def cmd_sweep(args) -> int:
     rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
                    workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
                    constructive=constructive, formulation=_formulation(args), budgets=budgets,
-                   max_retries=args.max_retries)
+                   max_retries=args.max_retries, allow_large=args.yes)
     feasible = sum(1 for d in rep.done if d["feasible"])
     print(f"{len(rep.done)} points computed ({feasible} feasible, {len(rep.retried)} re-searched after a "
           f"neighbour), {len(rep.skipped)} already stored, {len(rep.failed)} failed ({rep.wall_time:.1f} s) -> "
@@ -364,6 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--budget", help="one search per point at quick|standard|paper|N (default: the preset's ladder)")
     w.add_argument("--budgets", help="escalating per-point budget ladder, e.g. quick,standard,9000")
     w.add_argument("--max-retries", type=int, help="re-searches of an infeasible point once a neighbour is feasible")
+    w.add_argument("--yes", action="store_true", help="run a grid of more than 1000 points")
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")

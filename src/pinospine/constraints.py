@@ -28,6 +28,7 @@ IMPULSE_LIMIT = 50.0  # N*s, the foot impulse magnitude of §3.1.8.1 (reported; 
 TOUCHDOWN_FOOT_SPEED = 0.5  # m/s, front foot horizontal velocity before 1b2 (§3.2.3)
 CLOSURE_TOLERANCE = 1e-4  # |dL| / (m v a): the 0.01 % of §3.2.4, relative to the momentum scale
 MIN_DURATION = 1e-3  # s, shortest phase
+MAX_DURATION = 2.0  # s, longest phase: a stride of the study's grid lasts at most 1/0.9 s
 GROUND_TOLERANCE = 1e-6  # m, how far below the ground a swing foot may dip (integration noise)
 FOOT_DIRECTION_TOLERANCE = 1e-9  # m/s, vertical foot velocity counted as zero at touchdown / lift-off
 
@@ -93,6 +94,8 @@ def _rows() -> tuple[Constraint, ...]:
     c = Constraint
     return (
         c("duration", "lower", MIN_DURATION, 0.05, "phase", "closure", "s", "every phase lasts at least 1 ms"),
+        c("duration_limit", "upper", MAX_DURATION, 0.05, "phase", "closure", "s",
+          "no phase lasts more than 2 s (the grid's longest stride lasts 1.1 s); not integrated when longer"),
         c("apex_height", "lower", 0.0, 0.05, "1a", "closure", "m",
           "apex above the centre of mass at rear lift-off (strictly)"),
         c("fixed_point", "upper", FIXED_POINT_TOLERANCE, 1.0, "phase", "§3.2.1", "m, rad",

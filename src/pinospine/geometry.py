@@ -117,10 +117,12 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     else:  # the period is exactly 1/SF: the gathered flight lasts what the other phases leave
         t2, t4 = timing[0], timing[1]
         durations = {"1b": t1b, "2": t2, "3": 1.0 / stride_frequency - t1b - t2 - t4 - t1a, "4": t4, "1a": t1a}
-    shortest = CONSTRAINTS["duration"]
+    shortest, longest = CONSTRAINTS["duration"], CONSTRAINTS["duration_limit"]
     for label, t in durations.items():
         if shortest.violated(t):
             viol.append(Violation("duration", label, float(t), shortest.bound))
+        elif longest.violated(t):  # (a stride whose phase would take minutes to integrate)
+            viol.append(Violation("duration_limit", label, float(t), longest.bound))
     configs = {w: np.concatenate([b, angles[w]]) for w, b in
                (("1b", base1b), ("2", base2), ("3", base3), ("4", base4), ("1a", base1a))}
     speeds = {"1b": v, "2": (com3_x - com2[0]) / durations["2"] if durations["2"] > 0 else math.nan,

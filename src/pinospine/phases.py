@@ -39,10 +39,20 @@ FOOT_OF = {"front_stance": "front", "rear_stance": "rear", "flight": None}
 STANCE_FOOT_TOLERANCE = 1e-6  # m/s (velocity) and m (position) for "the foot is pinned"
 
 
+MAX_STEPS = 200_000  # a phase needing more integration steps is refused (minutes of work, not a gait)
+
+
 def n_steps_for(duration: float, max_step: float | None = None, phase: str = "flight") -> int:
-    """Number of equal Runge–Kutta steps for a phase of ``duration`` s (default step per kind)."""
+    """Number of equal Runge–Kutta steps for a phase of ``duration`` s (default step per kind).
+
+    Raises :class:`PinospineError` when that exceeds :data:`MAX_STEPS` (a duration or step
+    that would run for minutes instead of being a phase of a stride)."""
     h = MAX_STEP[phase] if max_step is None else max_step
-    return max(MIN_STEPS, math.ceil(duration / h - 1e-9))
+    n = max(MIN_STEPS, math.ceil(duration / h - 1e-9))
+    if n > MAX_STEPS:
+        raise PinospineError(f"duration: {duration:g} s at a {h:g} s step is {n} integration steps, more than the "
+                             f"{MAX_STEPS} a phase may take")
+    return n
 
 
 class PhaseEngine:

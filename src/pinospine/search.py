@@ -49,6 +49,7 @@ from .records import GaitResult
 BUDGETS = {"quick": (300, 150), "standard": (3000, 1500), "paper": (20000, 10000)}
 INCOMPLETE = 1e9  # objective offset of strides that do not complete
 INFEASIBLE = 1e6  # objective offset of complete but infeasible strides
+STUDY_SPEEDS = (6.0, 9.0)  # m/s, the dissertation's range
 
 
 def budget_split(budget) -> tuple[int, int]:
@@ -230,8 +231,13 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     m = load_model(model)
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
-    if isinstance(rng, bool) or not isinstance(rng, int | np.integer):
-        raise PinospineError(f"rng must be an integer seed, got {rng!r}")
+    if isinstance(rng, bool) or not isinstance(rng, int | np.integer) or rng < 0:
+        raise PinospineError(f"rng must be a non-negative integer seed, got {rng!r}")
+    if not STUDY_SPEEDS[0] / 2 <= speed <= STUDY_SPEEDS[1] * 1.5:
+        import warnings
+
+        warnings.warn(f"speed {speed:g} m/s is far outside the {STUDY_SPEEDS[0]:g}-{STUDY_SPEEDS[1]:g} m/s the "
+                      "study covers; the seeds and bounds were not made for it", UserWarning, stacklevel=2)
     n1, n2 = budget_split(budget)
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             force_limit=... if force_limit is None else force_limit)

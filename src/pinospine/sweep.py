@@ -39,6 +39,7 @@ from .models import BUILTIN_MODELS
 from .store import STAGES, ResultStore, key, search_rows
 
 REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
+MAX_POINTS = 1000  # a larger grid needs allow_large=True
 PAPER_SPEEDS = tuple(np.round(np.arange(6.0, 9.0 + 1e-9, 0.5), 6))
 PAPER_FREQUENCIES = {"rigid": tuple(np.round(np.arange(0.9, 3.0 + 1e-9, 0.3), 6)),
                      "articulated": tuple(np.round(np.arange(2.2, 4.5 + 1e-9, 0.23), 6))}
@@ -198,7 +199,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool | str = False,
           *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
           joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
-          max_retries: int | None = None, time_limit: float | None = None) -> SweepReport:
+          max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False
+          ) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -234,6 +236,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     max_retries : int, optional
         Re-searches of an infeasible point when a neighbour becomes feasible (default: 1 with a
         ladder, 0 with a single ``budget``).
+    allow_large : bool
+        Run a grid of more than :data:`MAX_POINTS` points (refused otherwise: a typo in a grid
+        spec should not start days of work).
     time_limit : float, optional
         Seconds: no point is started after this (the points in progress finish and are stored;
         the rest stay for a rerun, listed in ``report.pending``). For sweeps split into chunks.
@@ -258,6 +263,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise PinospineError(f"workers must be a positive integer, got {workers!r}")
     points = grid(models, speeds, stride_frequencies, preset)
+    if len(points) > MAX_POINTS and not allow_large:
+        raise PinospineError(f"the grid has {len(points)} points, more than {MAX_POINTS} (the dissertation's grid has "
+                             f"133); pass allow_large=True (CLI: --yes) to run it")
     store = ResultStore(db)
     report = SweepReport(str(db), formulation=form)
     t0 = time.perf_counter()
