@@ -62,3 +62,29 @@ def test_impulse_limited_cot_is_the_crossing_of_two_fitted_lines():
                                for m, c in (("rigid", 0.2), ("articulated", 0.3))], [7.5])
     assert rat[7.5] == pytest.approx(1.5)
     assert math.isfinite(np.mean(list(rat.values())))
+
+
+def test_sweep_figures_draw_the_feasible_points():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pinospine.sweep_figures import (
+        plot_best_cot_against_speed,
+        plot_cot_against_stride_frequency,
+        plot_vertical_impulse_against_stride_frequency,
+    )
+
+    rows = [{"model": m, "speed": s, "stride_frequency": f, "feasible": 1.0, "cost_of_transport": 0.1 * f + 0.01 * s,
+             "max_vertical_impulse": 40.0 + 5 * f, "physical": 1}
+            for m in ("rigid", "articulated") for s in (6.0, 7.5) for f in (1.2, 1.5, 1.8)]
+    rows.append(dict(rows[0], feasible=0.0, cost_of_transport=0.0001))  # infeasible: never drawn
+    for fig in (plot_cot_against_stride_frequency(rows, "rigid"),
+                plot_vertical_impulse_against_stride_frequency(rows, "articulated"),
+                plot_best_cot_against_speed({"default": rows})):
+        ax = fig.axes[0]
+        assert ax.get_xlabel() and ax.get_ylabel()
+        fig.canvas.draw()
+        pixels = np.asarray(fig.canvas.buffer_rgba())
+        assert pixels[..., :3].std() > 10  # not blank
+    ys = [y for line in plot_cot_against_stride_frequency(rows, "rigid").axes[0].lines for y in line.get_ydata()]
+    assert min(ys) > 0.001  # the infeasible point's CoT is not plotted

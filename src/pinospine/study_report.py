@@ -272,9 +272,67 @@ def render(root: str | Path = ".") -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_figures(root: str | Path = ".") -> list[Path]:
+    """The study's figures as PNG in ``docs/study/figures/`` (from the CSV summaries):
+    per computed variant and model, CoT and the largest vertical impulse against stride
+    frequency; and the best CoT against speed for every variant."""
+    import matplotlib.pyplot as plt
+
+    from .sweep_figures import (
+        plot_best_cot_against_speed,
+        plot_cot_against_stride_frequency,
+        plot_vertical_impulse_against_stride_frequency,
+    )
+
+    folder = Path(root) / "docs" / "study" / "figures"
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    all_rows = {name: read_summary(name, root) for name in VARIANTS}
+    for name, rows in all_rows.items():
+        if not rows:
+            continue
+        for m in MODELS:
+            for kind, fn in (("cot", plot_cot_against_stride_frequency),
+                             ("impulse", plot_vertical_impulse_against_stride_frequency)):
+                fig = fn(rows, m, title=f"{m}, {name}: " + ("cost of transport" if kind == "cot"
+                                                           else "largest vertical impulse"))
+                path = folder / f"{name}-{m}-{kind}.png"
+                fig.savefig(path, dpi=110)
+                plt.close(fig)
+                out.append(path)
+    computed = {k: v for k, v in all_rows.items() if v}
+    if computed:
+        fig = plot_best_cot_against_speed(computed)
+        path = folder / "best-cot-against-speed.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        out.append(path)
+    return out
+
+
+def figure_links(root: str | Path = ".") -> str:
+    folder = Path(root) / "docs" / "study" / "figures"
+    if not folder.exists():
+        return ""
+    lines = []
+    if (folder / "best-cot-against-speed.png").exists():
+        lines.append("![best cost of transport against speed](study/figures/best-cot-against-speed.png)")
+    for name in VARIANTS:
+        for m in MODELS:
+            for kind in ("cot", "impulse"):
+                f = folder / f"{name}-{m}-{kind}.png"
+                if f.exists():
+                    lines.append(f"![{m}, {name}, {kind}](study/figures/{f.name})")
+    return "\n\n".join(lines)
+
+
 def write_report(root: str | Path = ".") -> Path:
     path = Path(root) / "docs" / "study.md"
+    write_figures(root)
     text = render(root)
+    links = figure_links(root)
+    if links:
+        text += "\n## Figures\n\n" + links + "\n"
     interp = Path(root) / "docs" / "study-notes.md"
     if interp.exists():  # the hand-written reading of the generated numbers, appended as it is
         text += "\n" + interp.read_text()
