@@ -7,7 +7,7 @@ repeats (``time.perf_counter``, after a warm-up):
     Every model API call next to the raw Pinocchio calls inside it, and the overhead ratio.
 ``hotpath``
     Per phase kind and model and per available kernel (``python`` always, ``compiled`` when
-    ``pinospine.compiled`` imports): one shot (with and without sensitivities), one
+    ``pinospine.kernel.compiled`` imports): one shot (with and without sensitivities), one
     ``simulate_phase``, one cold and one warm ``solve_fixed_point``, the reference gait's five
     fixed points, and ``evaluate_gait`` at the reference points — wall time, Runge–Kutta steps,
     Pinocchio calls and the share of wall time spent inside compiled code.

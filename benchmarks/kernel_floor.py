@@ -31,8 +31,8 @@ sys.path.insert(0, str(ROOT / "tests"))  # test models + reference tableaux (scr
 import kernel_models as models  # noqa: E402
 import kernel_reference as ref  # noqa: E402
 
-from pinospine import _compiled  # noqa: E402
-from pinospine.kernel_spec import model_spec  # noqa: E402
+from pinospine.kernel import _loader as _compiled  # noqa: E402
+from pinospine.kernel.spec import model_spec  # noqa: E402
 
 
 def build_floor(build_dir: Path, extra_flags: str = "") -> Path:

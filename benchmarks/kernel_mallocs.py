@@ -28,8 +28,8 @@ def child() -> None:
     import kernel_reference as ref
     import numpy as np
 
-    from pinospine import _compiled
-    from pinospine.kernel_spec import model_spec
+    from pinospine.kernel import _loader as _compiled
+    from pinospine.kernel.spec import model_spec
 
     count = ctypes.CDLL(os.environ["PINOSPINE_MALLOC_SHIM"]).pinospine_malloc_count
     count.restype = ctypes.c_long

@@ -49,7 +49,7 @@ def kernel():
     """The compiled kernel module, or skip (fail when PINOSPINE_REQUIRE_KERNEL=1)."""
     import os
 
-    from pinospine import _compiled
+    from pinospine.kernel import _loader as _compiled
 
     mod = _compiled.load()
     if mod is None:

@@ -14,7 +14,7 @@ from pinospine.kernel import PythonKernel
 
 @pytest.fixture()
 def kernels(model, kernel):
-    from pinospine.compiled import CompiledKernel
+    from pinospine.kernel.compiled import CompiledKernel
 
     eng = phases.PhaseEngine(model, kernel="python")
     systems = {name: k[0] for name, k in eng.kernel.systems.items()}
@@ -137,28 +137,18 @@ def test_jumps_agree_with_the_model(model, kernels, monkeypatch):
     for choice in ("python", "compiled"):
         engines[choice] = phases.PhaseEngine(model, kernel=choice)
     monkeypatch.setitem(phases._ENGINES, model, engines["python"])
-    ref = transitions.stride_jumps(model, rows)
+    py = transitions.stride_jumps(model, rows)
     monkeypatch.setitem(phases._ENGINES, model, engines["compiled"])
     out = transitions.stride_jumps(model, rows)
-    for (_q, _qd_b, _qd_a, foot), a, b in zip(rows, ref, out, strict=True):
-        ia, dke_a, wa, vba, vaa = a
-        ib, dke_b, wb, vbb, vab = b
-        scale = max(1.0, max(abs(v) for v in ia.joints.values()))
-        for j in model.joints:
-            assert ib.joints[j] == pytest.approx(ia.joints[j], abs=1e-11 * scale)
-            assert wb[j] == pytest.approx(wa[j], abs=1e-10 * max(1.0, abs(dke_a)))
-        assert dke_b == pytest.approx(dke_a, rel=1e-12, abs=1e-10)
-        if foot is not None or np.max(np.abs(ia.momentum_residual)) < 1e-6:  # a jump the impulses produce:
-            assert sum(wb.values()) == pytest.approx(dke_b, rel=1e-7, abs=1e-6)  # their works sum to its energy
-        np.testing.assert_allclose(ib.momentum_residual, ia.momentum_residual, atol=1e-10)
-        if foot is None:
-            assert ib.force is None and ib.ankle is None and vbb is None and vab is None
-        else:
-            np.testing.assert_allclose(ib.force, ia.force, rtol=1e-11, atol=1e-11 * scale)
-            assert ib.ankle == pytest.approx(ia.ankle, abs=1e-11 * scale)
-            np.testing.assert_allclose(vbb, vba, atol=1e-12)
-            np.testing.assert_allclose(vab, vaa, atol=1e-12)
-            assert wb["foot_force"] == pytest.approx(wa["foot_force"], abs=1e-10 * max(1.0, abs(dke_a)))
+    # the reference: the model's own per-jump Pinocchio pass and the impulses' works
+    ref = []
+    for q, qd_b, qd_a, foot in rows:
+        jump = model._jump(q, qd_b, qd_a, foot)
+        ref.append((jump.impulses, jump.kinetic_after - jump.kinetic_before,
+                    transitions.impulse_work(model, jump, qd_b, qd_a, foot), jump.foot_before, jump.foot_after))
+    for (_q, _qd_b, _qd_a, foot), a, b, c in zip(rows, ref, out, py, strict=True):
+        _compare_jump(model, foot, a, b)  # compiled kernel against the reference
+        _compare_jump(model, foot, a, c)  # Python kernel against the reference
     # bad input names what was expected
     k = engines["compiled"].kernel
     Q = np.array([r[0] for r in rows[:2]])
@@ -189,3 +179,24 @@ def test_com_and_points_agree(model, kernels):
         cc.com_and_points("flight", Q, pts[:, :3])
     with pytest.raises(ValueError, match="nq"):
         cc.com_and_points("flight", Q[:, :-1], pts)
+
+
+def _compare_jump(model, foot, a, b):
+    ia, dke_a, wa, vba, vaa = a
+    ib, dke_b, wb, vbb, vab = b
+    scale = max(1.0, max(abs(v) for v in ia.joints.values()))
+    for j in model.joints:
+        assert ib.joints[j] == pytest.approx(ia.joints[j], abs=1e-11 * scale)
+        assert wb[j] == pytest.approx(wa[j], abs=1e-10 * max(1.0, abs(dke_a)))
+    assert dke_b == pytest.approx(dke_a, rel=1e-12, abs=1e-10)
+    if foot is not None or np.max(np.abs(ia.momentum_residual)) < 1e-6:  # a jump the impulses produce:
+        assert sum(wb.values()) == pytest.approx(dke_b, rel=1e-7, abs=1e-6)  # their works sum to its energy
+    np.testing.assert_allclose(ib.momentum_residual, ia.momentum_residual, atol=1e-10)
+    if foot is None:
+        assert ib.force is None and ib.ankle is None and vbb is None and vab is None
+    else:
+        np.testing.assert_allclose(ib.force, ia.force, rtol=1e-11, atol=1e-11 * scale)
+        assert ib.ankle == pytest.approx(ia.ankle, abs=1e-11 * scale)
+        np.testing.assert_allclose(vbb, vba, atol=1e-12)
+        np.testing.assert_allclose(vab, vaa, atol=1e-12)
+        assert wb["foot_force"] == pytest.approx(wa["foot_force"], abs=1e-10 * max(1.0, abs(dke_a)))

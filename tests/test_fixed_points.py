@@ -115,10 +115,12 @@ def test_compiled_table_lookup_matches_numpy():
     """The table's lookup in one compiled call ranks as the numpy reference does (same entries,
     same squared distances to rounding), exact hits first, for banks below and above the size
     where it pre-ranks by |f|^2 - 2 f.x."""
-    from pinospine.fixed_point_table import _Bank, _nearest_rows
+    from pinospine.fixed_point_table import _Bank
+    from pinospine.kernel import _loader
 
-    if _nearest_rows() is None:
+    if _loader.load() is None:
         pytest.skip("the compiled extension is not built")
+    from pinospine.kernel.compiled import nearest_rows
     rng = np.random.default_rng(7)
     for m in (1, 5, 20, 21, 400, 5000):
         bank = _Bank(21, 7, 5000)
@@ -129,10 +131,10 @@ def test_compiled_table_lookup_matches_numpy():
             if probe == 4:
                 x += 1e-9
             for k in (1, 3):
-                fast, ref = bank.nearest(x, k), bank.nearest_numpy(x, k)
+                fast, ref = bank.nearest(x, k, ranker=nearest_rows), bank.nearest_numpy(x, k)
                 assert [i for _, _, i in fast] == [i for _, _, i in ref], (m, probe, k)
                 np.testing.assert_allclose([d for d, _, _ in fast], [d for d, _, _ in ref], rtol=1e-12, atol=1e-28)
                 for (_, v1, _), (_, v2, _) in zip(fast, ref, strict=True):
                     np.testing.assert_array_equal(v1, v2)
             if probe == 0:
-                assert bank.nearest(x, 1)[0][0] == 0.0  # an exact hit is found as one
+                assert bank.nearest(x, 1, ranker=nearest_rows)[0][0] == 0.0  # an exact hit is found as one

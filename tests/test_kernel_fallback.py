@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_env_forces_python_kernel(monkeypatch):
-    from pinospine import _compiled
+    from pinospine.kernel import _loader as _compiled
 
     monkeypatch.setattr(_compiled, "_state", {})
     monkeypatch.setenv("PINOSPINE_KERNEL", "python")
@@ -24,7 +24,7 @@ def test_env_forces_python_kernel(monkeypatch):
 
 
 def test_missing_module_warns_once(monkeypatch):
-    from pinospine import _compiled
+    from pinospine.kernel import _loader as _compiled
 
     monkeypatch.setattr(_compiled, "_state", {})
     monkeypatch.delenv("PINOSPINE_KERNEL", raising=False)
@@ -79,7 +79,7 @@ def test_pip_install_without_compiler(tmp_path):
     assert "compiled kernel is NOT built" in " ".join((r.stdout + r.stderr).split())
     check = subprocess.run(
         [str(py), "-c",
-         "import warnings, pinospine._compiled as c, pinospine.kernel_spec as s\n"
+         "import warnings, pinospine.kernel._loader as c, pinospine.kernel.spec as s\n"
          "with warnings.catch_warnings(record=True) as w:\n"
          "    warnings.simplefilter('always'); assert c.load() is None\n"
          "assert 'pure-Python' in str(w[0].message); print(c.reason())"],

@@ -8,7 +8,7 @@ import kernel_reference as ref
 import numpy as np
 import pytest
 
-from pinospine.kernel_spec import expand_composites, model_spec
+from pinospine.kernel.spec import expand_composites, model_spec
 
 TABLEAUX = {"rk4": ref.rk4_tableau, "dop853": ref.dop853_tableau}
 CASES = {

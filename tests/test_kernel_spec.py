@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinospine.kernel_spec import expand_composites, model_spec, spec_digest
+from pinospine.kernel.spec import expand_composites, model_spec, spec_digest
 
 MODELS = {
     "bounder7": models.floating_bounder,

@@ -18,25 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .kernel import default_nearest_rows, nearest_rows_numpy
+
 
 def default_table_path() -> Path:
     """``$PINOSPINE_CACHE/fixed-points.sqlite`` or ``~/.cache/pinospine/fixed-points.sqlite``."""
     base = os.environ.get("PINOSPINE_CACHE") or os.path.join(
         os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "pinospine")
     return Path(base) / "fixed-points.sqlite"
-
-
-_NEAREST: list = []
-
-
-def _nearest_rows():
-    """``pinospine._kernel.nearest_rows`` when the extension is built (else None)."""
-    if not _NEAREST:
-        from . import _compiled
-
-        module = _compiled.load()
-        _NEAREST.append(getattr(module, "nearest_rows", None) if module is not None else None)
-    return _NEAREST[0]
 
 
 class _Bank:
@@ -90,34 +79,20 @@ class _Bank:
             return None
         return self.J[i].reshape(self.jshape).copy()
 
-    def nearest(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray, int]]:
-        """Up to ``k`` entries ``(squared distance, a copy of the value, index)``, nearest first."""
+    def nearest(self, x: np.ndarray, k: int, ranker=None) -> list[tuple[float, np.ndarray, int]]:
+        """Up to ``k`` entries ``(squared distance, a copy of the value, index)``, nearest first,
+        ranked by ``ranker`` (a kernel's ``nearest_rows``; default:
+        :func:`pinospine.kernel.default_nearest_rows`)."""
         m = self.size
         if m == 0:
             return []
-        fast = _nearest_rows()
-        if fast is not None:  # the same ranking in one compiled call
-            idx, d2 = fast(self.F[:m], self.norms[:m], np.ascontiguousarray(x, dtype=float), k)
-            return [(float(d2[j]), self.V[idx[j]].copy(), int(idx[j])) for j in range(len(idx))]
-        return self.nearest_numpy(x, k)
+        rank = ranker if ranker is not None else default_nearest_rows()
+        idx, d2 = rank(self.F[:m], self.norms[:m], np.ascontiguousarray(x, dtype=float), k)
+        return [(float(d2[j]), self.V[idx[j]].copy(), int(idx[j])) for j in range(len(idx))]
 
     def nearest_numpy(self, x: np.ndarray, k: int) -> list[tuple[float, np.ndarray, int]]:
-        """:meth:`nearest` in numpy (the reference, and the path without the extension)."""
-        m = self.size
-        if m == 0:
-            return []
-        F = self.F[:m]
-        if m > 4 * k + 8:  # rank by |f|^2 - 2 f.x (rounding ~1e-16 |f|^2), then exact distances
-            approx = F @ x
-            approx *= -2.0
-            approx += self.norms[:m]
-            cand = np.argpartition(approx, 4 * k)[: 4 * k]
-        else:
-            cand = np.arange(m)
-        diff = F[cand] - x
-        d2 = np.einsum("ij,ij->i", diff, diff)
-        order = np.argsort(d2)[:k]
-        return [(float(d2[j]), self.V[cand[j]].copy(), int(cand[j])) for j in order]
+        """:meth:`nearest` ranked in numpy (the reference)."""
+        return self.nearest(x, k, ranker=nearest_rows_numpy)
 
 
 # squared feature distance below which a new entry duplicates a stored one (not stored twice);
@@ -213,13 +188,13 @@ class FixedPointTable:
         process solved it (None otherwise: not persisted)."""
         return [(d2, v, self._matrix(*where)) for d2, v, where in self._nearest_entries(model, phase, features, n, k)]
 
-    def _nearest_entries(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3
+    def _nearest_entries(self, model: str, phase: str, features: np.ndarray, n: int, k: int = 3, ranker=None
                          ) -> list[tuple[float, np.ndarray, tuple[_Bank, int]]]:
         """Like :meth:`nearest_with_jacobians`, with where each Jacobian is (for :meth:`_matrix`)
         instead of a copy of it: a solve reads at most the ones it tries."""
         with self._lock:
             bank = self._load((model, phase), len(features), n)
-            return [(d2, v, (bank, i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k)]
+            return [(d2, v, (bank, i)) for d2, v, i in bank.nearest(np.asarray(features, dtype=float), k, ranker)]
 
     def _matrix(self, bank: _Bank, i: int) -> np.ndarray | None:
         """A copy of entry ``i``'s working Jacobian (None if it has none; another thread's

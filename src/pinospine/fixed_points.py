@@ -25,6 +25,8 @@ from . import _checks
 from ._records import quick_init
 from .errors import PinospineError
 from .fixed_point_table import FixedPointTable, default_table, default_table_path  # noqa: F401 (re-exported)
+from .kernel import reason
+from .kernel.python import newton_loop
 from .models import GRAVITY
 from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for, stance_thesis_states
 
@@ -129,136 +131,29 @@ def newton(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: fl
     with chord steps on plain shots instead of a first shot with sensitivities; the contraction
     test replaces it by an exact one when it is not good enough.
 
-    A kernel with a ``newton`` method (the compiled one) runs the same iteration in one call;
-    this function's loop is the reference it is tested against (tests/test_closure.py).
+    Every kernel runs it in one call (``kernel.newton``: the compiled one in C++, the Python
+    one :func:`pinospine.kernel.python.newton_loop`, the reference the compiled one is tested
+    against in tests/test_closure.py).
     """
     v = np.array(v, dtype=float)
-    fast = getattr(kernel, "newton", None)
-    if fast is not None:
-        v1_, ok, norm, it, code, q1, vend, shots, jac, jac_norm, Q, V, work = fast(
-            system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe, CHORD_CONTRACTION,
-            jacobian0)
-        return NewtonResult(v1_, ok, norm, it, _reason(code, norm, max_iter), q1, vend, shots, jac,
-                            jac_norm if jac is not None else math.inf, (Q, V), work)
-    return newton_reference(kernel, system, q0, target, duration, n_steps, tau, v, tol, max_iter,
-                            max_backtracks, probe, jacobian0)
-
-
-def _reason(code: int, norm: float, max_iter: int) -> str:
-    if code == 0:
-        return ""
-    return {1: "the phase blew up (non-finite state)",
-            2: f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})",
-            3: "singular Jacobian of the end configuration",
-            4: f"diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})",
-            5: f"line search found no decrease (residual {norm:.2e})"}[int(code)]
-
-
-def _broyden(work: np.ndarray, dr: np.ndarray, dv: np.ndarray) -> np.ndarray:
-    """Broyden's ("good") rank-one update: the Jacobian exact along the step ``dv`` taken."""
-    return work + np.outer(dr - work @ dv, dv) / float(dv @ dv)
+    return _result(kernel.newton(system, q0, target, duration, n_steps, tau, v, tol, max_iter, max_backtracks, probe,
+                                 CHORD_CONTRACTION, jacobian0), max_iter)
 
 
 def newton_reference(kernel, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                      tau: np.ndarray, v: np.ndarray, tol: float = TOLERANCE, max_iter: int = MAX_ITER,
                      max_backtracks: int = 8, probe: bool = False, jacobian0: np.ndarray | None = None
                      ) -> NewtonResult:
-    """The loop of :func:`newton` in Python, shot by shot through ``kernel.shoot``."""
-    v = np.array(v, dtype=float)
-    shots = 0
-    if probe or jacobian0 is not None:
-        shot = kernel.shoot(system, q0, v, tau, duration, n_steps, False)
-        shots += 1
-        r = shot.q1 - target
-        norm = float(np.max(np.abs(r)))
-        if norm <= tol:
-            work = None if jacobian0 is None else np.array(jacobian0, dtype=float)
-            return NewtonResult(v, True, norm, 0, "", shot.q1, shot.v1, shots, None, math.inf, None, work)
-    if jacobian0 is not None:
-        jac, work = None, np.array(jacobian0, dtype=float)  # chord steps from the start
-        fresh = False
-        jac_norm = math.inf
-    else:
-        shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
-        shots += 1
-        jac = work = shot.dq1_dv0  # jac: the last computed Jacobian; work: the one iterated with
-        fresh = True  # jac was computed at the current iterate v
-        r = shot.q1 - target
-        norm = float(np.max(np.abs(r)))
-        jac_norm = norm
-    it = 0
-    growth = 0
-    prev_step = math.inf
+    """The loop of :func:`newton` in Python, shot by shot through ``kernel.shoot``
+    (:func:`pinospine.kernel.python.newton_loop`, with any kernel's shots)."""
+    return _result(newton_loop(kernel, system, q0, target, duration, n_steps, tau, np.array(v, dtype=float), tol,
+                               max_iter, max_backtracks, probe, CHORD_CONTRACTION, jacobian0), max_iter)
 
-    def result(ok: bool, reason: str = "") -> NewtonResult:
-        return NewtonResult(v, ok, norm, it, reason, shot.q1, shot.v1, shots, jac, jac_norm, None, work)
 
-    while True:
-        if not math.isfinite(norm):
-            return result(False, "the phase blew up (non-finite state)")
-        if norm <= tol:
-            return result(True)
-        if it >= max_iter:
-            return result(False, f"no convergence in {max_iter} Newton iterations (residual {norm:.2e})")
-        try:
-            dv = np.linalg.solve(work, -r)
-        except np.linalg.LinAlgError:
-            return result(False, "singular Jacobian of the end configuration")
-        if not fresh:  # chord step: one plain shot
-            v_new = v + dv
-            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, False)
-            shots += 1
-            r_new = s_new.q1 - target
-            n_new = float(np.max(np.abs(r_new)))
-            if math.isfinite(n_new) and (n_new <= tol or n_new <= CHORD_CONTRACTION * norm):
-                # Broyden's rank-one update makes the kept Jacobian exact along the step taken
-                # (superlinear convergence on plain shots); not on the converging step, whose
-                # residual change is mostly rounding
-                if n_new > tol:
-                    work = _broyden(work, r_new - r, dv)
-                v, shot, r, norm = v_new, s_new, r_new, n_new
-                it += 1
-                continue
-            if math.isfinite(n_new) and n_new < norm:  # accepted, but the Jacobian is refreshed there
-                v, norm = v_new, n_new
-                it += 1
-            # fresh Jacobian at the current iterate, then a full Newton step
-            shot = kernel.shoot(system, q0, v, tau, duration, n_steps, True)
-            shots += 1
-            jac, fresh = shot.dq1_dv0, True
-            work = jac
-            r = shot.q1 - target
-            norm = jac_norm = float(np.max(np.abs(r)))
-            continue
-        step = float(np.max(np.abs(dv)))
-        growth = growth + 1 if step > prev_step else 0
-        if growth >= 3:
-            return result(False, f"diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})")
-        prev_step = step
-        lam = 1.0
-        for _ in range(max_backtracks):
-            v_new = v + lam * dv
-            # a full step is checked with a plain shot (it usually starts a run of chord steps);
-            # a damped one needs the Jacobian where it lands
-            full = lam == 1.0
-            s_new = kernel.shoot(system, q0, v_new, tau, duration, n_steps, not full)
-            shots += 1
-            r_new = s_new.q1 - target
-            n_new = float(np.max(np.abs(r_new)))
-            if math.isfinite(n_new) and (n_new < (1.0 - 1e-4 * lam) * norm or n_new <= tol):
-                break
-            lam *= 0.5
-        else:
-            return result(False, f"line search found no decrease (residual {norm:.2e})")
-        if full:  # Broyden's update along the step, as in the chord steps
-            if n_new > tol:
-                work = _broyden(work, r_new - r, dv)
-        else:
-            jac, jac_norm = s_new.dq1_dv0, n_new
-            work = jac
-        v, shot, r, norm = v_new, s_new, r_new, n_new
-        fresh = not full
-        it += 1
+def _result(out: tuple, max_iter: int) -> NewtonResult:
+    v1_, ok, norm, it, code, q1, vend, shots, jac, jac_norm, Q, V, work = out
+    return NewtonResult(v1_, ok, norm, it, reason(code, norm, max_iter), q1, vend, shots, jac,
+                        jac_norm if jac is not None else math.inf, None if Q is None else (Q, V), work)
 
 
 # ---------------------------------------------------------------------------- solve
@@ -383,7 +278,8 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
     # (source, guess or None: the straight line, probably exact, where a neighbour's working
     # Jacobian is: (bank, entry) or None); guesses and Jacobians are made only when tried
     candidates: list[tuple[str, np.ndarray | None, bool, tuple | None]] = []
-    near = table._nearest_entries(model.name, phase, feats, model.n) if table is not None else []
+    near = (table._nearest_entries(model.name, phase, feats, model.n, ranker=eng.kernel.nearest_rows)
+            if table is not None else [])
     # an exact table hit (the same problem solved before) goes first and is checked with a
     # plain shot before any Jacobian is computed; then the caller's guess, the rest of the
     # table (each starting its chord steps from the Jacobian its own solve ended with)

@@ -16,7 +16,6 @@ to better than 1e-9 (``tests/test_phases.py``, ``docs/numerics.md``), and
 from __future__ import annotations
 
 import math
-import os
 import weakref
 from dataclasses import dataclass
 
@@ -27,7 +26,7 @@ from . import _checks
 from ._records import quick_init
 from .coordinates import FEET
 from .errors import PinospineError
-from .kernel import PythonKernel, tableau
+from .kernel import make_kernel, tableau
 from .stance_models import StanceModel, build_stance_model
 
 PHASES = ("flight", "front_stance", "rear_stance")
@@ -68,8 +67,7 @@ class PhaseEngine:
                    "rear_stance": self.stance["rear"].model}
         self.method = tableau("dop853")
         self._torques: dict = {}
-        choice = kernel or os.environ.get("PINOSPINE_KERNEL", "auto")
-        self.kernel = make_kernel(systems, self.method, choice)
+        self.kernel = make_kernel(systems, self.method, kernel)
         # points read along every trajectory (kernel.samples): per system, rows (joint, x, y, z)
         # of the frames "base" (stance only: the thesis (x, z) point), "foot_rear", "foot_front"
         self.sample_points = {"flight": _frame_points(model.pin_model, [model.foot_frame[f] for f in FEET])}
@@ -100,22 +98,6 @@ def _frame_points(model: pin.Model, frame_ids: list[int]) -> np.ndarray:
     """Rows ``(parent joint, x, y, z)`` of frames: where they sit on their joints' bodies."""
     return np.array([[model.frames[f].parentJoint, *model.frames[f].placement.translation] for f in frame_ids],
                     dtype=float)
-
-
-def make_kernel(systems, method, choice: str = "auto"):
-    """The compiled kernel when built and wanted (``choice`` auto/compiled), else the Python one."""
-    if choice not in ("auto", "compiled", "python"):
-        raise PinospineError(f"kernel must be 'auto', 'compiled' or 'python'; got {choice!r}")
-    if choice != "python":
-        try:
-            from .compiled import CompiledKernel
-        except ImportError as exc:
-            if choice == "compiled":
-                raise PinospineError(f"kernel='compiled' requested but the compiled kernel is unavailable: {exc}"
-                                     ) from exc
-        else:
-            return CompiledKernel(systems, method)
-    return PythonKernel(systems, method)
 
 
 _ENGINES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

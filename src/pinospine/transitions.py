@@ -36,18 +36,11 @@ def stride_jumps(m, rows: list) -> list[tuple]:
     """``(impulses, kinetic-energy change, work by impulse, foot velocity before, after)`` of
     each jump ``(q, qd_before, qd_after, foot)`` (thesis; foot None at mid-flight).
 
-    With the compiled kernel, all of a stride's jumps come from one C++ call (``kernel.jumps``:
-    the same Pinocchio algorithms, CRBA, joint Jacobians, kinetic energy, centroidal momentum,
-    and the same square / least-squares solves); otherwise, and as the reference it is tested
-    against (tests/test_compiled_kernel.py), :meth:`QuadrupedModel._jump` per jump."""
+    All of a stride's jumps come from one kernel call (``kernel.jumps``: CRBA, joint
+    Jacobians, kinetic energy, centroidal momentum, the square / least-squares solves; in C++
+    or in the Python kernel). :meth:`QuadrupedModel._jump` and :func:`impulse_work` are the
+    per-jump reference both are tested against (tests/test_compiled_kernel.py)."""
     kernel = engine(m).kernel
-    if not hasattr(kernel, "jumps"):
-        out = []
-        for q, qd_b, qd_a, foot in rows:
-            jump = m._jump(q, qd_b, qd_a, foot)
-            out.append((jump.impulses, jump.kinetic_after - jump.kinetic_before,
-                        impulse_work(m, jump, qd_b, qd_a, foot), jump.foot_before, jump.foot_after))
-        return out
     const = _JUMP_CONSTANTS.get(m)
     if const is None:
         eng = engine(m)

@@ -1,8 +1,8 @@
 """The compiled phase kernel (``pinospine._kernel``, C++ over libpinocchio) behind the same
-interface as :class:`pinospine.kernel.PythonKernel`.
+interface (:class:`pinospine.kernel.base.Kernel`) as :class:`pinospine.kernel.python.PythonKernel`.
 
 Each Pinocchio system is rebuilt in C++ from its exported spec
-(:func:`pinospine.kernel_spec.model_spec`) — a Boost.Python ``pin.Model`` cannot cross into a
+(:func:`pinospine.kernel.spec.model_spec`) — a Boost.Python ``pin.Model`` cannot cross into a
 nanobind module — and integrated with the same fixed-step Runge–Kutta tableau and the same
 exact discrete sensitivities; the two kernels agree to ~1e-12 (``tests/test_kernel_*.py``).
 Importing this module raises ImportError when the extension was not built (the caller then
@@ -13,16 +13,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _compiled
-from .kernel import Shot, Tableau
-from .kernel_spec import model_spec
+from . import _loader
+from .base import Kernel, Shot, Tableau
+from .spec import model_spec
 
-_MODULE = _compiled.load()
+_MODULE = _loader.load()
 if _MODULE is None:
-    raise ImportError(f"pinospine._kernel unavailable: {_compiled.reason()}")
+    raise ImportError(f"pinospine._kernel unavailable: {_loader.reason()}")
 
 
-class CompiledKernel:
+class CompiledKernel(Kernel):
     """Kernel with the interface of :class:`~pinospine.kernel.PythonKernel`, in C++.
 
     Parameters
@@ -113,3 +113,12 @@ class CompiledKernel:
         return self.systems[system].jumps(np.ascontiguousarray(Qt, dtype=float), np.ascontiguousarray(Vb, dtype=float),
                                           np.ascontiguousarray(Va, dtype=float), np.asarray(foot, dtype=np.int64),
                                           P, JC, pts)
+
+    def nearest_rows(self, F: np.ndarray, norms: np.ndarray, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """The table lookup's ranking in one C++ call (the same ranking as the numpy reference)."""
+        return _MODULE.nearest_rows(F, norms, np.ascontiguousarray(x, dtype=float), k)
+
+
+def nearest_rows(F: np.ndarray, norms: np.ndarray, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`CompiledKernel.nearest_rows` without a kernel instance."""
+    return _MODULE.nearest_rows(F, norms, np.ascontiguousarray(x, dtype=float), k)

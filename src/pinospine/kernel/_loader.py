@@ -7,9 +7,10 @@ Set ``PINOSPINE_KERNEL=python`` to force the pure-Python kernel.
 
 from __future__ import annotations
 
-import os
 import warnings
 from types import ModuleType
+
+from .base import kernel_choice
 
 _state: dict = {}
 
@@ -18,7 +19,7 @@ def load() -> ModuleType | None:
     if "module" in _state:
         return _state["module"]
     module, reason = None, None
-    if os.environ.get("PINOSPINE_KERNEL", "").lower() == "python":
+    if kernel_choice() == "python":
         reason = "PINOSPINE_KERNEL=python"
     else:
         try:
@@ -26,7 +27,7 @@ def load() -> ModuleType | None:
             # even where its rpath ($ORIGIN/../cmeel.prefix/lib) does not point at the wheel.
             import pinocchio
 
-            from . import _kernel as module  # type: ignore[attr-defined]
+            from .. import _kernel as module  # type: ignore[attr-defined]
         except ImportError as exc:  # not built, or a shared library is missing
             module, reason = None, f"{type(exc).__name__}: {exc}"
         else:

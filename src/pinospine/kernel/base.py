@@ -1,0 +1,146 @@
+"""The kernel interface: what every phase kernel computes, and the pieces they share.
+
+Every phase of a gait is an unconstrained Pinocchio system with Euclidean coordinates —
+the flight model (planar root, all joints 1-DoF) or a stance tree rooted at the pinned
+foot (:mod:`pinospine.stance_models`) — driven by gravity and constant joint torques.
+:class:`Kernel` is the interface (one call per phase, per solve, per batch of samples or
+jumps); :class:`~pinospine.kernel.python.PythonKernel` is the reference implementation
+(numpy + Pinocchio calls) and :class:`~pinospine.kernel.compiled.CompiledKernel` the same in
+C++ (``tests/test_compiled_kernel.py`` runs the same cases through both).
+
+Integration is a fixed-step explicit Runge–Kutta method of Butcher tableau ``(A, b, c)``;
+the sensitivities are the *exact* derivatives of the discrete Runge–Kutta map with respect to
+the initial velocity, propagated stage by stage with Pinocchio's analytic
+``computeABADerivatives`` — so a Newton iteration on them converges quadratically to the
+fixed point of the discrete map, which is within the integrator's accuracy of the exact one.
+"""
+
+from __future__ import annotations
+
+import abc
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def kernel_choice() -> str:
+    """The kernel the user asked for: ``PINOSPINE_KERNEL`` (``auto``, ``compiled`` or
+    ``python``; default ``auto``), read here and nowhere else."""
+    return os.environ.get("PINOSPINE_KERNEL", "auto").lower() or "auto"
+
+
+@dataclass(frozen=True, eq=False)
+class Tableau:
+    """Explicit Runge–Kutta Butcher tableau (``A`` strictly lower triangular)."""
+
+    name: str
+    order: int
+    A: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+
+    @property
+    def stages(self) -> int:
+        return len(self.b)
+
+
+def _rk4() -> Tableau:
+    A = np.zeros((4, 4))
+    A[1, 0] = A[2, 1] = 0.5
+    A[3, 2] = 1.0
+    return Tableau("rk4", 4, A, np.array([1, 2, 2, 1]) / 6.0, np.array([0.0, 0.5, 0.5, 1.0]))
+
+
+def _dop853() -> Tableau:
+    # The 12-stage, 8th-order propagating formula of Dormand & Prince's DOP853 (Hairer,
+    # Norsett & Wanner, Solving ODEs I, 2nd ed.), used here with a fixed step; the numbers are
+    # read from SciPy's copy of the published tableau rather than retyped.
+    from scipy.integrate._ivp import dop853_coefficients as co
+
+    s = 12
+    return Tableau("dop853", 8, np.array(co.A[:s, :s], dtype=float), np.array(co.B, dtype=float),
+                   np.array(co.C[:s], dtype=float))
+
+
+TABLEAUS = {"rk4": _rk4, "dop853": _dop853}
+
+
+def tableau(name: str) -> Tableau:
+    """A named tableau: ``"rk4"`` (classic, 4 stages) or ``"dop853"`` (8th order, 12 stages)."""
+    if name not in TABLEAUS:
+        raise ValueError(f"tableau must be one of {', '.join(TABLEAUS)}; got {name!r}")
+    return TABLEAUS[name]()
+
+
+@dataclass(frozen=True, eq=False)
+class Shot:
+    """End state of a shot and its sensitivities to the initial velocity (Pinocchio coordinates)."""
+
+    q1: np.ndarray
+    v1: np.ndarray
+    dq1_dv0: np.ndarray | None
+    dv1_dv0: np.ndarray | None
+
+
+
+
+class Kernel(abc.ABC):
+    """What a phase kernel computes (system names: ``flight``, ``front_stance``,
+    ``rear_stance``; every array in the system's own, Pinocchio, coordinates)."""
+
+    name: str
+    method: Tableau
+
+    @abc.abstractmethod
+    def shoot(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+              n_steps: int, sensitivities: bool = True) -> Shot:
+        """Integrate ``system`` from ``(q0, v0)`` for ``duration`` s in ``n_steps`` equal steps."""
+
+    @abc.abstractmethod
+    def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+                   n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""
+
+    @abc.abstractmethod
+    def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
+                force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """World positions and velocities of body points along states, and optionally the
+        spatial force through a joint (:meth:`PythonKernel.samples`)."""
+
+    @abc.abstractmethod
+    def com_and_points(self, system: str, Q: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centre of mass and world positions of body points at configurations ``Q``."""
+
+    @abc.abstractmethod
+    def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
+               tau: np.ndarray, v: np.ndarray, tol: float, max_iter: int, max_backtracks: int, probe: bool,
+               contraction: float, jacobian0: np.ndarray | None = None) -> tuple:
+        """The fixed-point solve of :func:`pinospine.fixed_points.newton`: ``(v, converged,
+        residual, iterations, reason_code, q1, v1, shots, jacobian, jacobian_residual, Q, V,
+        working_jacobian)`` (``Q, V``: the last shot's grid states, or None)."""
+
+    @abc.abstractmethod
+    def jumps(self, system: str, Qt: np.ndarray, Vb: np.ndarray, Va: np.ndarray, foot: np.ndarray, P: np.ndarray,
+              JC: np.ndarray, points: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Everything a gait reads at ``k`` velocity jumps (thesis ``Qt, Vb, Va``):
+        ``(X, H, Vf, E, W)`` (:meth:`pinospine.kernel.compiled.CompiledKernel.jumps`)."""
+
+    @abc.abstractmethod
+    def nearest_rows(self, F: np.ndarray, norms: np.ndarray, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Indices and squared distances of the (up to) ``k`` rows of ``F`` nearest to ``x``,
+        nearest first (``norms``: the rows' squared norms)."""
+
+
+REASONS = {1: "the phase blew up (non-finite state)", 2: "no convergence in {max_iter} Newton iterations "
+           "(residual {norm:.2e})", 3: "singular Jacobian of the end configuration",
+           4: "diverging: the velocity correction grew for 3 iterations (residual {norm:.2e})",
+           5: "line search found no decrease (residual {norm:.2e})"}
+
+
+def reason(code: int, norm: float, max_iter: int) -> str:
+    """The message of a Newton outcome code (0: converged, "")."""
+    return "" if int(code) == 0 else REASONS[int(code)].format(norm=norm, max_iter=max_iter)
+
+
+__all__ = ["Kernel", "REASONS", "Shot", "TABLEAUS", "Tableau", "kernel_choice", "reason", "tableau"]
