@@ -118,3 +118,19 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     code = main(["sweep", "--model", "rigid", "--speeds", "7.5", "--stride-frequencies", "1.5", "--budget", "3000",
                  "--db", str(d), "--quiet"])
     assert code == 2 and "--db" in capsys.readouterr().err
+
+
+def test_every_option_has_help_and_every_subcommand_a_description():
+    import argparse
+
+    from pinospine.cli import build_parser
+
+    missing = []
+    for action in build_parser()._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sp in action.choices.items():
+                if not sp.description:
+                    missing.append(name)
+                missing += [f"{name} {a.option_strings or a.dest}" for a in sp._actions
+                            if not a.help and a.dest != "help"]
+    assert not missing

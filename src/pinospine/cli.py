@@ -145,6 +145,8 @@ def cmd_search(args) -> int:
     _output_file(args.db, "--db")
     store = ResultStore(args.db) if args.db else None
     form = _formulation(args)
+    if args.constructive and not args.quiet:
+        print("building a constructive seed stance first (1-3 minutes) ...", file=sys.stderr, flush=True)
     r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
                        optimise_torques=not args.fixed_torques, progress=not args.quiet,
                        constructive=args.constructive, formulation=form)
@@ -199,6 +201,17 @@ def cmd_show(args) -> int:
     with _open_store(args.db) as store:
         rows = store.points()
     if args.json:
+        import datetime
+
+        for r in rows:
+            for k in ("feasible", "complete", "physical"):
+                if r.get(k) is not None:
+                    r[k] = bool(r[k])
+            if r.get("created") is not None:
+                r["created"] = datetime.datetime.fromtimestamp(r["created"], datetime.UTC).isoformat()
+            for k in ("attempts", "formulation"):
+                if isinstance(r.get(k), str):
+                    r[k] = json.loads(r[k])
         print(json.dumps(rows, indent=1))
         return 0
     from pinospine.formulation import formulation
@@ -301,6 +314,10 @@ def cmd_demo(args) -> int:
                 gait_page(r.best, out / f"{name}_playback.html")
             results.append((name, speed, sf, r.best))
     print(_summary_rows(results))
+    sfs = {sf for _, _, sf, _ in results}
+    if len(sfs) > 1 or str(args.budget) == "quick":
+        print(f"note: the rows are each model's reference point ({', '.join(f'{sf:g}' for sf in sorted(sfs))} "
+              f"strides/s) at the {args.budget} budget: not a comparison of the backs (docs/study.md is)")
     print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json; figures "
           f"{out}/<model>_{{ground_forces,energy,work_shares,stick_figures}}.png; browser playback "
           f"{out}/<model>_playback.html")
@@ -323,13 +340,18 @@ def cmd_bench(args) -> int:
 
 
 # ----------------------------------------------------------------------------- parser
+def _sub(sub, name: str, text: str) -> argparse.ArgumentParser:
+    """A subcommand whose one-line help is also its description."""
+    return sub.add_parser(name, help=text, description=text)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pinospine", description="Planar rigid and articulated bounding quadrupeds on "
                                 "Pinocchio: gait search, sweeps, results.")
     p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", required=True)
 
-    d = sub.add_parser("demo", help="quick search at the reference point of each model (the README's main job)")
+    d = _sub(sub, "demo", "quick search at the reference point of each model (the README's main job)")
     d.add_argument("--out", default="pinospine-demo", help="output folder (default: %(default)s)")
     d.add_argument("--db", help="results database (default: OUT/results.sqlite)")
     d.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
@@ -337,16 +359,16 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--quiet", action="store_true", help="no progress bars")
     d.set_defaults(func=cmd_demo)
 
-    i = sub.add_parser("info", help="model parameters and a dynamics sanity table")
+    i = _sub(sub, "info", "model parameters and a dynamics sanity table")
     i.add_argument("--model", nargs="+", default=["rigid", "articulated"], help="models or URDF paths")
     i.set_defaults(func=cmd_info)
 
-    s = sub.add_parser("search", help="search a gait at one speed and stride frequency")
-    s.add_argument("--model", default="rigid", choices=["rigid", "articulated"])
+    s = _sub(sub, "search", "search a gait at one speed and stride frequency")
+    s.add_argument("--model", default="rigid", choices=["rigid", "articulated"], help="the back (default: %(default)s)")
     s.add_argument("--speed", required=True, help="m/s")
     s.add_argument("--stride-frequency", required=True, help="strides per second")
     s.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
-    s.add_argument("--rng", type=int, default=0)
+    s.add_argument("--rng", type=int, default=0, help="seed of the annealer (default: %(default)s)")
     s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at their seed values")
     s.add_argument("--constructive", action="store_true", help="also build a seed stance-first (1-3 minutes)")
     s.add_argument("--json", help="write the best gait's JSON here")
@@ -355,8 +377,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_search)
 
-    w = sub.add_parser("sweep", help="speed x stride-frequency sweep into a results database")
-    w.add_argument("--model", default="both", choices=["rigid", "articulated", "both"])
+    w = _sub(sub, "sweep", "speed x stride-frequency sweep into a results database")
+    w.add_argument("--model", default="both", choices=["rigid", "articulated", "both"],
+                   help="which backs (default: %(default)s)")
     w.add_argument("--speeds", help="start:stop:step or a comma list (default: the preset's)")
     w.add_argument("--stride-frequencies", help="start:stop:step or a comma list (default: the preset's)")
     w.add_argument("--preset", default="quick", choices=["quick", "standard", "paper"],
@@ -368,7 +391,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
-    w.add_argument("--rng", type=int, default=0)
+    w.add_argument("--rng", type=int, default=0,
+                   help="annealer seed of every point's first search (default: %(default)s)")
     w.add_argument("--constructive", nargs="?", const="yes", default="auto",
                    choices=["yes", "fallback", "never", "auto"],
                    help="build seeds stance-first: yes (every point), fallback (the last rung of a point with no "
@@ -377,24 +401,24 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
 
-    sh = sub.add_parser("show", help="the stored points as a table (or JSON)")
-    sh.add_argument("--db", default=DEFAULT_DB)
+    sh = _sub(sub, "show", "the stored points as a table (or JSON)")
+    sh.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     sh.add_argument("--json", action="store_true", help="a JSON list, one object per stored row")
     sh.set_defaults(func=cmd_show)
 
-    e = sub.add_parser("export", help="export the stored points")
-    e.add_argument("--db", default=DEFAULT_DB)
+    e = _sub(sub, "export", "export the stored points")
+    e.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     e.add_argument("--format", choices=["json", "csv", "jsonl.gz"], default="json",
                    help="json / csv (summary rows), or jsonl.gz: every row with its gait, for `pinospine import`")
     e.add_argument("--out", help="file to write (default: stdout)")
     e.set_defaults(func=cmd_export)
 
-    im = sub.add_parser("import", help="store the rows of a `pinospine export --format jsonl.gz` file")
+    im = _sub(sub, "import", "store the rows of a `pinospine export --format jsonl.gz` file")
     im.add_argument("file", help="the .jsonl.gz export")
     im.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     im.set_defaults(func=cmd_import)
 
-    st = sub.add_parser("study", help="the rigid-versus-spine study under each formulation variant (docs/study.md)")
+    st = _sub(sub, "study", "the rigid-versus-spine study under each formulation variant (docs/study.md)")
     st.add_argument("action", choices=["run", "convergence", "outputs", "report"],
                     help="run: compute (or continue) variants for --minutes and write their docs/study files; "
                          "convergence: best CoT against budget and rng at six points per model; "
@@ -407,8 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 
-    b = sub.add_parser("bench", help="the benchmark suite (from a source checkout)")
-    b.add_argument("--quick", action="store_true")
+    b = _sub(sub, "bench", "the benchmark suite (from a source checkout)")
+    b.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run, not figures to quote)")
     b.add_argument("--json", help="write every row as JSON here")
     b.set_defaults(func=cmd_bench)
     return p
