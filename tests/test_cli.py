@@ -40,7 +40,7 @@ def test_search_store_show_export(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "CoT" in res.stdout and "feasible" in res.stdout
     assert json.loads(js.read_text())["schema"] == "pinospine.gait/1"
-    res = run("show", "--db", str(db), "--json")
+    res = run("show", "--db", str(db), "--format", "json")
     rows = json.loads(res.stdout)
     assert {r["stage"] for r in rows} == {"selection", "optimisation"}
     for r in rows:
@@ -134,3 +134,12 @@ def test_every_option_has_help_and_every_subcommand_a_description():
                 missing += [f"{name} {a.option_strings or a.dest}" for a in sp._actions
                             if not a.help and a.dest != "help"]
     assert not missing
+
+
+def test_deprecated_spellings_still_work_and_say_so(tmp_path):
+    db = tmp_path / "r.sqlite"
+    assert run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
+               "--db", str(db), "--quiet").returncode == 0
+    old = run("show", "--db", str(db), "--json")
+    assert old.returncode == 0 and "deprecated" in old.stderr
+    assert json.loads(old.stdout) == json.loads(run("show", "--db", str(db), "--format", "json").stdout)

@@ -201,6 +201,9 @@ def cmd_show(args) -> int:
     with _open_store(args.db) as store:
         rows = store.points()
     if args.json:
+        print("pinospine: warning: show --json is deprecated; use --format json (--json names a file elsewhere)",
+              file=sys.stderr)
+    if args.json or args.format == "json":
         import datetime
 
         for r in rows:
@@ -293,7 +296,10 @@ def cmd_demo(args) -> int:
     from pinospine.store import ResultStore, search_rows
     from pinospine.sweep import REFERENCE
 
-    out = Path(args.out)
+    if "--out" in sys.argv[1:] and "--out-dir" not in sys.argv[1:]:
+        print("pinospine: warning: demo --out is deprecated; use --out-dir (--out names a file elsewhere)",
+              file=sys.stderr)
+    out = Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
     db = args.db or str(out / DEFAULT_DB)
     results = []
@@ -352,7 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     d = _sub(sub, "demo", "quick search at the reference point of each model (the README's main job)")
-    d.add_argument("--out", default="pinospine-demo", help="output folder (default: %(default)s)")
+    d.add_argument("--out-dir", default="pinospine-demo", help="output folder (default: %(default)s)")
+    d.add_argument("--out", dest="out_dir", help=argparse.SUPPRESS)  # deprecated alias of --out-dir
     d.add_argument("--db", help="results database (default: OUT/results.sqlite)")
     d.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
     d.add_argument("--rng", type=int, default=0, help="random seed (default: %(default)s)")
@@ -403,7 +410,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     sh = _sub(sub, "show", "the stored points as a table (or JSON)")
     sh.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
-    sh.add_argument("--json", action="store_true", help="a JSON list, one object per stored row")
+    sh.add_argument("--format", choices=["table", "json"], default="table",
+                    help="a table with units, or a JSON list with one object per stored row (default: %(default)s)")
+    sh.add_argument("--json", action="store_true", help=argparse.SUPPRESS)  # deprecated: --format json
     sh.set_defaults(func=cmd_show)
 
     e = _sub(sub, "export", "export the stored points")
