@@ -27,8 +27,7 @@ from .errors import PinospineError
 from .fixed_point_table import FixedPointTable, default_table, default_table_path  # noqa: F401 (re-exported)
 from .kernel import reason
 from .kernel.python import newton_loop
-from .models import GRAVITY
-from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for, stance_thesis_states
+from .phases import FOOT_OF, STANCE_FOOT_TOLERANCE, check_phase, engine, n_steps_for
 
 TOLERANCE = 1e-10  # largest end-configuration error accepted (m, rad)
 # squared feature distance of a table entry that is this very problem (tried first, with a
@@ -234,45 +233,18 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
     eng = engine(model)
     tau = eng.system_torque(phase, tq)
     n_steps = n_steps_for(duration, max_step, phase)
-    if phase == "flight":
-        cm = model.cmap
-        q0s, target = cm.to_pin(q_start), cm.to_pin(q_end)
+    system = eng.systems[phase]
+    if system.foot is not None and ground is None:
+        ground = model._foot_point(q_start, system.foot)
+    q0s, target = system.conditions(q_start, q_end)
+    to_sys = system.velocity
+    jac_from_sys = system.thesis_jacobian
 
-        def to_sys(qd):
-            return cm.to_pin(qd)
+    def from_sys(v0, q1, v1):
+        return system.thesis_ends(eng, tau, ground, q0s, v0, q1, v1)
 
-        def from_sys(v0, q1, v1):
-            return cm.from_pin(v0), cm.from_pin(q1), cm.from_pin(v1)
-
-        def jac_from_sys(j):
-            return cm.P_inv @ j @ cm.P
-
-        def straight_line():
-            v = (q_end - q_start) / duration
-            v[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
-            return v
-    else:
-        st = eng.stance[FOOT_OF[phase]]
-        if ground is None:
-            ground = model._foot_point(q_start, FOOT_OF[phase])
-        q0s, target = st.S @ q_start[2:], st.S @ q_end[2:]
-
-        def to_sys(qd):
-            return st.S @ qd[2:]
-
-        base = eng.sample_points[phase][:1]  # the base frame on the tree
-
-        def from_sys(v0, q1, v1):
-            # both ends' thesis states from one kernel call
-            q, qd, _, _ = stance_thesis_states(eng, phase, np.array([q0s, q1]), np.array([v0, v1]), tau, ground,
-                                               base)
-            return qd[0], q[1], qd[1]
-
-        def jac_from_sys(j):
-            return st.S_inv @ j @ st.S
-
-        def straight_line():
-            return np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
+    def straight_line():
+        return system.straight_line(q_start, q_end, duration)
 
     feats = _features(phase, q_start, q_end, duration, tau, n_steps)
     # (source, guess or None: the straight line, probably exact, where a neighbour's working
@@ -402,19 +374,12 @@ def end_state_error(model, phase: str, q_start: np.ndarray, qd0: np.ndarray, dur
     eng = engine(model)
     tau = eng.system_torque(phase, _checks.torques("torques", torques, model.joints))
     n = n_steps_for(duration, max_step, phase)
-    if phase == "flight":
-        cm = model.cmap
-        q0s, v0s = cm.to_pin(q_start), cm.to_pin(qd0)
+    system = eng.systems[phase]
+    q0s, v0s = system.state(q_start, qd0)
+    ground = model.feet(q_start)[system.foot] if system.foot is not None else None
 
-        def thesis(shot):
-            return cm.from_pin(shot.q1), cm.from_pin(shot.v1)
-    else:
-        st = eng.stance[FOOT_OF[phase]]
-        q0s, v0s = st.to_tree(q_start, qd0)
-        ground = model.feet(q_start)[FOOT_OF[phase]]
-
-        def thesis(shot):
-            return st.to_thesis(shot.q1, shot.v1, ground)
+    def thesis(shot):
+        return system.thesis_end(shot, ground)
     if reference is None:
         reference = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n, False))
     fine = thesis(eng.kernel.shoot(phase, q0s, v0s, tau, duration, n + (n + 1) // 2, False))

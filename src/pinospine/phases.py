@@ -27,6 +27,7 @@ from ._records import quick_init
 from .coordinates import FEET
 from .errors import PinospineError
 from .kernel import make_kernel, tableau
+from .models import GRAVITY
 from .stance_models import StanceModel, build_stance_model
 
 PHASES = ("flight", "front_stance", "rear_stance")
@@ -54,6 +55,101 @@ def n_steps_for(duration: float, max_step: float | None = None, phase: str = "fl
     return n
 
 
+class FlightSystem:
+    """The flight phase's system: the flight model (planar root), all ``n`` thesis coordinates
+    mapped linearly to Pinocchio's (``q_pin = P q``); its fixed point's conditions are every
+    end coordinate (base included)."""
+
+    kind = "flight"
+    foot = None
+
+    def __init__(self, model):
+        self.cmap = model.cmap
+
+    def torque(self, model, torques: dict[str, float]) -> np.ndarray:
+        return model.cmap.pin_torque(torques)
+
+    def state(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Thesis state -> system state."""
+        return self.cmap.to_pin(q), self.cmap.to_pin(qd)
+
+    def conditions(self, q_start: np.ndarray, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The system's start configuration and the end conditions of a fixed point."""
+        return self.cmap.to_pin(q_start), self.cmap.to_pin(q_end)
+
+    def velocity(self, qd: np.ndarray) -> np.ndarray:
+        return self.cmap.to_pin(qd)
+
+    def thesis_ends(self, eng, tau, ground, q0s, v0, q1, v1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(qd0, q1, qd1)`` in thesis coordinates of a solved shot's system ends (``q0s``: its
+        start configuration in system coordinates)."""
+        cm = self.cmap
+        return cm.from_pin(v0), cm.from_pin(q1), cm.from_pin(v1)
+
+    def thesis_jacobian(self, j: np.ndarray) -> np.ndarray:
+        """The conditions' Jacobian in thesis coordinates (flight: ``dq1/dqd0``, n x n)."""
+        return self.cmap.P_inv @ j @ self.cmap.P
+
+    def straight_line(self, q_start: np.ndarray, q_end: np.ndarray, duration: float) -> np.ndarray:
+        """The straight-line guess of the start velocity: constant rates, ballistic vertical."""
+        v = (q_end - q_start) / duration
+        v[1] += 0.5 * GRAVITY * duration  # ballistic vertical start velocity
+        return v
+
+    def thesis_end(self, shot, ground) -> tuple[np.ndarray, np.ndarray]:
+        return self.cmap.from_pin(shot.q1), self.cmap.from_pin(shot.v1)
+
+    def trajectory(self, eng, tq: dict, tau, t, Q, V, ground, steps: int) -> Trajectory:
+        cm = self.cmap
+        P, _, _ = eng.kernel.samples(self.kind, Q, V, tau, eng.sample_points[self.kind])
+        feet = {"rear": P[:, 0:3:2], "front": P[:, 3:6:2]}  # (x, z) columns (views)
+        return Trajectory(self.kind, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps, feet)
+
+
+class StanceSystem:
+    """A stance phase's system: the tree re-rooted at the pinned ``foot`` (n - 2 independent
+    coordinates, the base follows by forward kinematics); its fixed point's conditions are the
+    n - 2 end angles."""
+
+    foot: str
+
+    def __init__(self, stance: StanceModel, kind: str):
+        self.st, self.kind, self.foot = stance, kind, FOOT_OF[kind]
+
+    def torque(self, model, torques: dict[str, float]) -> np.ndarray:
+        return self.st.torque(model.torque_vector(torques))
+
+    def state(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.st.to_tree(q, qd)
+
+    def conditions(self, q_start: np.ndarray, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.st.S @ q_start[2:], self.st.S @ q_end[2:]
+
+    def velocity(self, qd: np.ndarray) -> np.ndarray:
+        return self.st.S @ qd[2:]
+
+    def thesis_ends(self, eng, tau, ground, q0s, v0, q1, v1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # both ends' thesis states from one kernel call (the base frame on the tree)
+        q, qd, _, _ = stance_thesis_states(eng, self.kind, np.array([q0s, q1]), np.array([v0, v1]), tau, ground,
+                                           eng.sample_points[self.kind][:1])
+        return qd[0], q[1], qd[1]
+
+    def thesis_jacobian(self, j: np.ndarray) -> np.ndarray:
+        """Stance: ``d(angles1)/d(angle rates0)`` ((n-2) x (n-2))."""
+        return self.st.S_inv @ j @ self.st.S
+
+    def straight_line(self, q_start: np.ndarray, q_end: np.ndarray, duration: float) -> np.ndarray:
+        return np.concatenate([[0.0, 0.0], (q_end[2:] - q_start[2:]) / duration])
+
+    def thesis_end(self, shot, ground) -> tuple[np.ndarray, np.ndarray]:
+        return self.st.to_thesis(shot.q1, shot.v1, ground)
+
+    def trajectory(self, eng, tq: dict, tau, t, Q, V, ground, steps: int) -> Trajectory:
+        q_out, qd_out, P, F = stance_thesis_states(eng, self.kind, Q, V, tau, ground, eng.sample_points[self.kind], 1)
+        feet = {"rear": P[:, 3:6:2] + ground, "front": P[:, 6:9:2] + ground}
+        return Trajectory(self.kind, t, q_out, qd_out, F[:, 0:3:2], ground, tq, steps, feet)
+
+
 class PhaseEngine:
     """Per-model workspace: the stance trees and the integration kernel, built once.
 
@@ -66,6 +162,10 @@ class PhaseEngine:
         systems = {"flight": model.pin_model, "front_stance": self.stance["front"].model,
                    "rear_stance": self.stance["rear"].model}
         self.method = tableau("dop853")
+        # one object per kind of phase: its coordinate maps, straight-line guess, torque, ends
+        self.systems = {"flight": FlightSystem(model),
+                        "front_stance": StanceSystem(self.stance["front"], "front_stance"),
+                        "rear_stance": StanceSystem(self.stance["rear"], "rear_stance")}
         self._torques: dict = {}
         self.kernel = make_kernel(systems, self.method, kernel)
         # points read along every trajectory (kernel.samples): per system, rows (joint, x, y, z)
@@ -82,11 +182,7 @@ class PhaseEngine:
         key = (phase, tuple(sorted(torques.items())))
         tau = self._torques.get(key)
         if tau is None:
-            m = self.model
-            if phase == "flight":
-                tau = m.cmap.pin_torque(torques)
-            else:
-                tau = self.stance[FOOT_OF[phase]].torque(m.torque_vector(torques))
+            tau = self.systems[phase].torque(self.model, torques)
             tau.flags.writeable = False
             if len(self._torques) > 4096:
                 self._torques.clear()
@@ -199,13 +295,9 @@ def simulate_phase(model, phase: str, q0, qd0, duration: float, torques=None, *,
     eng = engine(model)
     steps = n_steps_for(duration, max_step, phase) * max(1, int(samples_per_step))
     tau = eng.system_torque(phase, tq)
-    if phase == "flight":
-        cm = model.cmap
-        t, Q, V = eng.kernel.trajectory("flight", cm.to_pin(q0), cm.to_pin(qd0), tau, duration, steps)
-        return _trajectory(model, phase, tq, t, Q, V, None)
-    ground = stance_ground_point(model, phase, q0, qd0)
-    qt, vt = eng.stance[FOOT_OF[phase]].to_tree(q0, qd0)
-    t, Q, V = eng.kernel.trajectory(phase, qt, vt, tau, duration, steps)
+    ground = stance_ground_point(model, phase, q0, qd0) if FOOT_OF[phase] else None
+    qs, vs = eng.systems[phase].state(q0, qd0)
+    t, Q, V = eng.kernel.trajectory(phase, qs, vs, tau, duration, steps)
     return _trajectory(model, phase, tq, t, Q, V, ground)
 
 
@@ -232,17 +324,8 @@ def _trajectory(model, phase: str, tq: dict, t: np.ndarray, Q: np.ndarray, V: np
     ``kernel.samples`` call per phase (compiled: one C++ loop; per state ABA for the
     accelerations, RNEA for the force through the ankle, forward kinematics for the points).
     """
-    steps = len(t) - 1
     eng = engine(model)
-    tau = eng.system_torque(phase, tq)
-    if phase == "flight":
-        cm = model.cmap
-        P, _, _ = eng.kernel.samples(phase, Q, V, tau, eng.sample_points[phase])
-        feet = {"rear": P[:, 0:3:2], "front": P[:, 3:6:2]}  # (x, z) columns (views)
-        return Trajectory(phase, t, Q @ cm.P_inv.T, V @ cm.P_inv.T, None, None, tq, steps, feet)
-    q_out, qd_out, P, F = stance_thesis_states(eng, phase, Q, V, tau, ground, eng.sample_points[phase], 1)
-    feet = {"rear": P[:, 3:6:2] + ground, "front": P[:, 6:9:2] + ground}
-    return Trajectory(phase, t, q_out, qd_out, F[:, 0:3:2], ground, tq, steps, feet)
+    return eng.systems[phase].trajectory(eng, tq, eng.system_torque(phase, tq), t, Q, V, ground, len(t) - 1)
 
 
 def stance_thesis_states(eng: PhaseEngine, phase: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray,
