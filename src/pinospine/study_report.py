@@ -256,8 +256,12 @@ def render(root: str | Path = ".") -> str:
             k, n = coverage(rows, m)
             total = len(v.speeds()) * len(v.frequencies(m))
             cells.append(f"{n}/{total} stored, {k} feasible")
-        st.append([f"`{name}`", "yes" if exists else "not run yet"] + cells)
-    lines.append(_table(["variant", "computed", "rigid", "articulated"], st))
+        core = sum(r["wall_time"] for r in rows if math.isfinite(r.get("wall_time", math.nan))) / 3600.0
+        evals = sum(r["evaluations"] for r in rows if math.isfinite(r.get("evaluations", math.nan)))
+        st.append([f"`{name}`", "yes" if exists else "not run yet"] + cells
+                  + [_f(core, ".2f") if rows else "–", f"{evals:.0f}" if rows else "–"])
+    lines.append(_table(["variant", "computed", "rigid", "articulated", "search time (core-hours)",
+                         "gait evaluations"], st))
     lines += ["", "## Results by variant", ""]
     for name in VARIANTS:
         if all_rows[name]:
