@@ -88,3 +88,22 @@ def test_someone_elses_database_is_never_written_to(tmp_path):
     assert other.read_bytes() == before
     with pytest.raises(ps.PinospineError, match="is a directory"):
         ResultStore(tmp_path)
+
+
+def test_claims_share_points_and_free_those_of_ended_owners(tmp_path):
+    import socket
+
+    from pinospine.store import claim_owner
+
+    with ResultStore(tmp_path / "c.sqlite") as s:
+        a, b = claim_owner(), claim_owner() + "x"
+        assert s.claim("rigid", 7.5, 1.5, None, a)
+        assert not s.claim("rigid", 7.5, 1.5, None, b)  # a live claim of another owner
+        assert s.claim("rigid", 7.5, 1.8, None, b)
+        s.release("rigid", 7.5, 1.5, None, a)
+        assert s.claim("rigid", 7.5, 1.5, None, b)  # released
+        dead = f"{socket.gethostname()}:999999999:dead"  # a pid that does not run here
+        assert s.claim("rigid", 8.0, 1.5, None, dead)
+        assert s.claim("rigid", 8.0, 1.5, None, a)  # its owner has ended: free at once
+        assert s.claim("rigid", 8.5, 1.5, None, "elsewhere:1:x", lease=-1.0)
+        assert s.claim("rigid", 8.5, 1.5, None, a)  # another host's claim whose lease ran out

@@ -175,3 +175,21 @@ def test_killing_the_coordinator_leaves_no_worker_behind(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_two_sweeps_on_one_database_share_the_points(tmp_path):
+    """Two sweeps started together on one database claim points before computing them: each
+    point is computed once, by one of them, and both end with every point stored."""
+    db = tmp_path / "shared.sqlite"
+    args = [str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5,8.0",
+            "--stride-frequencies", "1.5,1.8", "--budget", "20", "--workers", "1", "--db", str(db), "--quiet",
+            "--timing", "mean_speed", "--no-joint-limits"]
+    a = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.5)
+    b = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out_a, err_a = a.communicate(timeout=600)
+    out_b, err_b = b.communicate(timeout=600)
+    assert a.returncode == 0 and b.returncode == 0, err_a + err_b
+    computed = [int(o.split(" points computed")[0].split()[-1]) for o in (out_a, out_b)]
+    assert sum(computed) == 4, (out_a, out_b)  # nothing computed twice
+    assert len(rows(db)) == len(set(rows(db))) == 8

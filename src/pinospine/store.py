@@ -32,6 +32,7 @@ from .formulation import LEGACY, Formulation
 from .formulation import formulation as make_formulation
 
 SCHEMA_VERSION = 2
+CLAIM_LEASE = 120.0  # s: a claim not renewed for this long is free again (its sweep died); renewed every 30 s
 STAGES = ("selection", "optimisation")
 
 _COLUMNS = (
@@ -153,6 +154,9 @@ class ResultStore:
                 self._migrate_v1(cols)
             self.conn.execute(f"CREATE TABLE IF NOT EXISTS points (id INTEGER PRIMARY KEY, {cols}, "
                               f"UNIQUE ({', '.join(KEY_COLUMNS)}))")
+            self.conn.execute("CREATE TABLE IF NOT EXISTS claims (model TEXT NOT NULL, speed REAL NOT NULL, "
+                              "stride_frequency REAL NOT NULL, formulation TEXT NOT NULL, owner TEXT NOT NULL, "
+                              "expires REAL NOT NULL, PRIMARY KEY (model, speed, stride_frequency, formulation))")
 
     def _migrate_v1(self, cols: str) -> None:
         """Schema 1 -> 2 inside the caller's transaction: the rows get LEGACY's formulation."""
@@ -223,6 +227,36 @@ class ResultStore:
                                         values)
                 added += cur.rowcount
         return added
+
+    # ------------------------------------------------------------------ claims
+    def claim(self, model: str, speed: float, stride_frequency: float, formulation, owner: str,
+              lease: float = CLAIM_LEASE) -> bool:
+        """Claim a point for computing (so that two sweeps on one database share the work):
+        True when nobody else holds a live claim on it (the claim then lasts ``lease`` s unless
+        renewed), False when another owner does. A claim whose owner died expires."""
+        fkey = formulation_key(formulation)
+        now = time.time()
+        with self.conn:
+            self.conn.execute("BEGIN IMMEDIATE")
+            row = self.conn.execute("SELECT owner, expires FROM claims WHERE model=? AND speed=? AND "
+                                    "stride_frequency=? AND formulation=?",
+                                    (model, key(speed), key(stride_frequency), fkey)).fetchone()
+            if row is not None and row[0] != owner and row[1] > now and _owner_alive(row[0]):
+                return False
+            self.conn.execute("INSERT OR REPLACE INTO claims VALUES (?, ?, ?, ?, ?, ?)",
+                              (model, key(speed), key(stride_frequency), fkey, owner, now + lease))
+        return True
+
+    def renew(self, owner: str, lease: float = CLAIM_LEASE) -> None:
+        """Extend every claim of ``owner`` by ``lease`` s from now."""
+        with self.conn:
+            self.conn.execute("UPDATE claims SET expires=? WHERE owner=?", (time.time() + lease, owner))
+
+    def release(self, model: str, speed: float, stride_frequency: float, formulation, owner: str) -> None:
+        with self.conn:
+            self.conn.execute("DELETE FROM claims WHERE model=? AND speed=? AND stride_frequency=? AND formulation=? "
+                              "AND owner=?", (model, key(speed), key(stride_frequency), formulation_key(formulation),
+                                              owner))
 
     # ------------------------------------------------------------------ reading
     def has(self, model: str, speed: float, stride_frequency: float, stage: str = STAGES[-1],
@@ -318,6 +352,34 @@ class ResultStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def claim_owner() -> str:
+    """A claim owner's name: ``host:pid:random`` (a claim of a process that no longer runs on
+    this host is free at once, without waiting for its lease)."""
+    import os
+    import socket
+    import uuid
+
+    return f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:12]}"
+
+
+def _owner_alive(owner: str) -> bool:
+    """False when ``owner`` is a process of this host that has ended; True otherwise (another
+    host's claims end with their lease)."""
+    import os
+    import socket
+
+    parts = owner.split(":")
+    if len(parts) != 3 or parts[0] != socket.gethostname() or not parts[1].isdigit():
+        return True
+    try:
+        os.kill(int(parts[1]), 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _connect_readonly(path: Path) -> sqlite3.Connection:

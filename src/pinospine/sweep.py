@@ -36,7 +36,7 @@ from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .models import BUILTIN_MODELS
-from .store import STAGES, ResultStore, key, search_rows
+from .store import STAGES, ResultStore, claim_owner, key, search_rows
 
 REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
 MAX_POINTS = 1000  # a larger grid needs allow_large=True
@@ -325,6 +325,9 @@ class _Runner:
         self.total = sum(len(f.pending) for f in frontiers.values())
         self.deadline = math.inf
         self.seeded: dict[SweepPoint, set] = {}  # point -> the feasible points its seeds came from
+        self.owner = claim_owner()  # this sweep, in the store's claims
+        self.deferred: set[SweepPoint] = set()  # points another sweep on the store is computing
+        self._renewed = time.perf_counter()
 
     def next(self, workers: int) -> SweepPoint | None:
         """The next point: per model in turn, the frontier's choice; the last ``2 x workers``
@@ -337,11 +340,42 @@ class _Runner:
             fr = self.frontiers[mname]
             fr.pending.remove(p)
             fr.running.add(p)
-            return SweepPoint(mname, p[0], p[1])
+            return self._claimed(SweepPoint(mname, p[0], p[1]), workers)
         mname = min(self.frontiers, key=lambda m: (not self.frontiers[m].pending,
                                                     len(self.frontiers[m].running)))
         p = self.frontiers[mname].take()
-        return SweepPoint(mname, p[0], p[1])
+        return self._claimed(SweepPoint(mname, p[0], p[1]), workers)
+
+    def _claimed(self, pt: SweepPoint, workers: int) -> SweepPoint | None:
+        """``pt`` if this sweep could claim it, else (another sweep computes it) the next point."""
+        if self.store.claim(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner):
+            return pt
+        self.frontiers[pt.model].running.discard((pt.speed, pt.stride_frequency))
+        self.deferred.add(pt)
+        return self.next(workers)
+
+    def keep_claims(self) -> None:
+        """Renew this sweep's claims every 30 s."""
+        if time.perf_counter() - self._renewed > 30.0:
+            self.store.renew(self.owner)
+            self._renewed = time.perf_counter()
+
+    def revisit(self) -> bool:
+        """Look again at the points other sweeps were computing: stored meanwhile -> done (with
+        their stored outcome); claim expired -> pending again. Returns whether any remain."""
+        for pt in list(self.deferred):
+            p = (pt.speed, pt.stride_frequency)
+            fr = self.frontiers[pt.model]
+            row = self.store.get(pt.model, pt.speed, pt.stride_frequency, formulation=self.form)
+            if row is not None:
+                self.deferred.discard(pt)
+                fr.done[p] = bool(row.feasible) or fr.done.get(p, False)
+                self.report.skipped.append(pt)
+            elif self.store.claim(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner):
+                self.deferred.discard(pt)
+                self.store.release(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner)
+                fr.pending.append(p)
+        return bool(self.deferred)
 
     def args(self, pt: SweepPoint) -> tuple:
         seeds, feasible = _neighbour_seed(self.store, pt, self.form)
@@ -356,6 +390,7 @@ class _Runner:
 
     def record(self, pt: SweepPoint, rows: list[dict]) -> None:
         self.store.put_point(rows, replace="better")
+        self.store.release(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner)
         final = rows[-1]
         self.report.done.append({"model": pt.model, "speed": pt.speed, "stride_frequency": pt.stride_frequency,
                                  "feasible": bool(final["feasible"]), "cost_of_transport": final["cost_of_transport"],
@@ -369,26 +404,61 @@ class _Runner:
             self.bar.update(1)
 
     def failed(self, pt: SweepPoint, exc: BaseException) -> None:
+        self.store.release(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner)
         self.report.failed.append((pt, f"{type(exc).__name__}: {exc}"))
         self.frontiers[pt.model].running.discard((pt.speed, pt.stride_frequency))
 
+    def waiting(self) -> bool:
+        """Nothing to start here: wait (bounded by the time limit) for the points other sweeps on
+        the store are computing; True while some remain."""
+        if not self.deferred or time.perf_counter() > self.deadline:
+            return False
+        if not self.revisit():
+            return False
+        time.sleep(2.0)
+        self.keep_claims()
+        return True
+
     def local(self, workers: int, pool=None) -> None:
-        if pool is None:  # here, one point at a time
-            while (pt := self.next(1)) is not None:
-                try:
-                    rows = run_point(*self.args(pt))
-                except Exception as exc:  # a point that crashes is reported, the sweep goes on
-                    self.failed(pt, exc)
-                    continue
-                self.record(pt, rows)
-            return
+        if pool is None:  # here, one point at a time (a thread renews the claims meanwhile)
+            import threading
+
+            stop = threading.Event()
+
+            def renew():
+                with ResultStore(self.store.path) as own:
+                    while not stop.wait(30.0):
+                        own.renew(self.owner)
+
+            keeper = threading.Thread(target=renew, daemon=True)
+            keeper.start()
+            try:
+                while True:
+                    pt = self.next(1)
+                    if pt is None:
+                        if self.waiting() or any(f.pending for f in self.frontiers.values()) and \
+                                time.perf_counter() <= self.deadline:
+                            continue
+                        return
+                    try:
+                        rows = run_point(*self.args(pt))
+                    except Exception as exc:  # a point that crashes is reported, the sweep goes on
+                        self.failed(pt, exc)
+                        continue
+                    self.record(pt, rows)
+            finally:
+                stop.set()
         running = {}
         while True:
             while len(running) < workers and (pt := self.next(workers)) is not None:
                 running[pool.submit(run_point, *self.args(pt))] = pt
             if not running:
+                if self.waiting() or (any(f.pending for f in self.frontiers.values())
+                                      and time.perf_counter() <= self.deadline):
+                    continue
                 return
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            finished, _ = wait(running, timeout=30.0, return_when=FIRST_COMPLETED)
+            self.keep_claims()
             for fut in finished:
                 pt = running.pop(fut)
                 try:
@@ -418,8 +488,15 @@ class _Runner:
                                         key=f"pinospine-point-{uuid.uuid4().hex}")
                     running[fut] = pt
                 if not running:
+                    if self.waiting() or (any(f.pending for f in self.frontiers.values())
+                                          and time.perf_counter() <= self.deadline):
+                        continue
                     return
-                done = dwait(list(running), return_when="FIRST_COMPLETED").done
+                try:
+                    done = dwait(list(running), timeout=30.0, return_when="FIRST_COMPLETED").done
+                except TimeoutError:
+                    done = set()
+                self.keep_claims()
                 for fut in done:
                     pt = running.pop(fut)
                     try:
