@@ -436,8 +436,7 @@ class _Runner:
                 while True:
                     pt = self.next(1)
                     if pt is None:
-                        if self.waiting() or any(f.pending for f in self.frontiers.values()) and \
-                                time.perf_counter() <= self.deadline:
+                        if self.more():
                             continue
                         return
                     try:
@@ -448,22 +447,33 @@ class _Runner:
                     self.record(pt, rows)
             finally:
                 stop.set()
+        self.drive(workers, lambda pt: pool.submit(run_point, *self.args(pt)),
+                   lambda futs: wait(futs, timeout=30.0, return_when=FIRST_COMPLETED)[0])
+
+    def more(self) -> bool:
+        """Whether to go on once nothing is running: points other sweeps compute are still to be
+        waited for, or points came back to pending, within the time limit."""
+        return self.waiting() or (any(f.pending for f in self.frontiers.values())
+                                  and time.perf_counter() <= self.deadline)
+
+    def drive(self, workers: int, submit, wait_some) -> None:
+        """Keep ``workers`` points running (``submit(point) -> future``), store each as it
+        finishes (``wait_some(futures) -> the finished ones``, at most ~30 s per call)."""
         running = {}
         while True:
             while len(running) < workers and (pt := self.next(workers)) is not None:
-                running[pool.submit(run_point, *self.args(pt))] = pt
+                running[submit(pt)] = pt
             if not running:
-                if self.waiting() or (any(f.pending for f in self.frontiers.values())
-                                      and time.perf_counter() <= self.deadline):
+                if self.more():
                     continue
                 return
-            finished, _ = wait(running, timeout=30.0, return_when=FIRST_COMPLETED)
+            finished = wait_some(list(running))
             self.keep_claims()
             for fut in finished:
                 pt = running.pop(fut)
                 try:
                     rows = fut.result()
-                except Exception as exc:
+                except Exception as exc:  # a point that crashes is reported, the sweep goes on
                     self.failed(pt, exc)
                     continue
                 self.record(pt, rows)
@@ -481,30 +491,15 @@ class _Runner:
             raise PinospineError(f"scheduler: cannot reach the Dask scheduler at {scheduler!r}: {exc}") from exc
         try:
             nworkers = max(1, len(client.scheduler_info().get("workers", {})))
-            running = {}
-            while True:
-                while len(running) < nworkers and (pt := self.next(nworkers)) is not None:
-                    fut = client.submit(run_point, *self.args(pt), retries=3, pure=False,
-                                        key=f"pinospine-point-{uuid.uuid4().hex}")
-                    running[fut] = pt
-                if not running:
-                    if self.waiting() or (any(f.pending for f in self.frontiers.values())
-                                          and time.perf_counter() <= self.deadline):
-                        continue
-                    return
+
+            def wait_some(futs):
                 try:
-                    done = dwait(list(running), timeout=30.0, return_when="FIRST_COMPLETED").done
+                    return dwait(futs, timeout=30.0, return_when="FIRST_COMPLETED").done
                 except TimeoutError:
-                    done = set()
-                self.keep_claims()
-                for fut in done:
-                    pt = running.pop(fut)
-                    try:
-                        rows = fut.result()
-                    except Exception as exc:
-                        self.failed(pt, exc)
-                        continue
-                    self.record(pt, rows)
+                    return set()
+
+            self.drive(nworkers, lambda pt: client.submit(run_point, *self.args(pt), retries=3, pure=False,
+                                                          key=f"pinospine-point-{uuid.uuid4().hex}"), wait_some)
         finally:
             client.close()
 
