@@ -109,3 +109,17 @@ def test_retries_stay_on_the_grid_asked_for():
     fr.done[(7.5, 1.8)] = False  # a stored point of another sweep
     p = fr.take()
     assert fr.finish(p, True, 1) == []  # the off-grid infeasible neighbour is not searched again
+
+
+def test_retry_infeasible_searches_stored_infeasible_points_again(tmp_path):
+    db = tmp_path / "r.sqlite"
+    import sqlite3
+
+    first = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False)
+    assert len(first.done) == 1
+    with sqlite3.connect(db) as c:  # as if the point had ended infeasible
+        c.execute("UPDATE points SET feasible=0")
+    again = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False)
+    assert not again.done and len(again.skipped) == 1
+    retried = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, retry_infeasible=True)
+    assert len(retried.done) == 1

@@ -181,7 +181,7 @@ def cmd_sweep(args) -> int:
     rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
                    workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
                    constructive=constructive, formulation=_formulation(args), budgets=budgets,
-                   max_retries=args.max_retries, allow_large=args.yes)
+                   max_retries=args.max_retries, allow_large=args.yes, retry_infeasible=args.retry_infeasible)
     feasible = sum(1 for d in rep.done if d["feasible"])
     print(f"{len(rep.done)} points computed ({feasible} feasible, {len(rep.retried)} re-searched after a "
           f"neighbour), {len(rep.skipped)} already stored, {len(rep.failed)} failed ({rep.wall_time:.1f} s) -> "
@@ -273,7 +273,7 @@ def cmd_study(args) -> int:
     if args.action == "run":
         for name in args.variant:
             out = study.run_variant(name, args.minutes, workers=args.workers, preset=args.preset,
-                                    progress=not args.quiet)
+                                    progress=not args.quiet, retry_infeasible=args.retry_infeasible)
             print(json.dumps(out))
         return 0
     if args.action == "convergence":
@@ -395,6 +395,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--budgets", help="escalating per-point budget ladder, e.g. quick,standard,9000")
     w.add_argument("--max-retries", type=int, help="re-searches of an infeasible point once a neighbour is feasible")
     w.add_argument("--yes", action="store_true", help="run a grid of more than 1000 points")
+    w.add_argument("--retry-infeasible", action="store_true",
+                   help="search the stored infeasible points of the grid again instead of skipping them")
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
@@ -437,6 +439,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     st.add_argument("--preset", default="standard", choices=["quick", "standard", "paper"],
                     help="budget ladder (default: %(default)s)")
+    st.add_argument("--retry-infeasible", action="store_true",
+                    help="run: search the stored infeasible points again (e.g. with --preset paper)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 

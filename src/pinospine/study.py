@@ -79,9 +79,10 @@ def paths(name: str, root: str | Path = ".") -> dict[str, Path]:
 
 def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
                 preset: str = "standard", models=("rigid", "articulated"), progress: bool = True,
-                rng: int = 0) -> dict:
+                rng: int = 0, retry_infeasible: bool = False) -> dict:
     """Compute (or continue) variant ``name`` for at most ``minutes`` (no point starts after
-    that), then write its CSV summary and compressed export. Returns what was done."""
+    that), then write its CSV summary and compressed export. ``retry_infeasible``: search the
+    stored infeasible points again (e.g. with ``preset="paper"``). Returns what was done."""
     v = variant(name)
     p = paths(name, root)
     p["db"].parent.mkdir(parents=True, exist_ok=True)
@@ -93,7 +94,8 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     out = {"variant": name, "imported": imported}
     # both models in one sweep: the coordinator alternates between their frontiers
     rep = sweep(list(models), v.speeds(), {m: v.frequencies(m) for m in models}, preset=preset, db=p["db"],
-                workers=workers, rng=rng, progress=progress, formulation=v.formulation, time_limit=minutes * 60.0)
+                workers=workers, rng=rng, progress=progress, formulation=v.formulation, time_limit=minutes * 60.0,
+                retry_infeasible=retry_infeasible)
     out.update({"done": len(rep.done), "feasible": sum(d["feasible"] for d in rep.done), "skipped": len(rep.skipped),
                 "pending": len(rep.pending), "failed": len(rep.failed), "retried": len(rep.retried),
                 "wall_time": rep.wall_time})

@@ -199,8 +199,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool | str = False,
           *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
           joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
-          max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False
-          ) -> SweepReport:
+          max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False,
+          retry_infeasible: bool = False) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -236,6 +236,10 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     max_retries : int, optional
         Re-searches of an infeasible point when a neighbour becomes feasible (default: 1 with a
         ladder, 0 with a single ``budget``).
+    retry_infeasible : bool
+        Search the stored infeasible points of the grid again (with this sweep's ladder and the
+        neighbours' gaits as seeds; a better outcome replaces the stored one) instead of
+        skipping them: a later, larger-budget chunk of a study.
     allow_large : bool
         Run a grid of more than :data:`MAX_POINTS` points (refused otherwise: a typo in a grid
         spec should not start days of work).
@@ -271,7 +275,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     t0 = time.perf_counter()
     todo = []
     for pt in points:
-        (report.skipped if store.has(pt.model, pt.speed, pt.stride_frequency, formulation=form) else todo).append(pt)
+        row = store.get(pt.model, pt.speed, pt.stride_frequency, formulation=form)
+        again = row is not None and retry_infeasible and not row.feasible
+        (todo if row is None or again else report.skipped).append(pt)
     frontiers = _frontiers(store, points, todo, form)
     nworkers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
     pool = None
