@@ -32,11 +32,14 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(out)
 
 
-def best_by_speed(rows: list[dict]) -> dict[tuple[str, float], dict]:
-    """``{(model, speed): the feasible row of least CoT}``."""
+def best_by_speed(rows: list[dict], impulse_limit: float | None = None) -> dict[tuple[str, float], dict]:
+    """``{(model, speed): the feasible row of least CoT}`` (with ``impulse_limit``: among the
+    rows whose largest vertical impulse is within it, N*s)."""
     out = {}
     for r in rows:
         if not r["feasible"] or not math.isfinite(r["cost_of_transport"]):
+            continue
+        if impulse_limit is not None and not abs(r["max_vertical_impulse"]) <= impulse_limit:
             continue
         k = (r["model"], r["speed"])
         if k not in out or r["cost_of_transport"] < out[k]["cost_of_transport"]:
@@ -110,8 +113,8 @@ def variant_section(name: str, rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def ratios(rows: list[dict], speeds) -> dict[float, float]:
-    best = best_by_speed(rows)
+def ratios(rows: list[dict], speeds, impulse_limit: float | None = None) -> dict[float, float]:
+    best = best_by_speed(rows, impulse_limit)
     out = {}
     for s in speeds:
         r, a = best.get(("rigid", s)), best.get(("articulated", s))
@@ -122,29 +125,37 @@ def ratios(rows: list[dict], speeds) -> dict[float, float]:
 
 def ratio_table(rows: list[dict], speeds) -> str:
     rat = ratios(rows, speeds)
-    limited = {}
+    bounded = best_by_speed(rows, IMPULSE_LIMIT)
+    rat_b = ratios(rows, speeds, IMPULSE_LIMIT)
+    table = []
     for s in speeds:
         rr = impulse_limited_cot(rows, "rigid", s)
         aa = impulse_limited_cot(rows, "articulated", s)
-        limited[s] = (rr, aa)
-    table = []
-    for s in speeds:
-        rr, aa = limited[s]
         lim = (aa[1] / rr[1]) if (rr and aa and rr[1] > 0) else math.nan
-        table.append([_f(s, "g"), _f(rat.get(s, math.nan), ".2f"),
+        br, ba = bounded.get(("rigid", s)), bounded.get(("articulated", s))
+        cot_r = _f(br["cost_of_transport"], ".4f") if br else "–"
+        cot_a = _f(ba["cost_of_transport"], ".4f") if ba else "–"
+        table.append([_f(s, "g"), _f(rat.get(s, math.nan), ".2f"), cot_r, cot_a, _f(rat_b.get(s, math.nan), ".2f"),
                       _f(rr[1], ".4f") if rr else "–", _f(aa[1], ".4f") if aa else "–", _f(lim, ".2f")])
     return _table(["speed m/s", "articulated / rigid best CoT",
-                   f"rigid CoT at {IMPULSE_LIMIT:g} N·s (fit)", f"articulated CoT at {IMPULSE_LIMIT:g} N·s (fit)",
-                   "ratio at the impulse bound (fit)"], table)
+                   f"rigid best CoT, impulses ≤ {IMPULSE_LIMIT:g} N·s", f"articulated best CoT, impulses ≤ "
+                   f"{IMPULSE_LIMIT:g} N·s", "ratio within the bound",
+                   f"rigid CoT at {IMPULSE_LIMIT:g} N·s (dissertation's fit)",
+                   f"articulated CoT at {IMPULSE_LIMIT:g} N·s (fit)", "ratio (fit)"], table)
 
 
 def crossover(rat: dict[float, float]) -> float | None:
-    """The speed where the articulated/rigid ratio crosses 1 (linear between computed speeds)."""
+    """The speed where the articulated/rigid ratio first crosses 1 (linear between computed
+    speeds)."""
+    found = crossings(rat)
+    return found[0] if found else None
+
+
+def crossings(rat: dict[float, float]) -> list[float]:
+    """Every speed where the ratio crosses 1 (linear between computed speeds)."""
     items = sorted(rat.items())
-    for (s0, r0), (s1, r1) in zip(items, items[1:], strict=False):
-        if (r0 - 1.0) * (r1 - 1.0) < 0:
-            return s0 + (1.0 - r0) * (s1 - s0) / (r1 - r0)
-    return None
+    return [s0 + (1.0 - r0) * (s1 - s0) / (r1 - r0)
+            for (s0, r0), (s1, r1) in zip(items, items[1:], strict=False) if (r0 - 1.0) * (r1 - 1.0) < 0]
 
 
 def answer(name: str, rows: list[dict], speeds) -> str:
@@ -154,13 +165,24 @@ def answer(name: str, rows: list[dict], speeds) -> str:
                 "points.")
     cheaper = [s for s, r in rat.items() if r < 1.0]
     lo, hi = min(rat.values()), max(rat.values())
-    cross = crossover(rat)
+    cross = crossings(rat)
     text = (f"**Answer under `{name}`:** at the {len(rat)} speed(s) where both models have a feasible gait, the "
             f"articulated back's best cost of transport is {_f(lo, '.2f')}–{_f(hi, '.2f')} times the rigid back's; "
             f"the spine is cheaper at {len(cheaper)} of them"
             + (f" ({', '.join(_f(s, 'g') for s in cheaper)} m/s)" if cheaper else "") + ". ")
-    text += (f"The ratio crosses 1 near {_f(cross, '.2f')} m/s. " if cross is not None
-             else "The ratio does not cross 1 within the speeds computed. ")
+    if len(cross) == 1:
+        text += f"The ratio crosses 1 near {_f(cross[0], '.2f')} m/s. "
+    elif cross:
+        text += (f"The ratio crosses 1 {len(cross)} times (near {', '.join(_f(c, '.2f') for c in cross)} m/s): it "
+                 "is not a smooth function of speed, so no crossover speed can be read from it. ")
+    else:
+        text += "The ratio does not cross 1 within the speeds computed. "
+    bounded = ratios(rows, speeds, IMPULSE_LIMIT)
+    if bounded:
+        cheaper_b = [s for s, r in bounded.items() if r < 1.0]
+        text += (f"Among the stored gaits whose foot impulses stay within {IMPULSE_LIMIT:g} N·s, the ratio is "
+                 f"{_f(min(bounded.values()), '.2f')}–{_f(max(bounded.values()), '.2f')} at {len(bounded)} speed(s), "
+                 f"the spine cheaper at {len(cheaper_b)}. ")
     missing = [s for s in speeds if s not in rat]
     if missing:
         text += (f"No comparison yet at {', '.join(_f(s, 'g') for s in missing)} m/s (a model without a feasible "
