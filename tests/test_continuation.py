@@ -123,3 +123,12 @@ def test_retry_infeasible_searches_stored_infeasible_points_again(tmp_path):
     assert not again.done and len(again.skipped) == 1
     retried = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, retry_infeasible=True)
     assert len(retried.done) == 1
+
+
+def test_neighbour_radius_follows_the_grid_spacing():
+    from pinospine.continuation import NEIGHBOUR_RADIUS, neighbour_radius
+
+    paper = [(s, f) for s in (6.0, 6.5, 7.0) for f in (1.2, 1.5, 1.8)]
+    thin = [(s, f) for s in (6.0, 7.0, 8.0) for f in (0.9, 1.5, 2.1)]
+    assert neighbour_radius(paper) == NEIGHBOUR_RADIUS
+    assert neighbour_radius(thin) == pytest.approx(2 * NEIGHBOUR_RADIUS)  # every other point: twice as far

@@ -34,7 +34,23 @@ from .errors import PinospineError
 # grid's spacing)
 SPEED_STEP = 0.5
 FREQUENCY_STEP = 0.3
-NEIGHBOUR_RADIUS = 1.5  # grid steps: the 8 surrounding points of a regular grid
+NEIGHBOUR_RADIUS = 1.5  # grid steps: the 8 surrounding points of a regular grid (scaled to a coarser grid)
+
+
+def neighbour_radius(points) -> float:
+    """:data:`NEIGHBOUR_RADIUS` scaled to the spacing of the grid ``points`` ((speed, stride
+    frequency) pairs): on a grid twice as coarse as the paper's (every other speed and stride
+    frequency) a point's 8 surrounding points are twice as far in grid steps."""
+    def step(values, unit):
+        v = sorted(set(round(x, 9) for x in values))
+        gaps = [b - a for a, b in zip(v, v[1:], strict=False) if b - a > 1e-9]
+        return min(gaps) / unit if gaps else 1.0
+
+    pts = list(points)
+    if not pts:
+        return NEIGHBOUR_RADIUS
+    scale = max(1.0, step([p[0] for p in pts], SPEED_STEP), step([p[1] for p in pts], FREQUENCY_STEP))
+    return NEIGHBOUR_RADIUS * scale
 MAX_NEIGHBOUR_SEEDS = 3
 CONSTRUCTIVE = ("never", "fallback", "always")
 
@@ -92,6 +108,7 @@ class Frontier:
     running: set = field(default_factory=set)
     retries: dict[tuple[float, float], int] = field(default_factory=dict)
     grid: set | None = None  # the sweep's points (retries stay on it); None: any
+    radius: float = NEIGHBOUR_RADIUS  # grid steps within which points are neighbours
 
     def feasible_points(self) -> list[tuple[float, float]]:
         return [p for p, ok in self.done.items() if ok]
@@ -123,7 +140,7 @@ class Frontier:
         self.done[p] = bool(feasible) or self.done.get(p, False)
         if not feasible:
             late = [q for q in self.feasible_points()
-                    if q not in set(seeded_from) and 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
+                    if q not in set(seeded_from) and 0 < grid_distance(p, q) <= self.radius]
             if late and self.retries.get(p, 0) < max_retries:
                 self.retries[p] = self.retries.get(p, 0) + 1
                 self.pending.append(p)
@@ -131,7 +148,7 @@ class Frontier:
             return []
         again = []
         for q, ok in list(self.done.items()):
-            if ok or q in self.running or q in self.pending or grid_distance(p, q) > NEIGHBOUR_RADIUS:
+            if ok or q in self.running or q in self.pending or grid_distance(p, q) > self.radius:
                 continue
             if self.grid is not None and q not in self.grid:  # a stored point the sweep was not asked for
                 continue
@@ -142,13 +159,14 @@ class Frontier:
         return again
 
 
-def neighbour_seeds(rows: dict[tuple[float, float], dict], p: tuple[float, float]) -> list[tuple[str, list]]:
+def neighbour_seeds(rows: dict[tuple[float, float], dict], p: tuple[float, float],
+                    radius: float = NEIGHBOUR_RADIUS) -> list[tuple[str, list]]:
     """Seeds for point ``p`` from the stored final rows of its neighbours (``{(speed, sf): row}``
     with ``feasible`` and the gait's ``decision``): feasible ones first, nearest first, at most
     :data:`MAX_NEIGHBOUR_SEEDS`; an infeasible complete neighbour only when no feasible one is
     near. Each seed is ``("neighbour@SPEED,SF", decision)`` (:func:`neighbours_of` gives the
     points themselves)."""
-    near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
+    near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= radius]
     feas = sorted((d, q, r) for d, q, r in near if r["feasible"])
     chosen = feas[:MAX_NEIGHBOUR_SEEDS]
     if not chosen:
@@ -157,9 +175,10 @@ def neighbour_seeds(rows: dict[tuple[float, float], dict], p: tuple[float, float
     return [(f"neighbour@{q[0]:g},{q[1]:g}", r["decision"]) for _, q, r in chosen]
 
 
-def neighbours_of(rows: dict[tuple[float, float], dict], p: tuple[float, float]) -> list[tuple[float, float]]:
+def neighbours_of(rows: dict[tuple[float, float], dict], p: tuple[float, float],
+                  radius: float = NEIGHBOUR_RADIUS) -> list[tuple[float, float]]:
     """The points :func:`neighbour_seeds` takes its seeds from, in the same order."""
-    near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS]
+    near = [(grid_distance(p, q), q, r) for q, r in rows.items() if 0 < grid_distance(p, q) <= radius]
     feas = sorted((d, q) for d, q, r in near if r["feasible"])[:MAX_NEIGHBOUR_SEEDS]
     if feas:
         return [q for _, q in feas]
@@ -167,10 +186,11 @@ def neighbours_of(rows: dict[tuple[float, float], dict], p: tuple[float, float])
     return [q for _, q in rest]
 
 
-def feasible_neighbours(rows: dict[tuple[float, float], dict], p: tuple[float, float]) -> set:
-    """Every feasible stored point within :data:`NEIGHBOUR_RADIUS` of ``p``."""
-    return {q for q, r in rows.items() if r["feasible"] and 0 < grid_distance(p, q) <= NEIGHBOUR_RADIUS}
+def feasible_neighbours(rows: dict[tuple[float, float], dict], p: tuple[float, float],
+                        radius: float = NEIGHBOUR_RADIUS) -> set:
+    """Every feasible stored point within ``radius`` grid steps of ``p``."""
+    return {q for q, r in rows.items() if r["feasible"] and 0 < grid_distance(p, q) <= radius}
 
 
 __all__ = ["CONSTRUCTIVE", "Frontier", "NEIGHBOUR_RADIUS", "PointPolicy", "feasible_neighbours", "grid_distance",
-           "neighbour_seeds", "neighbours_of"]
+           "neighbour_radius", "neighbour_seeds", "neighbours_of"]

@@ -31,7 +31,15 @@ from pathlib import Path
 import numpy as np
 
 from . import _checks
-from .continuation import Frontier, PointPolicy, feasible_neighbours, neighbour_seeds, neighbours_of
+from .continuation import (
+    NEIGHBOUR_RADIUS,
+    Frontier,
+    PointPolicy,
+    feasible_neighbours,
+    neighbour_radius,
+    neighbour_seeds,
+    neighbours_of,
+)
 from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
@@ -184,14 +192,17 @@ def _stored_neighbours(store: ResultStore, model: str, formulation) -> dict[tupl
     return out
 
 
-def _neighbour_seed(store: ResultStore, pt: SweepPoint, formulation=None) -> tuple[list, set]:
-    """Seeds from the stored neighbours of ``pt`` (:func:`pinospine.continuation.neighbour_seeds`),
-    each ``(origin, decision, feasible)``, and every feasible neighbour stored now."""
+def _neighbour_seed(store: ResultStore, pt: SweepPoint, formulation=None, radius: float = NEIGHBOUR_RADIUS
+                    ) -> tuple[list, set]:
+    """Seeds from the stored neighbours of ``pt`` (:func:`pinospine.continuation.neighbour_seeds`,
+    within ``radius`` grid steps), each ``(origin, decision, feasible)``, and every feasible
+    neighbour stored now."""
     rows = _stored_neighbours(store, pt.model, formulation)
     p = (pt.speed, pt.stride_frequency)
-    seeds = neighbour_seeds(rows, p)
-    out = [(origin, x, rows[q]["feasible"]) for (origin, x), q in zip(seeds, neighbours_of(rows, p), strict=True)]
-    return out, feasible_neighbours(rows, p)
+    seeds = neighbour_seeds(rows, p, radius)
+    out = [(origin, x, rows[q]["feasible"]) for (origin, x), q in zip(seeds, neighbours_of(rows, p, radius),
+                                                                      strict=True)]
+    return out, feasible_neighbours(rows, p, radius)
 
 
 def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None, preset: str = "quick",
@@ -315,7 +326,8 @@ def _frontiers(store, points, todo, form) -> dict[str, Frontier]:
     for mname in dict.fromkeys(p.model for p in points):
         ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
         pending = [(p.speed, p.stride_frequency) for p in todo if p.model == mname]
-        fr = Frontier(ref, pending, grid={(p.speed, p.stride_frequency) for p in points if p.model == mname})
+        mine = {(p.speed, p.stride_frequency) for p in points if p.model == mname}
+        fr = Frontier(ref, pending, grid=mine, radius=neighbour_radius(mine))
         for q, row in _stored_neighbours(store, mname, form).items():  # stored points, on the grid or not
             fr.done[q] = row["feasible"]
         out[mname] = fr
@@ -384,7 +396,7 @@ class _Runner:
         return bool(self.deferred)
 
     def args(self, pt: SweepPoint) -> tuple:
-        seeds, feasible = _neighbour_seed(self.store, pt, self.form)
+        seeds, feasible = _neighbour_seed(self.store, pt, self.form, self.frontiers[pt.model].radius)
         self.seeded[pt] = feasible
         # a retried point searches with other annealer seeds than its earlier attempts
         retry = self.frontiers[pt.model].retries.get((pt.speed, pt.stride_frequency), 0)
