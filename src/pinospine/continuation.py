@@ -49,7 +49,7 @@ def neighbour_radius(points) -> float:
     pts = list(points)
     if not pts:
         return NEIGHBOUR_RADIUS
-    scale = max(1.0, step([p[0] for p in pts], SPEED_STEP), step([p[1] for p in pts], FREQUENCY_STEP))
+    scale = round(max(1.0, step([p[0] for p in pts], SPEED_STEP), step([p[1] for p in pts], FREQUENCY_STEP)), 9)
     return NEIGHBOUR_RADIUS * scale
 MAX_NEIGHBOUR_SEEDS = 3
 CONSTRUCTIVE = ("never", "fallback", "always")
