@@ -138,3 +138,19 @@ def test_compiled_table_lookup_matches_numpy():
                     np.testing.assert_array_equal(v1, v2)
             if probe == 0:
                 assert bank.nearest(x, 1, ranker=nearest_rows)[0][0] == 0.0  # an exact hit is found as one
+
+
+def test_a_fixed_point_through_the_ground_says_so():
+    import warnings
+
+    m = ps.load_model("rigid")
+    q0 = np.array([0.0, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0])  # legs straight down, torso 0.2 m up: the feet underground
+    q1 = q0.copy()
+    q1[0] = 0.5
+    with pytest.warns(UserWarning, match="below the ground"):
+        fp = ps.solve_fixed_point(m, "flight", q0, q1, 0.1, table=False)
+    assert fp.converged
+    q0[1] = q1[1] = 2.0  # high above the ground: no warning
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert ps.solve_fixed_point(m, "flight", q0, q1, 0.1, table=False).converged

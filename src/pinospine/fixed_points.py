@@ -170,9 +170,13 @@ def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: floa
 
 def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=None, torques=None, *,
                       table: FixedPointTable | None | bool = None, tol: float = TOLERANCE,
-                      max_iter: int = MAX_ITER, max_step: float | None = None, continuation: bool = True
-                      ) -> FixedPoint:
+                      max_iter: int = MAX_ITER, max_step: float | None = None, continuation: bool = True,
+                      check_ground: bool = True) -> FixedPoint:
     """Find the initial velocity that takes ``phase`` from ``q_start`` to ``q_end`` in ``duration``.
+
+    With ``check_ground`` (default) a converged solution whose motion takes a joint of the body
+    below the ground says so with a ``UserWarning`` (one re-simulation; searches that solve
+    thousands of phases turn it off).
 
     Parameters
     ----------
@@ -219,8 +223,30 @@ def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=
             raise PinospineError(f"q_start and q_end put the {foot} stance foot at different ground points "
                                  f"{ground.round(9).tolist()} and {other.round(9).tolist()} m; a stance "
                                  "keeps it pinned")
-    return _solve(model, phase, q_start, q_end, duration, guess, tq, table, tol, max_iter, max_step, continuation,
-                  ground)
+    fp = _solve(model, phase, q_start, q_end, duration, guess, tq, table, tol, max_iter, max_step, continuation,
+                ground)
+    if fp.converged and check_ground:
+        _warn_below_ground(model, phase, q_start, fp, tq, max_step)
+    return fp
+
+
+def _warn_below_ground(model, phase: str, q_start, fp: FixedPoint, tq: dict, max_step) -> None:
+    """A converged fixed point whose motion takes a joint of the body (hips, knees, spine, the
+    base point) below the ground says so (a ``UserWarning`` with the lowest point): it solves
+    the equations, but it is not a motion of a body standing on that ground."""
+    import warnings
+
+    from .phases import simulate_phase
+
+    tr = simulate_phase(model, phase, q_start, fp.qd0, fp.duration, tq, max_step=max_step, samples_per_step=1)
+    lowest = (math.inf, "")
+    for q in tr.q:
+        for name, (_, z) in model.points(q).items():
+            if not name.startswith("foot") and z < lowest[0]:
+                lowest = (float(z), name)
+    if lowest[0] < -1e-6:
+        warnings.warn(f"the {phase} fixed point takes the body below the ground: {lowest[1]} reaches z = "
+                      f"{lowest[0]:.4g} m", UserWarning, stacklevel=3)
 
 
 def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, guess: np.ndarray | None,

@@ -203,7 +203,7 @@ def simulate_stance(model, foot: str, start, end, torque: float, speed: float, *
     duration = ((qb[0] + cb[0]) - (qa[0] + ca[0])) / speed
     if not duration > 0.008:
         return {"duration": duration}
-    fp = solve_fixed_point(model, phase, qa, qb, duration, torques={hip: torque}, table=table)
+    fp = solve_fixed_point(model, phase, qa, qb, duration, torques={hip: torque}, table=table, check_ground=False)
     if not fp.converged:
         return {"duration": duration}
     tr = simulate_phase(model, phase, qa, fp.qd0, duration, {hip: torque}, samples_per_step=1)
