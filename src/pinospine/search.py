@@ -19,7 +19,6 @@ the same result.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -44,6 +43,7 @@ from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
 from .models import load_model
+from .objective import BudgetedObjective, Stop
 from .records import GaitResult
 
 BUDGETS = {"quick": (300, 150), "standard": (3000, 1500), "paper": (20000, 10000)}
@@ -109,49 +109,41 @@ class SearchResult:
     formulation: Formulation = DEFAULT
 
 
-class _Stop(Exception):
-    pass
-
-
-class _Objective:
-    """Counts evaluations, remembers the best gait, stops at the budget."""
+class _Objective(BudgetedObjective):
+    """A search stage's objective: a gait's penalised ``value`` under the stage's budget and
+    mask; records every improvement in the history, remembers the lowest-CoT feasible gait
+    seen whatever the objective, and drives the progress bar."""
 
     def __init__(self, m, speed, sf, table, value: Callable[[GaitResult], float], stage: str, budget: int,
                  history: list, t0: float, progress, samples_per_step: int, fixed: np.ndarray | None = None,
                  mask: np.ndarray | None = None, formulation: Formulation = DEFAULT):
+        super().__init__(self._evaluate, budget, fixed, mask)
         self.m, self.speed, self.sf, self.table = m, speed, sf, table
-        self.formulation = formulation
-        self.value, self.stage, self.budget = value, stage, budget
+        self.formulation, self.gait_value, self.stage = formulation, value, stage
         self.history, self.t0, self.progress = history, t0, progress
         self.samples = samples_per_step
-        self.fixed, self.mask = fixed, mask
-        self.count = 0
-        self.best_f = math.inf
-        self.best: GaitResult | None = None
         self.best_feasible_cot: GaitResult | None = None  # lowest-CoT feasible gait seen, whatever the objective
 
-    def full(self, z: np.ndarray) -> np.ndarray:
-        if self.mask is None:
-            return z
-        x = self.fixed.copy()
-        x[self.mask] = z
-        return x
+    @property
+    def best(self) -> GaitResult | None:
+        return self.best_result
 
-    def __call__(self, z: np.ndarray) -> float:
-        if self.count >= self.budget:
-            raise _Stop
-        self.count += 1
-        g = evaluate_gait(self.m, self.speed, self.sf, self.full(np.asarray(z, dtype=float)), table=self.table,
-                          samples_per_step=self.samples, formulation=self.formulation)
-        f = penalised(g, self.value(g))
+    def _evaluate(self, x: np.ndarray) -> tuple[float, GaitResult]:
+        g = evaluate_gait(self.m, self.speed, self.sf, x, table=self.table, samples_per_step=self.samples,
+                          formulation=self.formulation)
+        f = penalised(g, self.gait_value(g))
         if g.feasible and (self.best_feasible_cot is None
                            or g.cost_of_transport < self.best_feasible_cot.cost_of_transport):
             self.best_feasible_cot = g
-        if f < self.best_f:
-            self.best_f, self.best = f, g
-            self.history.append({"stage": self.stage, "evaluation": self.count, "objective": f,
-                                 "feasible": g.feasible, "cost_of_transport": g.cost_of_transport,
-                                 "violation_measure": g.violation_measure, "wall_time": time.perf_counter() - self.t0})
+        return f, g
+
+    def improved(self, f: float, x: np.ndarray, g: GaitResult) -> None:
+        self.history.append({"stage": self.stage, "evaluation": self.count, "objective": f,
+                             "feasible": g.feasible, "cost_of_transport": g.cost_of_transport,
+                             "violation_measure": g.violation_measure, "wall_time": time.perf_counter() - self.t0})
+
+    def __call__(self, z: np.ndarray) -> float:
+        f = super().__call__(z)
         if self.progress is not None:
             self.progress.update(1)
             self.progress.set_postfix_str(f"{self.stage} best {self.best_f:.4g}", refresh=False)
@@ -182,7 +174,7 @@ def _anneal(obj: _Objective, bounds, x0, rng: np.random.Generator, maxfun: int) 
     try:
         dual_annealing(obj_inner, bounds, x0=x0, maxfun=maxfun, rng=rng, no_local_search=True,
                        maxiter=10 ** 6)
-    except _Stop:
+    except Stop:
         pass
 
 

@@ -41,6 +41,7 @@ from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
 from .geometry import body_offsets
 from .models import load_model, model_for
+from .objective import BudgetedObjective, Stop
 from .phases import simulate_phase
 from .records import GaitResult
 
@@ -260,10 +261,6 @@ def _stance_start(model, foot: str) -> tuple[np.ndarray, list[tuple[float, float
     return z0, box
 
 
-class _Done(Exception):
-    pass
-
-
 def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 2000,
                  table: FixedPointTable | None = None, anatomical: bool = False) -> Stance:
     """Solve one stance subproblem: a compressive stance with sane boundary states.
@@ -304,24 +301,17 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
         box[2 * nt + 2] = box[2 * nt + 3] = (0.0, 70.0) if foot == "rear" else (-70.0, 0.0)
     lo = np.array([b[0] for b in box])
     hi = np.array([b[1] for b in box])
-    best = {"pen": math.inf, "z": z0.copy()}
-    count = [0]
-    limit = [int(budget)]
-
-    def f(z):
-        if count[0] >= limit[0]:
-            raise _Done
-        count[0] += 1
+    def value(z):
         z = np.clip(z, lo, hi)
         a, b, g = stance_angles(m, foot, z)
         pen = stance_penalty(simulate_stance(m, foot, a, b, g, speed, table=table), speed)
         if anatomical:
             pen += range_penalty(m, a, b)
-        if pen < best["pen"]:
-            best["pen"], best["z"] = pen, z.copy()
-        if pen <= 0.0:
-            raise _Done
-        return pen
+        return pen, z.copy()
+
+    # the budget moves stage by stage (obj.budget); a compressive, sane stance stops it
+    obj = BudgetedObjective(value, int(budget), stop=lambda pen, _: pen <= 0.0)
+    obj.best_result = z0.copy()  # the best stance parameters (clipped to the box)
 
     n = len(z0)
     span = 0.15 * (hi - lo)
@@ -331,32 +321,34 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
     starts = (z0, ahead)
     if anatomical:
         starts = (ahead,) if foot == "rear" else (z0,)
-        best["z"] = starts[0].copy()
+        obj.best_result = starts[0].copy()
     # a local look around the two physics-built starts first (usually close), then the global
     # annealer, then a Nelder–Mead polish of the best point
     for start in starts:
-        if best["pen"] <= 0.0:
+        if obj.best_f <= 0.0:
             break
-        limit[0] = count[0] + local
+        obj.budget = obj.count + local
         simplex = np.vstack([start] + [start + span[i] * np.eye(n)[i] for i in range(n)])
         try:
-            minimize(f, start, method="Nelder-Mead", options={"maxfev": 10 ** 9, "initial_simplex": simplex,
-                                                              "xatol": 1e-3, "fatol": 1e-6, "adaptive": True})
-        except _Done:
+            minimize(obj, start, method="Nelder-Mead", options={"maxfev": 10 ** 9, "initial_simplex": simplex,
+                                                                "xatol": 1e-3, "fatol": 1e-6, "adaptive": True})
+        except Stop:
             pass
-    if best["pen"] > 0.0:
-        limit[0] = max(int(budget), count[0] + 1)
+    if obj.best_f > 0.0:
+        obj.budget = max(int(budget), obj.count + 1)
         try:
-            dual_annealing(f, box, x0=best["z"], maxfun=10 ** 9, seed=rng, no_local_search=True, maxiter=10 ** 6)
-        except _Done:
+            dual_annealing(obj, box, x0=obj.best_result, maxfun=10 ** 9, seed=rng, no_local_search=True,
+                           maxiter=10 ** 6)
+        except Stop:
             pass
-    if best["pen"] > 0.0:
-        limit[0] = count[0] + min(800, max(int(budget) // 2, 1))
+    if obj.best_f > 0.0:
+        obj.budget = obj.count + min(800, max(int(budget) // 2, 1))
         try:
-            minimize(f, best["z"], method="Nelder-Mead", options={"maxfev": 10 ** 9, "xatol": 1e-3, "fatol": 1e-6})
-        except _Done:
+            minimize(obj, obj.best_result, method="Nelder-Mead",
+                     options={"maxfev": 10 ** 9, "xatol": 1e-3, "fatol": 1e-6})
+        except Stop:
             pass
-    z = best["z"]
+    z = obj.best_result
     a, b, g = stance_angles(m, foot, z)
     s = simulate_stance(m, foot, a, b, g, speed, table=table)
     info = {}
@@ -365,7 +357,7 @@ def solve_stance(model, foot: str, speed: float, *, rng: int = 0, budget: int = 
         info = {"duration": float(s["duration"]), "min_force": float(s["fz"].min()),
                 "friction": float(np.max(np.abs(s["fx"][ok]) / s["fz"][ok])) if ok.any() else math.inf,
                 "com_velocity": (s["v0"].tolist(), s["v1"].tolist()), "momentum": (s["L0"], s["L1"])}
-    return Stance(foot, a, b, g, float(best["pen"]), z, count[0], info)
+    return Stance(foot, a, b, g, float(obj.best_f), z, obj.count, info)
 
 
 # ---------------------------------------------------------------------------- full gait
@@ -433,39 +425,35 @@ def assemble(model, speed: float, front: Stance, rear: Stance, t1b: float) -> np
                            [foot_front, rear.torque, front.torque]])
 
 
-class _Search:
-    """Gait evaluations in scaled variables around ``x0`` on a mask; remembers the best point,
-    the best fresh-confirmed feasible point, and stops on budget or on a plausible feasible gait."""
+class _Search(BudgetedObjective):
+    """Gait evaluations in scaled variables around ``x0`` on a mask (:class:`BudgetedObjective`);
+    remembers the best point, the best fresh-confirmed feasible point, and stops on budget or on
+    a plausible feasible gait. ``best`` is the best penalty, ``x0`` the centre (re-centred by
+    :func:`_nelder_mead`)."""
 
     def __init__(self, m, speed, sf, table, x0, free, budget, weight, progress, formulation=LEGACY):
         k = m.n - 2
+        scale = np.concatenate([[math.radians(SCALE[0])] * (5 * k), [SCALE[1]], [SCALE[2]] * 2])[free]
+        super().__init__(self._evaluate, budget, x0.copy(), free, scale, stop=lambda f, g: self._stop)
         self.m, self.speed, self.sf, self.table = m, speed, sf, table
-        self.formulation = formulation
-        self.x0, self.free, self.budget, self.weight = x0.copy(), free, budget, weight
-        self.scale = np.concatenate([[math.radians(SCALE[0])] * (5 * k), [SCALE[1]], [SCALE[2]] * 2])[free]
-        self.count, self.best, self.best_x, self.best_g = 0, math.inf, x0.copy(), None
+        self.formulation, self.weight, self.progress = formulation, weight, progress
+        self.free = free
+        self.best_x = x0.copy()
         self.feasible = None  # (plausibility, x, fresh gait)
-        self.progress = progress
+        self._stop = False
+
+    x0 = property(lambda self: self.fixed, lambda self, v: setattr(self, "fixed", v))
+    best = property(lambda self: self.best_f)
 
     def full(self, y) -> np.ndarray:
-        x = self.x0.copy()
-        x[self.free] = self.x0[self.free] + np.asarray(y) * self.scale
+        x = super().full(y)
         x[-2:] = np.clip(x[-2:], -TORQUE_LIMIT, TORQUE_LIMIT)
         return x
 
-    def __call__(self, y) -> float:
-        if self.count >= self.budget:
-            raise _Done
-        self.count += 1
-        x = self.full(y)
+    def _evaluate(self, x: np.ndarray):
         g = evaluate_gait(self.m, self.speed, self.sf, x, table=self.table, samples_per_step=1,
                           formulation=self.formulation)
         val = gait_penalty(self.m, g, self.weight)
-        if val < self.best:
-            self.best, self.best_x, self.best_g = val, x, g
-            if self.progress:
-                print(f"  {self.count:5d} penalty {val:.4f}", [(v.name, v.where, round(v.value, 3))
-                                                              for v in g.violations][:4], flush=True)
         if g.feasible:
             fresh = evaluate_gait(self.m, self.speed, self.sf, x, table=False, formulation=self.formulation)
             if fresh.feasible:
@@ -473,8 +461,13 @@ class _Search:
                 if self.feasible is None or p < self.feasible[0]:
                     self.feasible = (p, x, fresh)
                 if p <= 0.0 or not self.weight:
-                    raise _Done
-        return val
+                    self._stop = True
+        return val, g
+
+    def improved(self, f: float, x: np.ndarray, g) -> None:
+        if self.progress:
+            print(f"  {self.count:5d} penalty {f:.4f}", [(v.name, v.where, round(v.value, 3))
+                                                        for v in g.violations][:4], flush=True)
 
 
 def _nelder_mead(s: _Search, restarts: int = 4) -> None:
@@ -491,7 +484,7 @@ def _nelder_mead(s: _Search, restarts: int = 4) -> None:
                                                            "xatol": 1e-4, "fatol": 1e-7, "adaptive": True})
             if not s.best < before - 1e-9:
                 break
-    except _Done:
+    except Stop:
         pass
 
 
