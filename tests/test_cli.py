@@ -143,3 +143,20 @@ def test_deprecated_spellings_still_work_and_say_so(tmp_path):
     old = run("show", "--db", str(db), "--json")
     assert old.returncode == 0 and "deprecated" in old.stderr
     assert json.loads(old.stdout) == json.loads(run("show", "--db", str(db), "--format", "json").stdout)
+
+
+def test_a_damaged_row_is_named_and_the_others_still_export(tmp_path):
+    import sqlite3
+
+    db = tmp_path / "r.sqlite"
+    assert run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
+               "--db", str(db), "--quiet").returncode == 0
+    with sqlite3.connect(db) as c:
+        c.execute("UPDATE points SET gait='{not json' WHERE stage='selection'")
+    res = run("export", "--db", str(db), "--format", "json")
+    assert res.returncode == 1 and "damaged gait document" in res.stderr and str(db) in res.stderr
+    assert [r["stage"] for r in json.loads(res.stdout)] == ["optimisation"]
+    with sqlite3.connect(db) as c:  # a column missing: one line naming the database
+        c.execute("ALTER TABLE points DROP COLUMN max_impulse_force")
+    res = run("show", "--db", str(db))
+    assert res.returncode == 2 and "cannot be read" in res.stderr and len(res.stderr.strip().splitlines()) == 1

@@ -239,10 +239,21 @@ def cmd_export(args) -> int:
         return 0
     with _open_store(args.db) as store:
         rows = store.points(with_gait=args.format == "json")
+    bad = 0
     if args.format == "json":
+        good = []
         for r in rows:
-            r["gait"] = json.loads(r["gait"])
-            r["versions"] = json.loads(r["versions"]) if r.get("versions") else None
+            try:
+                r["gait"] = json.loads(r["gait"])
+                r["versions"] = json.loads(r["versions"]) if r.get("versions") else None
+            except (TypeError, json.JSONDecodeError) as exc:  # one damaged row: said, the others exported
+                bad += 1
+                print(f"pinospine: error: {args.db}: row {r.get('id')} ({r.get('model')} {r.get('speed')} m/s "
+                      f"{r.get('stride_frequency')}/s {r.get('stage')}) has a damaged gait document ({exc}); "
+                      "skipped", file=sys.stderr)
+                continue
+            good.append(r)
+        rows = good
         text = json.dumps(rows, indent=1)
     else:
         buf = io.StringIO()
@@ -255,7 +266,7 @@ def cmd_export(args) -> int:
         Path(args.out).write_text(text)
     else:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
-    return 0
+    return 1 if bad else 0
 
 
 def cmd_import(args) -> int:

@@ -304,7 +304,10 @@ class ResultStore:
         if where:
             sql += " WHERE " + " AND ".join(where)
         sql += " ORDER BY formulation, model, speed, stride_frequency, stage"
-        return [dict(r) for r in self.conn.execute(sql, tuple(args)).fetchall()]
+        try:
+            return [dict(r) for r in self.conn.execute(sql, tuple(args)).fetchall()]
+        except sqlite3.DatabaseError as exc:  # a missing column, a damaged table
+            raise PinospineError(f"db: {str(self.path)!r} cannot be read as a pinospine results store ({exc})") from exc
 
     def export_rows(self, path: str | Path, formulation=...) -> int:
         """Write every stored row (gaits included) as gzip-compressed JSON lines to ``path``
