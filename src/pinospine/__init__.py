@@ -10,7 +10,7 @@ from .decision import decision_bounds, decision_names, default_seed
 from .errors import ImpulseError, ModelError, PinospineError
 from .fixed_point_table import FixedPointTable
 from .fixed_points import FixedPoint, solve_fixed_point
-from .gait import GaitResult, Violation, evaluate_gait, load_gait
+from .gait import GaitResult, Violation, evaluate_gait, load_gait, reevaluate
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .search import SearchResult, search_gait
@@ -39,6 +39,7 @@ __all__ = [
     "default_seed",
     "evaluate_gait",
     "load_gait",
+    "reevaluate",
     "FixedPoint",
     "FixedPointTable",
     "PHASES",

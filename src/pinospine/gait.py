@@ -31,7 +31,7 @@ from .documents import LoadedGait, gait_document, load_gait
 from .energetics import selection_objective
 from .errors import PinospineError
 from .fixed_point_table import FixedPointTable, default_table
-from .formulation import Formulation
+from .formulation import LEGACY, Formulation
 from .formulation import formulation as make_formulation
 from .geometry import StrideGeometry, stride_geometry
 from .models import load_model, model_for
@@ -111,6 +111,44 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     return problem.evaluate()
 
 
+def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
+    """Evaluate a stored gait again from its decision vector, under its recorded formulation,
+    with the document's own phase velocities as the fixed points' starting guesses.
+
+    A fixed point is a root of the phase's end conditions; a search found it from warm starts
+    that a fresh evaluation (``table=False``) does not have, and a Newton iteration from the
+    straight-line guess may then miss it (measured: a few per cent of stored gaits, more under
+    the dissertation's torque mapping). Starting from the document's ``qd0`` re-finds the same
+    root, and the solve still has to bring the residual under its tolerance: this re-checks the
+    document, it does not copy it. ``document``: a path, JSON text, dict or LoadedGait.
+    """
+    from .fixed_point_table import FixedPointTable
+    from .fixed_points import _features
+    from .phases import MAX_STEP, engine, n_steps_for
+    from .stride import GAIT_FLIGHT_STEP, GAIT_STANCE_STEP
+
+    doc = gait_document(document)
+    form = make_formulation(doc.get("formulation", LEGACY.to_dict()))
+    m = model_for(load_model(doc["model"]), form)
+    eng = engine(m)
+    table = FixedPointTable(None)
+    refined = (doc.get("metrics") or {}).get("refined_max_step") or {}
+    for p in doc["phases"]:
+        kind = p["kind"]
+        q0, q1, qd0 = (np.asarray(p[k], dtype=float) for k in ("q0", "q1", "qd0"))
+        if not (np.all(np.isfinite(q0)) and np.all(np.isfinite(q1)) and np.all(np.isfinite(qd0))):
+            continue
+        tau = eng.system_torque(kind, dict(p["torques"]))
+        steps = {GAIT_FLIGHT_STEP if kind == "flight" else GAIT_STANCE_STEP, MAX_STEP[kind]}
+        if refined.get(p["label"]):
+            steps.add(float(refined[p["label"]]))
+        for h in steps:
+            n = n_steps_for(p["duration"], h, kind)
+            table.add(m.name, kind, _features(kind, q0, q1, p["duration"], tau, n), qd0)
+    return evaluate_gait(m, doc["speed"], doc["stride_frequency"], doc["decision"], table=table,
+                         samples_per_step=samples_per_step, formulation=form)
+
+
 __all__ = ["Formulation", "PHASE_KIND", "PHASE_LABELS", "SCHEMA", "TRANSITION_FOOT", "TRANSITION_LABELS", "GaitResult",
            "LoadedGait", "PhaseResult", "StrideGeometry", "TransitionResult", "Violation", "evaluate_gait",
-           "gait_document", "load_gait", "selection_objective", "stride_geometry"]
+           "gait_document", "load_gait", "reevaluate", "selection_objective", "stride_geometry"]
