@@ -75,8 +75,9 @@ def find_binary() -> tuple[Path | None, str]:
         return None, "benchmarks/cpp/ does not exist (the C++ floor has not landed yet)"
     if (CPP / "CMakeLists.txt").is_file():
         return None, ("benchmarks/cpp/ holds the floor's sources but no built binary (build it with "
-                      "`cmake -S benchmarks/cpp -B build/floor -DPython_EXECUTABLE=$(which python) && "
-                      "cmake --build build/floor -j1`; the suite does not compile)")
+                      "`pip install '.[bench]'` (cmeel-eigen, cmeel-urdfdom-headers: pinocchio's CMake config "
+                      "needs them) then `cmake -S benchmarks/cpp -B build/floor -DPython_EXECUTABLE=$(which python) "
+                      "&& cmake --build build/floor -j1`; the suite does not compile)")
     return None, "benchmarks/cpp/ holds no built floor binary (an executable named *floor*)"
 
 
