@@ -4,7 +4,7 @@ i.e. ``docs/conventions.md``).
 Inside, a model is a Pinocchio tree loaded from URDF in the x-z plane. Its planar root is
 added at load time as three 1-DoF joints, ``root_x`` (prismatic x), ``root_z`` (prismatic z)
 and ``root_pitch`` (revolute +y), not as one ``JointModelComposite(PX, PZ, RY)``
-(``models._with_planar_root`` says why). Every revolute axis, the root pitch's included, is
+(``urdf_reading._with_planar_root`` says why). Every revolute axis, the root pitch's included, is
 along +y, so Pinocchio's angles are *clockwise* positive in the x-right / z-up drawing, and
 its leg joints measure the relative angle of a segment with respect to its parent. The
 thesis coordinates are counter-clockwise positive and the leg angles are absolute with
