@@ -103,6 +103,30 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     return out
 
 
+def refine_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
+                   neighbours: bool = False, again: bool = False, progress: bool = True) -> dict:
+    """A refinement pass over variant ``name``'s stored points (:func:`pinospine.refine_store`:
+    each stored gait refined locally, with ``neighbours`` also from its feasible neighbours'
+    gaits) for at most ``minutes`` (no point starts after that), then its CSV summary and export
+    rewritten. Resumes from the committed export on a new machine."""
+    from .refinement_pass import refine_store
+
+    v = variant(name)
+    p = paths(name, root)
+    imported = 0
+    if not p["db"].exists() and p["export"].exists():
+        p["db"].parent.mkdir(parents=True, exist_ok=True)
+        with ResultStore(p["db"]) as store:
+            imported = store.import_rows(p["export"])
+    if not p["db"].exists():
+        raise PinospineError(f"variant {name!r} has no stored points to refine (run `pinospine study run {name}`)")
+    out = {"variant": name, "imported": imported}
+    out.update(refine_store(p["db"], formulation=v.formulation, workers=workers, neighbours=neighbours, again=again,
+                            time_limit=minutes * 60.0, progress=progress))
+    write_outputs(name, root)
+    return out
+
+
 def write_outputs(name: str, root: str | Path = ".") -> int:
     """Write variant ``name``'s CSV summary and compressed export from its database."""
     p = paths(name, root)
@@ -160,12 +184,14 @@ CONVERGENCE_BUDGETS = ("quick", "standard", "paper")
 
 def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
                 rngs=(0, 1, 2), budgets=CONVERGENCE_BUDGETS, variant_name: str = "default",
-                progress: bool = True) -> int:
+                progress: bool = True, refine: bool = False) -> int:
     """Search each of :data:`CONVERGENCE_POINTS` at every budget and annealer seed (the same
     starts each time: the built-in and shipped seeds and the gaits the variant's study stored
     at the point's neighbours, not at the point itself), appending one row per search to
     ``docs/study/convergence-<variant>.csv``; searches already in that file are skipped, and no
-    search starts after ``minutes``. Returns the number of searches made."""
+    search starts after ``minutes``. ``refine``: the searches end with the local refinement
+    (``search_gait(refine=True)``; budget labels ``quick+refine`` ...). Returns the number of
+    searches made."""
     import os
     import time as _time
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -179,7 +205,12 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
             done = {(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"], int(r["rng"]))
                     for r in csv.DictReader(f)}
     stored = {}
-    db = paths(variant_name, root)["db"]
+    p = paths(variant_name, root)
+    db = p["db"]
+    if not db.exists() and p["export"].exists():  # a new machine: the neighbours' gaits from the export
+        db.parent.mkdir(parents=True, exist_ok=True)
+        with ResultStore(db) as store:
+            store.import_rows(p["export"])
     if db.exists():
         with ResultStore(db, readonly=True) as store:
             for m in CONVERGENCE_POINTS:
@@ -190,14 +221,15 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
                              if r["stage"] == STAGES[-1]}
     from .continuation import neighbour_seeds
 
-    jobs = []
-    for m, pts in CONVERGENCE_POINTS.items():
-        for sp, sf in pts:
-            seeds = neighbour_seeds(stored.get(m, {}), (sp, sf))
-            for b in budgets:
-                for r in rngs:
-                    if (m, sp, sf, str(b), r) not in done:
-                        jobs.append((m, sp, sf, b, r, seeds, v.formulation))
+    # budget-major, then annealer seed: a chunk cut short by ``minutes`` has finished whole
+    # budgets (every point at quick, then standard, then paper with rng 0 ...) rather than a
+    # few points at every budget
+    seeds = {(m, sp, sf): neighbour_seeds(stored.get(m, {}), (sp, sf))
+             for m, pts in CONVERGENCE_POINTS.items() for sp, sf in pts}
+    suffix = "+refine" if refine else ""
+    jobs = [(m, sp, sf, b, r, seeds[m, sp, sf], v.formulation, refine)
+            for b in budgets for r in rngs for m, pts in CONVERGENCE_POINTS.items() for sp, sf in pts
+            if (m, sp, sf, f"{b}{suffix}", r) not in done]
     fields = ["model", "speed", "stride_frequency", "budget", "rng", "feasible", "cost_of_transport",
               "violation_measure", "evaluations", "wall_time", "seed_origin"]
     new = not path.exists()
@@ -223,12 +255,14 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
     return count
 
 
-def _convergence_search(model, speed, sf, budget, rng, seeds, form) -> dict:
+def _convergence_search(model, speed, sf, budget, rng, seeds, form, refine=False) -> dict:
     from .search import search_gait
 
-    r = search_gait(model, speed, sf, seed=seeds or None, budget=budget, rng=rng, progress=False, formulation=form)
+    r = search_gait(model, speed, sf, seed=seeds or None, budget=budget, rng=rng, progress=False, formulation=form,
+                    refine=refine)
     g = r.best
-    return {"model": model, "speed": speed, "stride_frequency": sf, "budget": str(budget), "rng": rng,
+    label = f"{budget}+refine" if refine else str(budget)
+    return {"model": model, "speed": speed, "stride_frequency": sf, "budget": label, "rng": rng,
             "feasible": int(g.feasible), "cost_of_transport": g.cost_of_transport,
             "violation_measure": g.violation_measure, "evaluations": r.evaluations, "wall_time": r.wall_time,
             "seed_origin": r.seed_origin}
@@ -251,5 +285,6 @@ def read_summary(name: str, root: str | Path = ".") -> list[dict]:
     return rows
 
 
-__all__ = ["CONVERGENCE_POINTS", "VARIANTS", "Variant", "convergence", "paths", "read_summary", "run_variant",
+__all__ = ["CONVERGENCE_POINTS", "VARIANTS", "Variant", "convergence", "paths", "read_summary", "refine_variant",
+           "run_variant",
            "summary_rows", "variant", "write_outputs"]
