@@ -13,6 +13,8 @@ from .fixed_points import FixedPoint, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait, reevaluate
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
+from .refinement import Refinement, refine_gait
+from .refinement_pass import refine_store
 from .search import SearchResult, search_gait
 from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
@@ -32,6 +34,9 @@ __all__ = [
     "SweepReport",
     "search_gait",
     "sweep",
+    "Refinement",
+    "refine_gait",
+    "refine_store",
     "GaitResult",
     "Violation",
     "decision_bounds",

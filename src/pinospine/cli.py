@@ -149,9 +149,10 @@ def cmd_search(args) -> int:
         print("building a constructive seed stance first (1-3 minutes) ...", file=sys.stderr, flush=True)
     r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
                        optimise_torques=not args.fixed_torques, progress=not args.quiet,
-                       constructive=args.constructive, formulation=form)
+                       constructive=args.constructive, formulation=form, refine=args.refine)
     if store is not None:  # the stored point first: a failing JSON write must not lose it
-        store.put_point(search_rows(r, budget=args.budget or "quick", rng=args.rng))
+        label = f"{args.budget or 'quick'}{'+refine' if args.refine else ''}"
+        store.put_point(search_rows(r, budget=label, rng=args.rng))
         store.close()
     if json_path is not None:
         try:
@@ -181,7 +182,8 @@ def cmd_sweep(args) -> int:
     rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
                    workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
                    constructive=constructive, formulation=_formulation(args), budgets=budgets,
-                   max_retries=args.max_retries, allow_large=args.yes, retry_infeasible=args.retry_infeasible)
+                   max_retries=args.max_retries, allow_large=args.yes, retry_infeasible=args.retry_infeasible,
+                   refine=args.refine)
     feasible = sum(1 for d in rep.done if d["feasible"])
     print(f"{len(rep.done)} points computed ({feasible} feasible, {len(rep.retried)} re-searched after a "
           f"neighbour), {len(rep.skipped)} already stored, {len(rep.failed)} failed ({rep.wall_time:.1f} s) -> "
@@ -287,9 +289,16 @@ def cmd_study(args) -> int:
                                     progress=not args.quiet, retry_infeasible=args.retry_infeasible)
             print(json.dumps(out))
         return 0
+    if args.action == "refine":
+        for name in args.variant:
+            out = study.refine_variant(name, args.minutes, workers=args.workers, neighbours=args.neighbours,
+                                       again=args.again, progress=not args.quiet)
+            print(json.dumps(out))
+        return 0
     if args.action == "convergence":
         for name in args.variant:
-            n = study.convergence(args.minutes, workers=args.workers, variant_name=name, progress=not args.quiet)
+            n = study.convergence(args.minutes, workers=args.workers, variant_name=name, progress=not args.quiet,
+                                  refine=args.refine)
             print(f"{name}: {n} searches")
         return 0
     if args.action == "outputs":
@@ -389,6 +398,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rng", type=int, default=0, help="seed of the annealer (default: %(default)s)")
     s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at their seed values")
     s.add_argument("--constructive", action="store_true", help="also build a seed stance-first (1-3 minutes)")
+    s.add_argument("--refine", action="store_true",
+                   help="end with the local refinement (SLSQP on the CoT under every constraint)")
     s.add_argument("--json", help="write the best gait's JSON here")
     _add_formulation(s)
     s.add_argument("--db", help="also store the point in this results database")
@@ -408,6 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--yes", action="store_true", help="run a grid of more than 1000 points")
     w.add_argument("--retry-infeasible", action="store_true",
                    help="search the stored infeasible points of the grid again instead of skipping them")
+    w.add_argument("--refine", action="store_true",
+                   help="end every point's search with the local refinement (budget labels +refine)")
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")
@@ -441,8 +454,9 @@ def build_parser() -> argparse.ArgumentParser:
     im.set_defaults(func=cmd_import)
 
     st = _sub(sub, "study", "the rigid-versus-spine study under each formulation variant (docs/study.md)")
-    st.add_argument("action", choices=["run", "convergence", "outputs", "report"],
+    st.add_argument("action", choices=["run", "refine", "convergence", "outputs", "report"],
                     help="run: compute (or continue) variants for --minutes and write their docs/study files; "
+                         "refine: refine every stored gait locally (SLSQP) and rewrite those files; "
                          "convergence: best CoT against budget and rng at six points per model; "
                          "outputs: rewrite those files from the databases; report: write docs/study.md")
     st.add_argument("variant", nargs="*", default=["default"], help="variant names (pinospine.study.VARIANTS)")
@@ -452,6 +466,11 @@ def build_parser() -> argparse.ArgumentParser:
                     help="budget ladder (default: %(default)s)")
     st.add_argument("--retry-infeasible", action="store_true",
                     help="run: search the stored infeasible points again (e.g. with --preset paper)")
+    st.add_argument("--neighbours", action="store_true",
+                    help="refine: also start from each feasible neighbour's stored gait")
+    st.add_argument("--again", action="store_true", help="refine: also the points a pass already refined")
+    st.add_argument("--refine", action="store_true",
+                    help="convergence: end every search with the local refinement")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from ._records import quick_init
 from .fixed_points import TOLERANCE as FIXED_POINT_TOLERANCE  # m, rad: a converged fixed point's residual
@@ -178,6 +179,29 @@ JOINT_RANGES: tuple[JointRange, ...] = (
 CONSTRAINTS: dict[str, Constraint] = {c.name: c for c in _rows()}
 
 
+class Check(NamedTuple):
+    """One constraint as evaluated at one place of a stride, satisfied or not: the value the
+    check compared with ``bound`` on ``side`` ("lower": ``value >= bound``, "upper": ``value <=
+    bound``; a joint range is two checks, one per limit). Every check of an evaluation is kept
+    in :attr:`pinospine.GaitResult.constraint_values`; the local refinement
+    (:mod:`pinospine.refinement`) reads their :func:`margin`."""
+
+    name: str
+    where: str
+    side: str
+    value: float
+    bound: float
+
+
+def margin(check: Check) -> float:
+    """How far inside its bound a check is, in its constraint's natural scale (the violation
+    measure's): >= 0 when satisfied within the constraint's tolerance, -30 when not finite."""
+    row = CONSTRAINTS[check.name]
+    v, b = check.value, check.bound
+    d = (v - (b - row.tolerance)) if check.side == "lower" else ((b + row.tolerance) - v)
+    return d / row.scale if math.isfinite(d) else -30.0
+
+
 def excess(name: str, value: float, bound: float) -> float:
     """The violation measure's term for constraint ``name``: its excess over ``bound`` in its
     natural scale. A fixed point that did not converge counts 10 plus the decades its residual
@@ -229,23 +253,38 @@ def joint_quantities(coordinates: tuple[str, ...], Q) -> dict[str, object]:
     return out
 
 
-def joint_range_violations(coordinates: tuple[str, ...], label: str, Q) -> list[tuple[str, float, float]]:
-    """``(where, value, bound)`` of every quantity of configurations ``Q`` (phase ``label``'s
-    samples) outside its range: the sample furthest outside, in rad, against the limit it passes."""
+def joint_range_checks(coordinates: tuple[str, ...], label: str, Q) -> list[Check]:
+    """Both limits of every quantity of :data:`JOINT_RANGES` over configurations ``Q`` (phase
+    ``label``'s samples): the least value against the low limit, the largest against the high."""
     ranges = {r.quantity: (math.radians(r.low), math.radians(r.high)) for r in JOINT_RANGES}
     out = []
     for name, values in joint_quantities(coordinates, Q).items():
         lo, hi = ranges[name.split(":")[0]]
-        vmin, vmax = float(values.min()), float(values.max())
-        if not (math.isfinite(vmin) and math.isfinite(vmax)):
-            out.append((f"{label}:{name}", math.nan, hi))
-        elif lo - vmin >= vmax - hi and vmin < lo:
-            out.append((f"{label}:{name}", vmin, lo))
-        elif vmax > hi:
-            out.append((f"{label}:{name}", vmax, hi))
+        out.append(Check("joint_range", f"{label}:{name}", "lower", float(values.min()), lo))
+        out.append(Check("joint_range", f"{label}:{name}", "upper", float(values.max()), hi))
     return out
 
 
-__all__ = ["ANKLE_IMPULSE_LIMIT", "CLOSURE_TOLERANCE", "CONSTRAINTS", "Constraint", "FRICTION", "IMPULSE_LIMIT",
-           "JOINT_RANGES", "JointRange", "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess", "joint_quantities",
-           "joint_range_table", "joint_range_violations", "markdown_table"]
+def joint_range_violations(coordinates: tuple[str, ...], label: str, Q, checks: list[Check] | None = None
+                           ) -> list[tuple[str, float, float]]:
+    """``(where, value, bound)`` of every quantity of configurations ``Q`` (phase ``label``'s
+    samples) outside its range: the sample furthest outside, in rad, against the limit it passes.
+    ``checks``: the :func:`joint_range_checks` of the same samples, when already made."""
+    if checks is None:
+        checks = joint_range_checks(coordinates, label, Q)
+    out = []
+    for low, high in zip(checks[0::2], checks[1::2], strict=True):
+        vmin, lo, vmax, hi = low.value, low.bound, high.value, high.bound
+        if not (math.isfinite(vmin) and math.isfinite(vmax)):
+            out.append((low.where, math.nan, hi))
+        elif lo - vmin >= vmax - hi and vmin < lo:
+            out.append((low.where, vmin, lo))
+        elif vmax > hi:
+            out.append((low.where, vmax, hi))
+    return out
+
+
+__all__ = ["ANKLE_IMPULSE_LIMIT", "CLOSURE_TOLERANCE", "CONSTRAINTS", "Check", "Constraint", "FRICTION",
+           "IMPULSE_LIMIT", "JOINT_RANGES", "JointRange", "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess",
+           "joint_quantities",
+           "joint_range_checks", "joint_range_table", "joint_range_violations", "margin", "markdown_table"]

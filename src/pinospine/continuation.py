@@ -76,12 +76,16 @@ class PointPolicy:
         feasible neighbour seed, or on every attempt.
     max_retries : int
         Re-searches of an infeasible point when a neighbour of it becomes feasible.
+    refine : bool or int
+        End every search with the local refinement (``search_gait(refine=...)``); the point's
+        budget label then carries ``+refine``.
     """
 
     budgets: tuple = ("quick",)
     rng: int = 0
     constructive: str = "never"
     max_retries: int = 1
+    refine: bool | int = False
 
     def __post_init__(self):
         from .search import budget_split
@@ -95,6 +99,8 @@ class PointPolicy:
         _checks.choice("constructive", self.constructive, CONSTRUCTIVE)
         if isinstance(self.max_retries, bool) or not isinstance(self.max_retries, int) or self.max_retries < 0:
             raise PinospineError(f"max_retries must be a non-negative integer, got {self.max_retries!r}")
+        if not isinstance(self.refine, bool | int) or (not isinstance(self.refine, bool) and self.refine < 1):
+            raise PinospineError(f"refine must be True, False or a positive number of evaluations, got {self.refine!r}")
 
 
 @dataclass

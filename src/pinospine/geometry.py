@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .constraints import CONSTRAINTS
+from .constraints import CONSTRAINTS, Check
 from .cycle import WAYPOINTS
 from .models import GRAVITY, QuadrupedModel
 from .phases import engine
@@ -43,6 +43,7 @@ class StrideGeometry:
     violations: list[Violation]
     footholds: dict[str, np.ndarray] = field(default_factory=dict)  # stance label -> foot point [x, 0] (m)
     phase_speeds: dict[str, float] = field(default_factory=dict)  # phase label -> mean forward COM speed (m/s)
+    checks: list[Check] = field(default_factory=list)  # every geometric check, satisfied or not
 
 
 def body_offsets(model: QuadrupedModel, angles: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -101,6 +102,7 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     base1b = (0.0 - c["1b"][0], h - c["1b"][1])
     z1a = c["1a"][1] - f["1a"]["rear"][1]  # centre-of-mass height at rear lift-off
     rise = h - z1a
+    checks = [Check("apex_height", "1a", "lower", float(rise), CONSTRAINTS["apex_height"].bound)]
     if rise <= 0.0:  # strictly above: the rise takes a positive time
         viol.append(Violation("apex_height", "1a", float(rise), CONSTRAINTS["apex_height"].bound))
         t1a = 0.0
@@ -119,6 +121,8 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
         durations = {"1b": t1b, "2": t2, "3": 1.0 / stride_frequency - t1b - t2 - t4 - t1a, "4": t4, "1a": t1a}
     shortest, longest = CONSTRAINTS["duration"], CONSTRAINTS["duration_limit"]
     for label, t in durations.items():
+        checks += [Check("duration", label, "lower", float(t), shortest.bound),
+                   Check("duration_limit", label, "upper", float(t), longest.bound)]
         if shortest.violated(t):
             viol.append(Violation("duration", label, float(t), shortest.bound))
         elif longest.violated(t):  # (a stride whose phase would take minutes to integrate)
@@ -131,10 +135,11 @@ def stride_geometry(model: QuadrupedModel, speed: float, stride_frequency: float
     if timing is not None:  # (under the mean-speed rule every phase advances at v by construction)
         ahead = CONSTRAINTS["forward_travel"]
         for label, u in speeds.items():
+            checks.append(Check("forward_travel", label, "lower", float(u), ahead.bound))
             if math.isfinite(u) and ahead.violated(u):
                 viol.append(Violation("forward_travel", label, float(u), ahead.bound))
     return StrideGeometry(configs, durations, float(h), float(foot_front), float(foot_rear), viol,
-                          {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])}, speeds)
+                          {"2": np.array([foot_front, 0.0]), "4": np.array([foot_rear, 0.0])}, speeds, checks)
 
 
 

@@ -147,6 +147,8 @@ class GaitResult:
     selection_objective: float
     metrics: dict = field(default_factory=dict)
     formulation: Formulation = LEGACY  # the modelling choices it was evaluated under
+    # every constraint check made (pinospine.constraints.Check), satisfied or not; not in the JSON
+    constraint_values: tuple = ()
 
     @property
     def stride_length(self) -> float:

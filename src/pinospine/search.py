@@ -96,6 +96,12 @@ class SearchResult:
     seed_origin : str
         Which seed started stage 1 (``builtin``, ``library``, ``constructive``, ``given`` or
         ``neighbour``).
+    stage_evaluations : dict
+        Evaluations per stage (``selection``, ``optimisation`` and, refined, ``refinement``).
+    formulation : Formulation
+    refinement : dict or None
+        With ``refine``: ``evaluations``, ``iterations``, ``status``, ``improved`` and
+        ``cost_of_transport_before`` (:func:`pinospine.refine_gait`).
     """
 
     best: GaitResult
@@ -107,6 +113,7 @@ class SearchResult:
     seed_origin: str = "builtin"
     stage_evaluations: dict[str, int] = field(default_factory=dict)
     formulation: Formulation = DEFAULT
+    refinement: dict | None = None  # refine=...: evaluations, iterations, status, improved, CoT before
 
 
 class _Objective(BudgetedObjective):
@@ -182,7 +189,8 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
                 active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False,
                 formulation=None, timing: str | None = None, torque_mapping: str | None = None,
-                joint_limits: bool | None = None, force_limit: float | None = None) -> SearchResult:
+                joint_limits: bool | None = None, force_limit: float | None = None,
+                refine: bool | int = False) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -215,6 +223,10 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         The modelling choices (:func:`pinospine.evaluate_gait`, :mod:`pinospine.formulation`).
         Seeds in either decision layout are converted to the formulation's (free timing: the
         mean-speed timing of their waypoints).
+    refine : bool or int
+        After the annealing, refine the best gait locally (:func:`pinospine.refine_gait`,
+        SLSQP on the cost of transport under every feasibility check); True uses
+        :data:`pinospine.refinement.BUDGET` evaluations, an integer that many.
 
     Returns
     -------
@@ -231,6 +243,12 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         warnings.warn(f"speed {speed:g} m/s is far outside the {STUDY_SPEEDS[0]:g}-{STUDY_SPEEDS[1]:g} m/s the "
                       "study covers; the seeds and bounds were not made for it", UserWarning, stacklevel=2)
     n1, n2 = budget_split(budget)
+    if isinstance(refine, bool):
+        n_refine = 0 if not refine else None
+    elif isinstance(refine, int | np.integer) and refine > 0:
+        n_refine = int(refine)
+    else:
+        raise PinospineError(f"refine must be True, False or a positive number of evaluations, got {refine!r}")
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             force_limit=... if force_limit is None else force_limit)
     torques = dict(DEFAULT_TORQUES)
@@ -300,9 +318,27 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     best_x = _with_torques(stage2.decision, x1, base)
     final = evaluate_gait(m, speed, sf, best_x, table=table, samples_per_step=4, formulation=form)
     first = evaluate_gait(m, speed, sf, x1, table=table, samples_per_step=4, formulation=form)
+    counts = {"selection": sel.count, "optimisation": opt.count}
+    refinement = None
+    if n_refine != 0:
+        from .refinement import BUDGET, refine_gait
+
+        ref = refine_gait(m, speed, sf, best_x, formulation=form, budget=n_refine or BUDGET, table=table,
+                          samples_per_step=samples_per_step, optimise_torques=optimise_torques)
+        counts["refinement"] = ref.evaluations
+        refinement = {"evaluations": ref.evaluations, "iterations": ref.iterations, "status": ref.status,
+                      "improved": ref.improved, "cost_of_transport_before": final.cost_of_transport}
+        for h in ref.history:
+            history.append({"stage": "refinement", "evaluation": sel.count + opt.count + h["evaluation"],
+                            "objective": h["cost_of_transport"], "feasible": True,
+                            "cost_of_transport": h["cost_of_transport"], "violation_measure": 0.0,
+                            "wall_time": time.perf_counter() - t0 - ref.wall_time + h["wall_time"]})
+        if ref.improved:
+            final = ref.gait
+            best_x = _with_torques(final.decision, best_x, base)
     return SearchResult(best=final, x=best_x, stages={"selection": first, "optimisation": final}, history=history,
-                        evaluations=sel.count + opt.count, wall_time=time.perf_counter() - t0, seed_origin=origin,
-                        stage_evaluations={"selection": sel.count, "optimisation": opt.count}, formulation=form)
+                        evaluations=sum(counts.values()), wall_time=time.perf_counter() - t0, seed_origin=origin,
+                        stage_evaluations=counts, formulation=form, refinement=refinement)
 
 
 def _with_torques(x, reference, base) -> np.ndarray:

@@ -196,13 +196,20 @@ class ResultStore:
         ``replace="better"``: the stored rows of the point are replaced when the new final row
         is a better outcome (feasible where the stored one is not, or feasible with a lower
         cost of transport), so a point re-searched after a neighbour became feasible keeps its
-        best result."""
+        best result. ``replace="always"``: the stored rows of the point are replaced (in the
+        same transaction: a killed process leaves the old rows or the new ones)."""
         rows = list(rows)
         added = 0
         placeholders = ", ".join("?" for _ in COLUMNS)
-        replace = replace if replace in ("never", "better") else _bad_replace(replace)
+        replace = replace if replace in ("never", "better", "always") else _bad_replace(replace)
         with self.conn:
             self.conn.execute("BEGIN IMMEDIATE")
+            if replace == "always" and rows:
+                final = dict(rows[-1])
+                self.conn.execute(f"DELETE FROM {self.table} WHERE model=? AND speed=? AND stride_frequency=? "
+                                  "AND formulation=?", (final["model"], key(final["speed"]),
+                                                        key(final["stride_frequency"]),
+                                                        formulation_key(final.get("formulation"))))
             if replace == "better" and rows:
                 final = dict(rows[-1])
                 fkey = formulation_key(final.get("formulation"))
@@ -407,7 +414,7 @@ def _outcome(row: dict) -> tuple:
 
 
 def _bad_replace(value) -> str:
-    raise PinospineError(f"replace must be 'never' or 'better', got {value!r}")
+    raise PinospineError(f"replace must be 'never', 'better' or 'always', got {value!r}")
 
 
 def _sql(v):

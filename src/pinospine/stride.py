@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .closure import closure_features, closure_tangents, rotate_apex
-from .constraints import CONSTRAINTS, joint_range_violations
+from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations
 from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .energetics import selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
@@ -106,6 +106,7 @@ class StrideProblem:
         if timing is not None:
             self.metrics["phase_speeds"] = geometry.phase_speeds
         self.closure_key = self.hint = None
+        self.checks: list[Check] = list(geometry.checks)  # every constraint check, satisfied or not
 
     # ------------------------------------------------------------------ results without dynamics
     def incomplete(self, violations: list[Violation], decision: np.ndarray | None = None,
@@ -120,7 +121,7 @@ class StrideProblem:
         return GaitResult(decision=self.decision if decision is None else decision, complete=False,
                           violations=violations, phases=phases or {}, transitions={}, total_work=math.nan,
                           cost_of_transport=math.nan, selection_objective=math.nan, metrics=self.metrics,
-                          **self.common)
+                          constraint_values=tuple(self.checks), **self.common)
 
     # ------------------------------------------------------------------ phase solves
     def recall(self) -> None:
@@ -338,18 +339,23 @@ class StrideProblem:
                 z = along[f][:, 1]
                 zz = z[1:-1] if TOUCHING_DOWN.get(label) == f else z
                 zmin = float(zz.min()) if len(zz) else 0.0
+                self.checks.append(Check("swing_foot_clearance", f"{label}:{f}", "lower", zmin, clearance.bound))
                 if clearance.violated(zmin):
                     viol.append(Violation("swing_foot_clearance", f"{label}:{f}", zmin, clearance.bound))
             if stance_foot:
                 fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
                 fz_min = stance_min_force[label] = float(fz.min())
+                self.checks.append(Check("stance_force_compressive", label, "lower", fz_min, compressive.bound))
                 if compressive.violated(fz_min):
                     viol.append(Violation("stance_force_compressive", label, fz_min, compressive.bound))
                 ratio = stance_friction[label] = friction_ratio(fx, fz)
+                self.checks.append(Check("stance_friction", label, "upper", ratio, friction.bound))
                 if friction.violated(ratio):
                     viol.append(Violation("stance_friction", label, ratio, friction.bound))
             if self.formulation.joint_limits:
-                for where, value, bound in joint_range_violations(self.m.coordinates, label, tr.q):
+                ranges = joint_range_checks(self.m.coordinates, label, tr.q)
+                self.checks += ranges
+                for where, value, bound in joint_range_violations(self.m.coordinates, label, tr.q, ranges):
                     viol.append(Violation("joint_range", where, value, bound))
         return stance_min_force, stance_friction
 
@@ -374,6 +380,20 @@ class StrideProblem:
             if foot is None:
                 continue
             ix, iz = float(imp.force[0]), float(imp.force[1])
+            mag = math.hypot(ix, iz)
+            # (the cone's check value: the friction ratio, 1e3 for a nearly vanishing compressive
+            # impulse; a tensile one is the compressive check's alone, as in the violations)
+            cone = abs(ix) / iz if iz > 1e-3 else (1e3 if iz >= 0.0 else 0.0)
+            ck = self.checks
+            ck += [Check("impulse_compressive", label, "lower", iz, c["impulse_compressive"].bound),
+                   Check("impulse_friction", label, "upper", min(cone, 1e3), c["impulse_friction"].bound),
+                   Check("ankle_impulse", label, "upper", abs(float(imp.ankle)), c["ankle_impulse"].bound)]
+            if force_limit is not None:
+                ck.append(Check("impulse_magnitude", label, "upper", mag, force_limit))
+            if label in TOUCHDOWNS:
+                ck.append(Check("touchdown_direction", label, "upper", float(vf_b[1]), c["touchdown_direction"].bound))
+            else:
+                ck.append(Check("liftoff_direction", label, "lower", float(vf_a[1]), c["liftoff_direction"].bound))
             if c["impulse_compressive"].violated(iz):
                 viol.append(Violation("impulse_compressive", label, iz, c["impulse_compressive"].bound))
             # (the friction cone of a compressive impulse, tested without dividing by I_z)
@@ -382,7 +402,6 @@ class StrideProblem:
                                       c["impulse_friction"].bound))
             if c["ankle_impulse"].violated(abs(imp.ankle)):
                 viol.append(Violation("ankle_impulse", label, abs(imp.ankle), c["ankle_impulse"].bound))
-            mag = math.hypot(ix, iz)
             if force_limit is not None and c["impulse_magnitude"].violated(mag, force_limit):
                 viol.append(Violation("impulse_magnitude", label, mag, force_limit))
             if label in TOUCHDOWNS:
@@ -393,6 +412,8 @@ class StrideProblem:
                 viol.append(Violation("liftoff_direction", label, float(vf_a[1]), c["liftoff_direction"].bound))
             if label == "1b2":
                 vx_td = float(vf_b[0])
+        self.checks.append(Check("touchdown_foot_velocity", "1b2", "upper", abs(vx_td),
+                                 c["touchdown_foot_velocity"].bound))
         if c["touchdown_foot_velocity"].violated(abs(vx_td)):
             viol.append(Violation("touchdown_foot_velocity", "1b2", abs(vx_td), c["touchdown_foot_velocity"].bound))
         return transitions, vx_td
@@ -407,6 +428,8 @@ class StrideProblem:
         stance_min_force, stance_friction = self.path_constraints(phases, viol)
         transitions, vx_td = self.transitions(cfg, phases, viol)
         closure_rel = abs(dl) / self.mom_scale
+        self.checks.append(Check("midflight_closure", "1a1b", "upper", closure_rel,
+                                 CONSTRAINTS["midflight_closure"].bound))
         if CONSTRAINTS["midflight_closure"].violated(closure_rel):
             viol.append(Violation("midflight_closure", "1a1b", closure_rel, CONSTRAINTS["midflight_closure"].bound))
         # ------------------------------------------------ energetics (eqs. 3.11-3.12)
@@ -424,7 +447,7 @@ class StrideProblem:
                                       closure_rel, self.stance_torque))
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
-                          **self.common)
+                          constraint_values=tuple(self.checks), **self.common)
 
 
 def friction_ratio(fx: np.ndarray, fz: np.ndarray) -> float:

@@ -152,10 +152,11 @@ def run_point(model: str, speed: float, stride_frequency: float, budget, rng: in
                                                    and i == len(policy.budgets) - 1)
         r = search_gait(model, speed, stride_frequency, seed=seeds or None, budget=b, rng=policy.rng + i,
                         optimise_torques=optimise_torques, progress=False, constructive=cons,
-                        formulation=formulation)
+                        formulation=formulation, refine=policy.refine)
         evaluations += r.evaluations
         g = r.best
-        attempts.append({"budget": str(b), "rng": policy.rng + i, "seed_origin": r.seed_origin,
+        label = f"{b}+refine" if policy.refine else str(b)
+        attempts.append({"budget": label, "rng": policy.rng + i, "seed_origin": r.seed_origin,
                          "constructive": cons, "evaluations": r.evaluations, "feasible": g.feasible,
                          "cost_of_transport": g.cost_of_transport, "violation_measure": g.violation_measure,
                          "wall_time": r.wall_time})
@@ -211,7 +212,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
           joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
           max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False,
-          retry_infeasible: bool = False) -> SweepReport:
+          retry_infeasible: bool = False, refine: bool | int = False) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -257,6 +258,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     time_limit : float, optional
         Seconds: no point is started after this (the points in progress finish and are stored;
         the rest stay for a rerun, listed in ``report.pending``). For sweeps split into chunks.
+    refine : bool or int
+        End every search with the local refinement (:func:`pinospine.refine_gait`; True: its
+        default budget, an integer: that many evaluations); budget labels carry ``+refine``.
     """
     models = tuple(models)
     for mname in models:
@@ -272,7 +276,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         constructive = "always" if constructive else ("fallback" if budget is None and budgets is None
                                                        and PRESETS[preset].get("fallback") else "never")
     retries = max_retries if max_retries is not None else (1 if len(ladder) > 1 else 0)
-    policy = PointPolicy(budgets=ladder, rng=rng, constructive=constructive, max_retries=retries)
+    policy = PointPolicy(budgets=ladder, rng=rng, constructive=constructive, max_retries=retries, refine=refine)
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             force_limit=... if force_limit is None else force_limit)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):

@@ -1,0 +1,192 @@
+"""A refinement pass over a results store: every stored point's gait refined locally
+(:func:`pinospine.refine_gait`), optionally also from its neighbours' gaits, the better outcome
+replacing the stored one (docs/search.md, "Local refinement").
+
+A point refined by a pass carries ``+refine`` in its budget label (``standard+refine``), its
+attempts list the refinement (``{"budget": "refine", "start": "own" | "neighbour@SPEED,SF",
+...}``) and its evaluations include the refinement's. A pass is resumable: a point already
+refined is skipped unless ``again``; each point is stored as soon as it is done, so a pass that
+is killed loses only the points in progress.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .continuation import neighbour_seeds
+from .decision import decision_size, timed_candidates
+from .errors import PinospineError
+from .formulation import formulation as make_formulation
+from .refinement import BUDGET, refine_gait
+from .store import STAGES, ResultStore, point_row
+
+REFINED = "+refine"  # the budget label's suffix of a refined point
+
+
+def _torques(x: np.ndarray, reference: np.ndarray, base: int) -> np.ndarray:
+    return x if len(x) == base + 2 else np.concatenate([x[:base], reference[-2:]])
+
+
+def refine_point(model: str, speed: float, stride_frequency: float, starts: list[tuple[str, list, tuple | None]],
+                 formulation, budget: int = BUDGET) -> dict:
+    """Refine one point from each start ``(origin, decision, found_at)`` (runs in a worker
+    process): ``{"origin", "gait", "evaluations", "attempts"}`` of the best refined gait
+    (feasible first, then the lowest cost of transport), ``gait`` None when no start gave a
+    feasible one."""
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from .models import load_model
+
+    m = load_model(model)
+    form = make_formulation(formulation)
+    base = decision_size(m, timing=form.timing)
+    best, attempts, evaluations = None, [], 0
+    own = np.asarray(starts[0][1], dtype=float) if starts else None
+    for origin, x, at in starts:
+        x = np.asarray(x, dtype=float)
+        cands = [x] if at is None else timed_candidates(m, speed, stride_frequency, x, form.timing, at=at)
+        for c in cands:
+            c = _torques(np.asarray(c, dtype=float), own if own is not None and len(own) == base + 2 else x, base)
+            if len(c) != base + 2:
+                continue
+            t0 = time.perf_counter()
+            ref = refine_gait(m, speed, stride_frequency, c, formulation=form, budget=budget)
+            evaluations += ref.evaluations
+            g = ref.gait
+            attempts.append({"budget": "refine", "start": origin, "evaluations": ref.evaluations,
+                             "iterations": ref.iterations, "status": ref.status, "feasible": g.feasible,
+                             "cost_of_transport": g.cost_of_transport, "violation_measure": g.violation_measure,
+                             "cost_of_transport_before": ref.start.cost_of_transport,
+                             "wall_time": time.perf_counter() - t0})
+            if g.feasible and (best is None or g.cost_of_transport < best[1].cost_of_transport):
+                best = (origin, g)
+    return {"origin": best[0] if best else None, "gait": best[1] if best else None, "evaluations": evaluations,
+            "attempts": attempts}
+
+
+def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articulated"), budget: int = BUDGET,
+                 neighbours: bool = False, again: bool = False, workers: int | None = None,
+                 time_limit: float | None = None, progress: bool = True) -> dict:
+    """Refine the stored points of ``formulation`` in ``db`` (see the module docstring).
+
+    Parameters
+    ----------
+    db : path
+        The results store (must exist).
+    formulation : Formulation, dict or None
+        Which variant's points (default: the package default).
+    models : iterable of str
+    budget : int
+        Evaluations per refinement start.
+    neighbours : bool
+        Also start from every feasible neighbour's stored gait (timing carried over as the
+        sweep's continuation does), not only the point's own.
+    again : bool
+        Refine points already refined (a second pass, e.g. with ``neighbours`` after the first).
+    workers : int, optional
+        Worker processes (default: every core).
+    time_limit : float, optional
+        s: no point starts after this.
+
+    Returns
+    -------
+    dict
+        ``refined`` (points stored better), ``tried``, ``skipped``, ``pending``, ``wall_time``.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    db = Path(db)
+    if not db.exists():
+        raise PinospineError(f"db: {str(db)!r} does not exist (a refinement pass refines stored points)")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise PinospineError(f"workers must be a positive integer, got {workers!r}")
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
+        raise PinospineError(f"budget must be a positive integer number of evaluations, got {budget!r}")
+    form = make_formulation(formulation)
+    t0 = time.perf_counter()
+    jobs, skipped = [], 0
+    with ResultStore(db, readonly=True) as store:
+        for model in models:
+            rows = [r for r in store.points(model, with_gait=True, formulation=form)]
+            finals = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[-1]}
+            firsts = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[0]}
+            decided = {p: {"feasible": bool(r["feasible"]), "complete": bool(r["complete"]),
+                           "decision": json.loads(r["gait"])["decision"]} for p, r in finals.items()}
+            for p, r in finals.items():
+                if not r["complete"]:
+                    skipped += 1
+                    continue
+                if REFINED in str(r["budget"]) and not again:
+                    skipped += 1
+                    continue
+                starts = [("own", decided[p]["decision"], None)]
+                if neighbours:
+                    for origin, x in neighbour_seeds(decided, p):
+                        if decided[tuple(float(v) for v in origin.split("@", 1)[1].split(","))]["feasible"]:
+                            at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
+                            starts.append((origin, x, at))
+                jobs.append((model, p, starts, r, firsts.get(p)))
+    # cheapest-looking first does not matter; the grid order keeps neighbours' refinements close
+    out = {"refined": 0, "tried": 0, "skipped": skipped, "pending": 0}
+    nworkers = min(workers or os.cpu_count() or 1, max(len(jobs), 1))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc="refine", unit="point", leave=False)
+    with ProcessPoolExecutor(max_workers=nworkers) as pool, ResultStore(db) as store:
+        running = {}
+        while jobs or running:
+            while jobs and len(running) < nworkers and (time_limit is None or time.perf_counter() - t0 < time_limit):
+                model, p, starts, final, first = jobs.pop(0)
+                fut = pool.submit(refine_point, model, p[0], p[1], starts, form, budget)
+                running[fut] = (model, p, final, first)
+            if not running:
+                break
+            done, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in done:
+                model, p, final, first = running.pop(fut)
+                res = fut.result()
+                out["tried"] += 1
+                if bar is not None:
+                    bar.update(1)
+                _store(store, final, first, res, form)
+                if res["gait"] is not None and (not final["feasible"]
+                                                or res["gait"].cost_of_transport < final["cost_of_transport"]):
+                    out["refined"] += 1
+    if bar is not None:
+        bar.close()
+    out["pending"] = len(jobs)
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def _store(store: ResultStore, final: dict, first: dict | None, res: dict, form) -> None:
+    """Store a refined point: its stored selection row and the refined final row (replacing the
+    stored final row when better), or, when the refinement found nothing better, the stored final
+    row relabelled as refined (so that the pass does not repeat it) with its attempts added."""
+    old_attempts = json.loads(final["attempts"]) if final.get("attempts") else []
+    attempts = old_attempts + res["attempts"]
+    label = str(final["budget"]) if REFINED in str(final["budget"]) else f"{final['budget']}{REFINED}"
+    evaluations = int(final["evaluations"] or 0) + res["evaluations"]
+    g = res["gait"]
+    better = g is not None and (not final["feasible"] or g.cost_of_transport < final["cost_of_transport"])
+    if better:
+        seed_point = res["origin"].split("@", 1)[1] if res["origin"].startswith("neighbour@") else final["seed_point"]
+        row = point_row(g, STAGES[-1], budget=label, rng=final["rng"], seed_origin=final["seed_origin"],
+                        evaluations=evaluations, wall_time=float(final["wall_time"] or 0.0)
+                        + sum(a["wall_time"] for a in res["attempts"]), restarts=final["restarts"] or 0,
+                        seed_point=seed_point, attempts=attempts)
+    else:
+        row = {k: v for k, v in final.items() if k != "id"}
+        row.update(budget=label, evaluations=evaluations, attempts=json.dumps(attempts))
+    rows = ([{k: v for k, v in first.items() if k != "id"}] if first is not None else []) + [row]
+    # replaced whatever the outcome (a relabelled row is the stored one with its attempts added)
+    store.put_point(rows, replace="always")
+
+
+__all__ = ["REFINED", "refine_point", "refine_store"]

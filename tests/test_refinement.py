@@ -1,0 +1,159 @@
+"""The local refinement (pinospine.refinement, pinospine.refinement_pass): every constraint
+check is recorded with its value, the refined gait is feasible, no dearer than its start and
+passes the independent re-check, the method is deterministic, bad input is refused by name,
+and a refinement pass over a store stores what it finds and resumes."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from recheck import recheck
+
+import pinospine as ps
+from pinospine.constraints import CONSTRAINTS, margin
+from pinospine.errors import PinospineError
+from pinospine.formulation import DEFAULT
+from pinospine.refinement import MARGIN, variable_scales
+from pinospine.refinement_pass import REFINED
+from pinospine.store import ResultStore, search_rows
+
+POINT = ("rigid", 7.5, 1.5)
+
+
+@pytest.fixture(scope="module")
+def annealed():
+    """A quick default-formulation search (feasible) to refine."""
+    r = ps.search_gait(*POINT, budget="quick", rng=0, progress=False)
+    assert r.best.feasible
+    return r
+
+
+def _violated_keys(g):
+    return {(v.name, v.where) for v in g.violations if v.name != "fixed_point"}
+
+
+def test_every_violation_is_a_check_with_negative_margin_and_feasible_means_all_non_negative(annealed):
+    m = ps.load_model("rigid")
+    gen = np.random.default_rng(3)
+    gaits = [annealed.best]
+    x0 = annealed.x
+    for _ in range(12):  # perturbed strides: some feasible, most not
+        x = x0 + gen.normal(0.0, 0.03, len(x0)) * variable_scales(m, len(x0), "free") * 10
+        x[-2:] = np.clip(x[-2:], -60, 60)
+        gaits.append(ps.evaluate_gait(m, 7.5, 1.5, x, table=False, formulation=DEFAULT))
+    assert any(not g.feasible and g.complete for g in gaits)
+    for g in gaits:
+        checks = g.constraint_values
+        assert checks, "every evaluation records its checks"
+        assert {c.name for c in checks} <= set(CONSTRAINTS)
+        negative = {(c.name, c.where) for c in checks if margin(c) < 0}
+        # each reported violation is a check that failed (the range's where names the quantity)
+        assert _violated_keys(g) <= negative, (_violated_keys(g) - negative)
+        if g.complete:
+            assert negative <= _violated_keys(g), (negative - _violated_keys(g))
+        if g.feasible:
+            assert all(margin(c) >= 0 for c in checks)
+
+
+def test_margin_is_the_scaled_distance_inside_the_bound():
+    from pinospine.constraints import Check
+
+    c = CONSTRAINTS["stance_force_compressive"]
+    assert margin(Check(c.name, "2", "lower", 50.0, 0.0)) == pytest.approx(50.0 / c.scale)
+    assert margin(Check(c.name, "2", "lower", -20.0, 0.0)) == pytest.approx(-20.0 / c.scale)
+    f = CONSTRAINTS["stance_friction"]
+    assert margin(Check(f.name, "4", "upper", 0.5, f.bound)) == pytest.approx((f.bound - 0.5) / f.scale)
+    assert margin(Check(f.name, "4", "upper", math.nan, f.bound)) == -30.0
+
+
+def test_refinement_lowers_the_cost_keeps_feasibility_and_passes_the_independent_recheck(annealed):
+    ref = ps.refine_gait(*POINT, annealed.x, budget=400)
+    assert ref.start.feasible and ref.start.cost_of_transport == pytest.approx(annealed.best.cost_of_transport,
+                                                                               rel=1e-9)
+    assert ref.gait.feasible
+    assert ref.improved, ref.status
+    # measured: 0.19 -> ~0.1 within 400 evaluations at this point (a slope annealing never walks)
+    assert ref.gait.cost_of_transport < 0.9 * ref.start.cost_of_transport
+    assert ref.evaluations <= 400
+    assert all(margin(c) >= 0 for c in ref.gait.constraint_values)
+    doc = json.loads(json.dumps(ref.gait.to_dict(), default=float))
+    out = recheck(doc)
+    assert out["cost_of_transport"] == pytest.approx(ref.gait.cost_of_transport, rel=1e-5)
+    # deterministic
+    again = ps.refine_gait(*POINT, annealed.x, budget=400)
+    assert again.gait.cost_of_transport == ref.gait.cost_of_transport
+    assert again.evaluations == ref.evaluations
+
+
+def test_refinement_bad_input_is_refused_by_name(annealed):
+    with pytest.raises(PinospineError, match="budget"):
+        ps.refine_gait(*POINT, annealed.x, budget=0)
+    with pytest.raises(PinospineError, match="x must be"):
+        ps.refine_gait(*POINT, annealed.x[:-3])
+    with pytest.raises(PinospineError, match="speed"):
+        ps.refine_gait("rigid", -1.0, 1.5, annealed.x)
+    with pytest.raises(PinospineError, match="refine"):
+        ps.search_gait(*POINT, budget=8, refine="yes", progress=False)
+
+
+def test_search_with_refine_records_it():
+    r = ps.search_gait(*POINT, budget=60, rng=1, progress=False, refine=150)
+    assert r.refinement is not None
+    assert set(r.refinement) == {"evaluations", "iterations", "status", "improved", "cost_of_transport_before"}
+    assert r.stage_evaluations["refinement"] == r.refinement["evaluations"] <= 150
+    assert r.evaluations == sum(r.stage_evaluations.values())
+    if r.refinement["improved"]:
+        assert r.best.cost_of_transport < r.refinement["cost_of_transport_before"]
+        assert any(h["stage"] == "refinement" for h in r.history)
+    plain = ps.search_gait(*POINT, budget=60, rng=1, progress=False)
+    assert plain.refinement is None
+    assert plain.best.cost_of_transport == pytest.approx(r.refinement["cost_of_transport_before"], rel=1e-12)
+
+
+def test_refinement_pass_stores_better_gaits_and_resumes(annealed, tmp_path):
+    db = tmp_path / "r.sqlite"
+    with ResultStore(db) as store:
+        store.put_point(search_rows(annealed, budget="quick", rng=0))
+    out = ps.refine_store(db, budget=200, workers=1, progress=False, models=("rigid",))
+    assert out["tried"] == 1 and out["refined"] == 1
+    with ResultStore(db, readonly=True) as store:
+        rows = store.points("rigid", with_gait=True)
+    assert [r["stage"] for r in rows] == ["optimisation", "selection"]
+    final = rows[0]
+    assert final["budget"] == "quick" + REFINED
+    assert final["cost_of_transport"] < annealed.best.cost_of_transport
+    assert final["evaluations"] > annealed.evaluations
+    attempts = json.loads(final["attempts"])
+    assert attempts[-1]["budget"] == "refine" and attempts[-1]["start"] == "own"
+    assert rows[1]["budget"] == "quick"  # the selection row is kept as it was
+    # the stored gait re-evaluates to its number
+    g = ps.reevaluate(json.loads(final["gait"]))
+    assert g.feasible and g.cost_of_transport == pytest.approx(final["cost_of_transport"], rel=1e-6)
+    # resumable: a refined point is skipped unless again
+    assert ps.refine_store(db, budget=50, workers=1, progress=False, models=("rigid",))["tried"] == 0
+    with pytest.raises(PinospineError, match="db"):
+        ps.refine_store(tmp_path / "missing.sqlite")
+    with pytest.raises(PinospineError, match="workers"):
+        ps.refine_store(db, workers=0)
+
+
+def test_put_point_always_replaces_in_one_transaction(annealed, tmp_path):
+    db = tmp_path / "a.sqlite"
+    rows = search_rows(annealed, budget="quick", rng=0)
+    with ResultStore(db) as store:
+        store.put_point(rows)
+        worse = [dict(r, cost_of_transport=9.0) for r in rows]
+        assert store.put_point(worse, replace="better") == 0
+        assert store.put_point(worse, replace="always") == 2
+        assert store.get(*POINT).cost_of_transport == 9.0
+        with pytest.raises(PinospineError, match="always"):
+            store.put_point(rows, replace="sometimes")
+
+
+def test_margin_constant_is_small_against_every_scale():
+    # the refinement keeps checks MARGIN inside their bounds in natural scale: far below any
+    # physically meaningful distance (1e-3 x 100 N of force, x 10 deg of joint range)
+    assert 0 < MARGIN <= 1e-2
