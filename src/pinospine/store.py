@@ -102,15 +102,19 @@ class ResultStore:
 
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
+        if self.path.is_dir():
+            raise PinospineError(f"db: {str(self.path)!r} is a directory, not a results database file")
         if readonly and not self.path.is_file():
             raise PinospineError(f"db: no results database at {str(self.path)!r}")
-        if not readonly and self.path.is_dir():
-            raise PinospineError(f"db: {str(self.path)!r} is a directory, not a results database file")
         try:
             if readonly:
                 self.conn = _connect_readonly(self.path)
             else:
-                self.path.parent.mkdir(parents=True, exist_ok=True)
+                try:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise PinospineError(f"db: cannot create the folder of {str(self.path)!r}: "
+                                         f"{exc.strerror or exc}") from exc
                 self.conn = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
                 self._refuse_foreign()  # before anything changes the file (even its journal mode)
                 self.conn.execute("PRAGMA journal_mode=WAL")
@@ -140,6 +144,10 @@ class ResultStore:
             self.conn.close()
             raise PinospineError(f"db: {str(self.path)!r} is an SQLite database but not a pinospine results store "
                                  f"(tables {sorted(tables)}); refusing to add tables to it")
+        version = self.conn.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        if version is not None and version[0] not in ("1", str(SCHEMA_VERSION)):  # a newer store: left as it is
+            self.conn.close()
+            raise PinospineError(f"db: {str(self.path)!r} has schema version {version[0]}, expected {SCHEMA_VERSION}")
 
     def _init(self) -> None:
         with self.conn:
@@ -335,24 +343,14 @@ class ResultStore:
 
     def import_rows(self, path: str | Path) -> int:
         """Store the rows of an :meth:`export_rows` file, point by point (both stages in one
-        transaction, better outcomes replacing worse ones); returns the rows written."""
-        import gzip
+        transaction, better outcomes replacing worse ones); returns the rows written. The whole
+        file is read and checked (:func:`read_export`) before anything is written."""
+        return self.import_points(read_export(path))
 
-        points: dict[tuple, list[dict]] = {}
-        try:
-            with gzip.open(path, "rt", encoding="utf-8") as f:
-                for line in f:
-                    if line.strip():
-                        r = json.loads(line)
-                        k = (r["model"], key(r["speed"]), key(r["stride_frequency"]), r.get("formulation"))
-                        points.setdefault(k, []).append(r)
-        except (OSError, json.JSONDecodeError, KeyError) as exc:
-            raise PinospineError(f"path: {str(path)!r} is not a pinospine export ({exc})") from exc
-        written = 0
-        for rows in points.values():
-            rows.sort(key=lambda r: STAGES.index(r["stage"]) if r["stage"] in STAGES else -1)
-            written += self.put_point(rows, replace="better")
-        return written
+    def import_points(self, points: Iterable[list[dict]]) -> int:
+        """Store the points of :func:`read_export` (each point's rows in one transaction, better
+        outcomes replacing worse ones); returns the rows written."""
+        return sum(self.put_point(rows, replace="better") for rows in points)
 
     def close(self) -> None:
         self.conn.close()
@@ -362,6 +360,58 @@ class ResultStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def read_export(path: str | Path, name: str = "path") -> list[list[dict]]:
+    """The rows of an :meth:`ResultStore.export_rows` file grouped by point, each point's rows
+    in stage order. Every row is checked (a JSON object with the key columns, a stage, a
+    formulation and a valid gait document): a file that is not a pinospine export is refused
+    whole, naming ``name``, the line and the problem, before anything is written."""
+    import gzip
+    import zlib
+
+    from . import _checks
+    from .documents import validate_document
+
+    def bad(what):
+        return PinospineError(f"{name}: {str(path)!r} is not a pinospine export ({what})")
+
+    if not Path(path).exists():
+        raise PinospineError(f"{name}: no export file at {str(path)!r}; expected a .jsonl.gz export")
+    if Path(path).is_dir():
+        raise bad("it is a directory; expected a .jsonl.gz file")
+    points: dict[tuple, list[dict]] = {}
+    try:
+        with gzip.open(path, "rt", encoding="utf-8") as f:
+            for n, line in enumerate(f, 1):
+                if not line.strip():
+                    continue
+                try:
+                    r = json.loads(line)
+                    if not isinstance(r, dict):
+                        raise PinospineError(f"expected a JSON object, got {type(r).__name__}")
+                    missing = [c for c in ("model", "speed", "stride_frequency", "stage", "feasible", "complete",
+                                           "gait") if r.get(c) is None]
+                    if missing:
+                        raise PinospineError(f"missing {', '.join(missing)}")
+                    if r["stage"] not in STAGES:
+                        raise PinospineError(f"stage must be one of {', '.join(STAGES)}, got {r['stage']!r}")
+                    for c in ("speed", "stride_frequency"):
+                        _checks.positive(c, r[c])
+                    k = (r["model"], key(r["speed"]), key(r["stride_frequency"]), formulation_key(r.get("formulation")))
+                    gait = r["gait"]
+                    if isinstance(gait, str):
+                        try:
+                            gait = json.loads(gait)
+                        except json.JSONDecodeError as exc:
+                            raise PinospineError(f"gait: not a JSON gait document ({exc})") from exc
+                    validate_document(gait)
+                except (PinospineError, json.JSONDecodeError, TypeError, ValueError) as exc:
+                    raise bad(f"line {n}: {exc}") from exc
+                points.setdefault(k, []).append(r)
+    except (OSError, EOFError, UnicodeDecodeError, zlib.error) as exc:
+        raise bad(exc.strerror or exc if isinstance(exc, OSError) else exc) from exc
+    return [sorted(rows, key=lambda r: STAGES.index(r["stage"])) for rows in points.values()]
 
 
 def claim_owner() -> str:
