@@ -42,6 +42,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
     if (doc.get("formulation") or {}).get("torque_mapping") == "dissertation":
         ref = _dissertation(ref, doc)
     n = len(doc["coordinates"])
+    actuator = 0.0  # every actuator's absolute work, from the reference equations alone
     for p in doc["phases"]:
         q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
         tq = p["torques"]
@@ -54,7 +55,13 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             def rhs(_t, x, tq=tq, foot=foot):
                 return np.concatenate([x[n:], ref.stance_acceleration(x[:n], x[n:], foot, tq)[0]])
         sol = solve_ivp(rhs, (0.0, p["duration"]), np.concatenate([q0, qd0]), method="DOP853", rtol=1e-12,
-                        atol=1e-12)
+                        atol=1e-12, dense_output=p["kind"] != "flight")
+        if p["kind"] != "flight":  # the stance hip torque's |power| integrated on a fine grid
+            ((joint, g),) = tq.items()
+            col = ref.generalized_torques({joint: 1.0})
+            ts = np.linspace(0.0, p["duration"], 4001)
+            power = np.abs(g * (col @ sol.sol(ts)[n:]))
+            actuator += float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(ts)))
         np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=atol_q, err_msg=p["label"])
         np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=atol_qd, err_msg=p["label"])
     total = 0.0
@@ -71,6 +78,10 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
             gen = gen + col * t["impulses"]["ankle"]
         np.testing.assert_allclose(gen, ref.mass_matrix(q) @ dqd, atol=1e-7, err_msg=t["label"])
+        mean_rate = 0.5 * (np.array(t["qd_before"]) + np.array(t["qd_after"]))
+        for joint, imp in t["impulses"]["joints"].items():  # each joint impulse's work, |.|
+            col = (ref if t["foot"] is not None else physical).generalized_torques({joint: 1.0})
+            actuator += abs(imp * float(col @ mean_rate))
         dke = ref.kinetic_energy(q, np.array(t["qd_after"])) - ref.kinetic_energy(q, np.array(t["qd_before"]))
         np.testing.assert_allclose(dke, t["kinetic_energy_change"], atol=1e-8)
         total += abs(dke)
@@ -78,7 +89,17 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         if p["kind"] != "flight":
             total += abs(ref.kinetic_energy(np.array(p["q1"]), np.array(p["qd1"]))
                          - ref.kinetic_energy(np.array(p["q0"]), np.array(p["qd0"])))
+    metrics = doc.get("metrics") or {}
+    if "actuator_work" in metrics:  # (the samples' total variation against the fine quadrature: the samples miss a
+        # reversal of the hip between two of them, ~1e-4 at one sample per step)
+        np.testing.assert_allclose(metrics["actuator_work"], actuator, rtol=1e-3)
+    if (doc.get("formulation") or {}).get("cost") == "actuator_work":
+        total = actuator
+        np.testing.assert_allclose(total, doc["total_work"], rtol=1e-3)
+        cot = total / (24.0 * 9.81 * doc["stride_length"])
+        np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-3)
+        return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}
     np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9)
     cot = total / (24.0 * 9.81 * doc["stride_length"])
     np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9)
-    return {"total_work": total, "cost_of_transport": cot}
+    return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}

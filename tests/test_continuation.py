@@ -84,7 +84,7 @@ def test_ladder_sweep_records_attempts_and_store_keeps_the_better_result(tmp_pat
         assert store.put_point([dict(better, stage="selection"), better], replace="better") == 2
         assert store.get("rigid", 7.5, 1.5, formulation=LEGACY).cost_of_transport == 0.01
         with pytest.raises(ps.PinospineError, match="replace"):
-            store.put_point([better], replace="always")
+            store.put_point([better], replace="sometimes")
 
 
 def test_export_and_import_round_trip(tmp_path):

@@ -19,7 +19,14 @@ from pinospine.store import ResultStore
 def test_defaults_and_keys():
     assert DEFAULT == Formulation("free", "physical", True, None)
     assert LEGACY == Formulation("mean_speed", "physical", False, None)
-    assert tuple(DEFAULT.to_dict()) == KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit")
+    # the cost option is written only when not the dissertation's (the four-key documents and
+    # store keys of every other variant stay as they were)
+    assert tuple(DEFAULT.to_dict()) == KEYS[:4] == ("timing", "torque_mapping", "joint_limits", "force_limit")
+    assert KEYS[4] == "cost" and DEFAULT.cost == "kinetic_energy"
+    assert DEFAULT.key() == '{"force_limit":null,"joint_limits":true,"timing":"free","torque_mapping":"physical"}'
+    act = Formulation(cost="actuator_work")
+    assert act.to_dict()["cost"] == "actuator_work" and formulation(act.key()) == act != DEFAULT
+    assert "actuator-work" in act.label()
     assert formulation(DEFAULT.key()) == DEFAULT and formulation(LEGACY.to_dict()) == LEGACY
     assert formulation(None, force_limit=50) == Formulation(force_limit=50.0)
 
@@ -29,6 +36,7 @@ def test_defaults_and_keys():
     ({"torque_mapping": "cheetah"}, "'physical', 'dissertation'"),
     ({"joint_limits": "yes"}, "True or False"),
     ({"force_limit": -5.0}, "positive number"),
+    ({"cost": "metabolic"}, "'kinetic_energy', 'actuator_work'"),
 ])
 def test_unknown_values_are_refused_naming_the_choices(kw, names):
     with pytest.raises(ValueError, match=names):
@@ -235,3 +243,33 @@ def test_a_stance_that_runs_backwards_under_free_timing_is_infeasible():
     x[names.index("timing.T4")] = 0.2  # the gathered flight gets what is left of the period
     g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False)
     assert any(v.name in ("duration", "forward_travel") for v in g.violations)
+
+
+def test_the_cost_option_changes_the_cost_of_transport_and_nothing_else():
+    """The same stride under both costs: identical states, checks and metrics but the CoT,
+    which divides eq. 3.11's kinetic-energy changes or every actuator's absolute work by
+    m g SL; the actuator work re-checks independently (tests/recheck.py: each joint impulse's
+    work from the reference equations, each stance hip torque's |power| integrated on a fine
+    grid)."""
+    from recheck import recheck
+
+    r = ps.search_gait("rigid", 7.5, 1.5, budget=60, rng=0, progress=False)
+    x = r.x
+    a = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4)
+    b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, formulation=Formulation(
+        cost="actuator_work"))
+    assert a.complete and b.complete
+    assert [(v.name, v.where, v.value) for v in a.violations] == [(v.name, v.where, v.value) for v in b.violations]
+    for lab in a.phases:
+        np.testing.assert_array_equal(a.phases[lab].qd0, b.phases[lab].qd0)
+    weight_sl = a.metrics["period"] * 0 + 24.0 * GRAVITY * a.stride_length
+    assert a.total_work == a.metrics["kinetic_energy_work"] == b.metrics["kinetic_energy_work"]
+    assert b.total_work == b.metrics["actuator_work"] == a.metrics["actuator_work"]
+    assert b.cost_of_transport == pytest.approx(b.metrics["actuator_work"] / weight_sl, rel=1e-12)
+    # an actuator's absolute work bounds the net kinetic-energy change it makes, joint by joint
+    assert b.metrics["actuator_work"] >= a.metrics["kinetic_energy_work"] - sum(
+        abs(t.work_by_joint.get("foot_force", 0.0)) + abs(t.work_by_joint.get("ankle", 0.0))
+        for t in a.transitions.values()) - 1e-9
+    out = recheck(json.loads(b.to_json()))
+    assert out["cost_of_transport"] == pytest.approx(b.cost_of_transport, rel=1e-4)
+    recheck(json.loads(a.to_json()))

@@ -157,3 +157,33 @@ def test_margin_constant_is_small_against_every_scale():
     # the refinement keeps checks MARGIN inside their bounds in natural scale: far below any
     # physically meaningful distance (1e-3 x 100 N of force, x 10 deg of joint range)
     assert 0 < MARGIN <= 1e-2
+
+
+def test_a_variant_from_another_formulations_gaits(annealed, tmp_path):
+    """refine_store(from_formulation=...): the stored default gaits refined under the
+    actuator-work cost and stored under that formulation, beside the source rows."""
+    from pinospine.formulation import Formulation
+
+    act = Formulation(cost="actuator_work")
+    db = tmp_path / "v.sqlite"
+    with ResultStore(db) as store:
+        store.put_point(search_rows(annealed, budget="quick", rng=0))
+    out = ps.refine_store(db, formulation=act, from_formulation=DEFAULT, budget=120, workers=1, progress=False,
+                          models=("rigid",))
+    assert out["tried"] == 1
+    with ResultStore(db, readonly=True) as store:
+        src = store.get(*POINT)
+        new = store.get(*POINT, formulation=act)
+        assert new is not None and src is not None
+        assert new.row["budget"] == "quick" + REFINED and new.row["seed_origin"] == "variant"
+        g = ps.reevaluate(json.loads(new.row["gait"]))
+        assert g.formulation == act and g.feasible
+        assert g.cost_of_transport == pytest.approx(new.cost_of_transport, rel=1e-6)
+        # its start (the source gait under the new cost) is the selection row: no dearer than it
+        start = store.get(*POINT, stage="selection", formulation=act)
+        assert new.cost_of_transport <= start.cost_of_transport
+    # resumable; a mismatched layout is refused
+    assert ps.refine_store(db, formulation=act, from_formulation=DEFAULT, budget=50, workers=1, progress=False,
+                           models=("rigid",))["tried"] == 0
+    with pytest.raises(PinospineError, match="timing"):
+        ps.refine_store(db, formulation=act, from_formulation=Formulation(timing="mean_speed"))

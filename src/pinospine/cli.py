@@ -30,9 +30,25 @@ def _finite(text: str, name: str, positive: bool = True) -> float:
     return v
 
 
+def _writable_folder(folder: Path, path: str, flag: str) -> None:
+    """Check, writing nothing, that ``folder`` exists or can be created: its nearest existing
+    ancestor is a writable folder (the missing ones are created when the output is written)."""
+    import os
+
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise PinospineError(f"{flag}: cannot create the folder of {path!r}: {str(existing)!r} is a file, "
+                             "expected a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise PinospineError(f"{flag}: {path!r} is not writable")
+
+
 def _output_file(path: str | None, flag: str) -> Path | None:
-    """Check an output file's path before any work: not a directory, its folder created on
-    purpose and writable. Returns the path (None when not given)."""
+    """Check an output file's path before any work, writing nothing: not a directory, in a
+    folder that exists or can be created (it is created when the file is written), writable.
+    Returns the path (None when not given)."""
     import os
 
     if path is None:
@@ -40,20 +56,56 @@ def _output_file(path: str | None, flag: str) -> Path | None:
     p = Path(path)
     if p.is_dir():
         raise PinospineError(f"{flag}: {path!r} is a directory; expected a file path")
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PinospineError(f"{flag}: cannot create the folder of {path!r}: {exc.strerror or exc}") from exc
-    if not os.access(p.parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+    _writable_folder(p.parent, path, flag)
+    if p.exists() and not os.access(p, os.W_OK):
         raise PinospineError(f"{flag}: {path!r} is not writable")
     return p
 
 
-def _budget(text):
+def _output_dir(path: str, flag: str) -> Path:
+    """Check an output folder's path before any work, writing nothing: a folder, or one that
+    can be created."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise PinospineError(f"{flag}: {path!r} is a file; expected a folder")
+    _writable_folder(p, path, flag)
+    return p
+
+
+def _budget(text, flag: str = "--budget"):
+    """A budget name or evaluation count, checked before any work (None stays None)."""
+    from pinospine.search import BUDGETS, budget_split
+
     if text is None:
         return None
-    if text.isdigit():
-        return int(text)
+    value = int(text) if text.strip().isdigit() else text.strip()
+    try:
+        budget_split(value)
+    except PinospineError as exc:
+        raise PinospineError(f"{flag} must be one of {', '.join(BUDGETS)} or an integer >= 4 (evaluations), "
+                             f"got {text!r}") from exc
+    return value
+
+
+def _seed(value: int, flag: str = "--rng") -> int:
+    if value < 0:
+        raise PinospineError(f"{flag} must be a non-negative integer seed, got {value!r}")
+    return value
+
+
+def _workers(value: int | None, flag: str = "--workers") -> int | None:
+    if value is not None and value < 1:
+        raise PinospineError(f"{flag} must be a positive integer (worker processes), got {value!r}")
+    return value
+
+
+def _scheduler(text: str | None) -> str | None:
+    """A Dask scheduler's address, ``[PROTOCOL://]HOST:PORT`` (checked before the store is opened)."""
+    import re
+
+    if text is not None and not re.fullmatch(r"(?:[a-z][a-z0-9+.-]*://)?(?:\[[0-9a-fA-F:.]+\]|[^:/\s]+):\d{1,5}",
+                                             text.strip()):
+        raise PinospineError(f"--scheduler must be a Dask scheduler address tcp://HOST:PORT, got {text!r}")
     return text
 
 
@@ -80,6 +132,9 @@ def _add_formulation(p: argparse.ArgumentParser) -> None:
                    help="how hip torques act; 'dissertation' is Appendix B's NON-PHYSICAL mapping (default: physical)")
     g.add_argument("--no-joint-limits", action="store_true", help="no anatomical joint ranges")
     g.add_argument("--force-limit", metavar="N_S", help="enforce |foot impulse| <= N_S N*s (e.g. 50, §3.1.8.1)")
+    g.add_argument("--cost", choices=["kinetic_energy", "actuator_work"],
+                   help="what the CoT measures: eq. 3.11's kinetic-energy changes or every actuator's absolute "
+                        "work (default: kinetic_energy)")
 
 
 def _formulation(args):
@@ -87,7 +142,7 @@ def _formulation(args):
 
     fl = _finite(args.force_limit, "force-limit") if args.force_limit is not None else ...
     return formulation(None, timing=args.timing, torque_mapping=args.torque_mapping,
-                       joint_limits=False if args.no_joint_limits else None, force_limit=fl)
+                       joint_limits=False if args.no_joint_limits else None, force_limit=fl, cost=args.cost)
 
 
 # ----------------------------------------------------------------------------- commands
@@ -96,8 +151,7 @@ def cmd_info(args) -> int:
 
     import pinospine as ps
 
-    for name in args.model:
-        m = ps.load_model(name)
+    for m in [ps.load_model(name) for name in args.model]:  # every model loaded (checked) before any output
         print(f"{m!r}  coordinates {', '.join(m.coordinates)}  joints {', '.join(m.joints)}")
         rows = [[b, _fmt(p["mass"], "g"), _fmt(p["inertia"], "g"), _fmt(p["com_offset"], "g")]
                 for b, p in m.parameters().items()]
@@ -141,21 +195,24 @@ def cmd_search(args) -> int:
 
     speed = _finite(args.speed, "speed")
     sf = _finite(args.stride_frequency, "stride-frequency")
+    budget = _budget(args.budget)
+    rng = _seed(args.rng)
+    form = _formulation(args)
     json_path = _output_file(args.json, "--json")
     _output_file(args.db, "--db")
     store = ResultStore(args.db) if args.db else None
-    form = _formulation(args)
     if args.constructive and not args.quiet:
         print("building a constructive seed stance first (1-3 minutes) ...", file=sys.stderr, flush=True)
-    r = ps.search_gait(args.model, speed, sf, budget=_budget(args.budget) or "quick", rng=args.rng,
+    r = ps.search_gait(args.model, speed, sf, budget=budget, rng=rng,
                        optimise_torques=not args.fixed_torques, progress=not args.quiet,
                        constructive=args.constructive, formulation=form, refine=args.refine)
     if store is not None:  # the stored point first: a failing JSON write must not lose it
-        label = f"{args.budget or 'quick'}{'+refine' if args.refine else ''}"
+        label = f"{budget}{'+refine' if args.refine else ''}"
         store.put_point(search_rows(r, budget=label, rng=args.rng))
         store.close()
     if json_path is not None:
         try:
+            json_path.parent.mkdir(parents=True, exist_ok=True)
             r.best.to_json(json_path)
         except OSError as exc:
             raise PinospineError(f"--json: cannot write {str(json_path)!r}: {exc.strerror or exc} (the point is "
@@ -174,14 +231,21 @@ def cmd_sweep(args) -> int:
     models = ("rigid", "articulated") if args.model == "both" else (args.model,)
     speeds = parse_grid(args.speeds, "--speeds") if args.speeds else None
     freqs = parse_grid(args.stride_frequencies, "--stride-frequencies") if args.stride_frequencies else None
+    budget = _budget(args.budget)
+    budgets = [_budget(b, "--budgets") for b in args.budgets.split(",")] if args.budgets else None
+    form = _formulation(args)
+    _seed(args.rng)
+    _workers(args.workers)
+    if args.max_retries is not None and args.max_retries < 0:
+        raise PinospineError(f"--max-retries must be a non-negative integer, got {args.max_retries!r}")
+    _scheduler(args.scheduler)
     _output_file(args.db, "--db")
-    budgets = [_budget(b.strip()) for b in args.budgets.split(",")] if args.budgets else None
     constructive = args.constructive if args.constructive != "auto" else False
     if constructive == "yes":
         constructive = True
-    rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=_budget(args.budget), db=args.db,
+    rep = ps.sweep(models, speeds, freqs, preset=args.preset, budget=budget, db=args.db,
                    workers=args.workers, scheduler=args.scheduler, rng=args.rng, progress=not args.quiet,
-                   constructive=constructive, formulation=_formulation(args), budgets=budgets,
+                   constructive=constructive, formulation=form, budgets=budgets,
                    max_retries=args.max_retries, allow_large=args.yes, retry_infeasible=args.retry_infeasible,
                    refine=args.refine)
     feasible = sum(1 for d in rep.done if d["feasible"])
@@ -236,6 +300,7 @@ def cmd_export(args) -> int:
         if not args.out:
             raise PinospineError("--out: a file is needed for --format jsonl.gz")
         with _open_store(args.db) as store:
+            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
             n = store.export_rows(args.out)
         print(f"{n} rows -> {args.out}")
         return 0
@@ -265,6 +330,7 @@ def cmd_export(args) -> int:
             w.writerows(rows)
         text = buf.getvalue()
     if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text)
     else:
         sys.stdout.write(text if text.endswith("\n") else text + "\n")
@@ -272,10 +338,12 @@ def cmd_export(args) -> int:
 
 
 def cmd_import(args) -> int:
-    from pinospine.store import ResultStore
+    from pinospine.store import ResultStore, read_export
 
+    _output_file(args.db, "--db")
+    points = read_export(args.file, "file")  # the whole file checked before the database is opened
     with ResultStore(args.db) as store:
-        n = store.import_rows(args.file)
+        n = store.import_points(points)
     print(f"{n} rows written to {args.db}")
     return 0
 
@@ -283,6 +351,19 @@ def cmd_import(args) -> int:
 def cmd_study(args) -> int:
     from pinospine import study
 
+    for name in args.variant:  # every name checked before the first variant's work starts
+        study.variant(name)
+    _finite(str(args.minutes), "minutes")
+    _workers(args.workers)
+    for flag, dest, action in (("--retry-infeasible", "retry_infeasible", "run"), ("--neighbours", "neighbours",
+                               "refine"), ("--again", "again", "refine"), ("--refine", "refine", "convergence")):
+        if getattr(args, dest) and args.action != action:
+            raise PinospineError(f"{flag} is an option of `study {action}`, not of `study {args.action}`")
+    if args.action == "outputs":
+        for name in args.variant:
+            if not study.paths(name)["db"].is_file():
+                raise PinospineError(f"variant {name!r}: no results database at {str(study.paths(name)['db'])!r} "
+                                     f"(run `pinospine study run {name}` first)")
     if args.action == "run":
         for name in args.variant:
             out = study.run_variant(name, args.minutes, workers=args.workers, preset=args.preset,
@@ -319,17 +400,20 @@ def cmd_demo(args) -> int:
     if "--out" in sys.argv[1:] and "--out-dir" not in sys.argv[1:]:
         print("pinospine: warning: demo --out is deprecated; use --out-dir (--out names a file elsewhere)",
               file=sys.stderr)
-    out = Path(args.out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    budget = _budget(args.budget)
+    rng = _seed(args.rng)
+    out = _output_dir(args.out_dir, "--out-dir")
+    _output_file(args.db, "--db")
     db = args.db or str(out / DEFAULT_DB)
     results = []
     with ResultStore(db) as store:
+        out.mkdir(parents=True, exist_ok=True)
         for name in ("rigid", "articulated"):
             speed, sf = REFERENCE[name]
             if not args.quiet:
                 print(f"searching {name} at {speed} m/s, {sf} strides/s (budget {args.budget}) ...", file=sys.stderr)
-            r = ps.search_gait(name, speed, sf, budget=_budget(args.budget), rng=args.rng, progress=not args.quiet)
-            store.put_point(search_rows(r, budget=args.budget, rng=args.rng))
+            r = ps.search_gait(name, speed, sf, budget=budget, rng=rng, progress=not args.quiet)
+            store.put_point(search_rows(r, budget=args.budget, rng=rng))
             r.best.to_json(out / f"{name}_gait.json")
             if r.best.complete:
                 from .plots import save_gait_figures
@@ -354,6 +438,7 @@ def cmd_demo(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    json_path = _output_file(args.json, "--json")  # before the suite runs (minutes), not after
     if (Path.cwd() / "benchmarks" / "__main__.py").is_file() and str(Path.cwd()) not in sys.path:
         sys.path.insert(0, str(Path.cwd()))  # a console script's sys.path does not hold the checkout
     try:
@@ -361,6 +446,8 @@ def cmd_bench(args) -> int:
     except ImportError as exc:
         raise PinospineError("bench: the benchmark suite lives in the source tree; run `pinospine bench` or "
                              "`python -m benchmarks` from the root of a checkout") from exc
+    if json_path is not None:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
     argv = (["--quick"] if args.quick else []) + (["--json", args.json] if args.json else [])
     return int(bench_main(argv) or 0)
 

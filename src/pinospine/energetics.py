@@ -82,6 +82,25 @@ def stride_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, v
     }
 
 
+def actuator_work(m, phases, transitions, stance_torque) -> tuple[float, dict[str, float]]:
+    """The absolute work of every actuator over the stride (J) and its parts by transition and
+    stance (the ``cost="actuator_work"`` measure, docs/formulation.md): at each transition the
+    sum over joints of |impulse x mean of the before/after rates it acts on| (the foot's force
+    and ankle impulses are the ground's, not an actuator's); in each stance |G| times the total
+    variation of the angle the hip torque acts on (its power ``G (e + extra) . qd``; the
+    dissertation mapping's ``-G`` on the torso included) over the trajectory samples — exact
+    for a constant torque wherever the angle's rate keeps its sign between samples."""
+    parts: dict[str, float] = {}
+    for lab, t in transitions.items():
+        parts[lab] = float(sum(abs(t.work_by_joint[j]) for j in m.joints))
+    for lab, tq in stance_torque.items():
+        ((j, g),) = tq.items()
+        column = m.torque_vector({j: 1.0})  # generalised force of a unit torque (mapping included)
+        angle = phases[lab].trajectory.q @ column
+        parts[lab] = float(abs(g) * np.abs(np.diff(angle)).sum())
+    return float(sum(parts.values())), parts
+
+
 def integration_errors(phases) -> list[float]:
     """Per phase, the fixed point's end state (shooting grid) against the trajectory's
     (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
@@ -94,4 +113,4 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["integration_errors", "selection_objective", "stride_metrics"]
+__all__ = ["actuator_work", "integration_errors", "selection_objective", "stride_metrics"]

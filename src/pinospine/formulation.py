@@ -24,6 +24,16 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
 ``force_limit``
     ``None`` (default): the foot impulse magnitude is reported only; a number (N*s, e.g. the
     50 of §3.1.8.1) makes it a constraint.
+``cost``
+    What the cost of transport divides by ``m g SL``. ``"kinetic_energy"`` (default, eq.
+    3.11): the sum of the absolute kinetic-energy changes of the five transitions and the two
+    stances. ``"actuator_work"``: the absolute work of every actuator — each joint's impulse at
+    each transition and each stance hip torque over its stance — summed joint by joint, so that
+    opposite works of two joints within one transition no longer cancel (an actuator spends
+    energy on negative work too). Both are always reported (metrics ``kinetic_energy_work``,
+    ``actuator_work``). Written in the JSON ``formulation`` object and the store key only when
+    not the default, so the four-key documents and stored points of the other options keep
+    their keys.
 """
 
 from __future__ import annotations
@@ -36,7 +46,8 @@ from .errors import PinospineError
 
 TIMINGS = ("free", "mean_speed")
 TORQUE_MAPPINGS = ("physical", "dissertation")
-KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit")
+COSTS = ("kinetic_energy", "actuator_work")
+KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost")
 
 
 @dataclass(frozen=True)
@@ -48,6 +59,7 @@ class Formulation:
     torque_mapping: str = "physical"
     joint_limits: bool = True
     force_limit: float | None = None
+    cost: str = "kinetic_energy"
 
     def __post_init__(self):
         if self.timing not in TIMINGS:
@@ -62,6 +74,8 @@ class Formulation:
             if isinstance(fl, bool) or not isinstance(fl, int | float) or not math.isfinite(fl) or fl <= 0:
                 raise PinospineError(f"force_limit must be None or a positive number of N*s; got {fl!r}")
             object.__setattr__(self, "force_limit", float(fl))
+        if self.cost not in COSTS:
+            raise PinospineError(f"cost must be one of {', '.join(map(repr, COSTS))}; got {self.cost!r}")
 
     @property
     def physical(self) -> bool:
@@ -69,7 +83,11 @@ class Formulation:
         return self.torque_mapping == "physical"
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The choices as a dict (``cost`` only when not the default, eq. 3.11)."""
+        d = asdict(self)
+        if d["cost"] == COSTS[0]:
+            del d["cost"]
+        return d
 
     def key(self) -> str:
         """Canonical text of the choices (the results store's key column)."""
@@ -83,6 +101,8 @@ class Formulation:
             parts.append("dissertation torque mapping (NON-PHYSICAL)")
         if self.force_limit is not None:
             parts.append(f"force limit {self.force_limit:g} N*s")
+        if self.cost != COSTS[0]:
+            parts.append("actuator-work CoT")
         return ", ".join(parts)
 
 
@@ -92,7 +112,8 @@ DEFAULT = Formulation()
 LEGACY = Formulation(timing="mean_speed", torque_mapping="physical", joint_limits=False, force_limit=None)
 
 
-def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=None, force_limit=...) -> Formulation:
+def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=None, force_limit=...,
+                cost=None) -> Formulation:
     """A :class:`Formulation` from ``value`` (a Formulation, a dict with its keys, its
     :meth:`~Formulation.key` text, or None for the default) with the keyword options given
     (not None) replacing its fields. Unknown keys or values raise ``PinospineError`` naming
@@ -114,7 +135,7 @@ def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=No
             raise PinospineError(f"formulation: unknown keys {sorted(unknown)}; expected {', '.join(KEYS)}")
         base = Formulation(**{k: value[k] for k in KEYS if k in value})
     changes = {k: v for k, v in (("timing", timing), ("torque_mapping", torque_mapping),
-                                 ("joint_limits", joint_limits)) if v is not None}
+                                 ("joint_limits", joint_limits), ("cost", cost)) if v is not None}
     if force_limit is not ...:
         changes["force_limit"] = force_limit
     if not changes:
@@ -122,4 +143,4 @@ def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=No
     return Formulation(**{**base.to_dict(), **changes})
 
 
-__all__ = ["DEFAULT", "Formulation", "KEYS", "LEGACY", "TIMINGS", "TORQUE_MAPPINGS", "formulation"]
+__all__ = ["COSTS", "DEFAULT", "Formulation", "KEYS", "LEGACY", "TIMINGS", "TORQUE_MAPPINGS", "formulation"]

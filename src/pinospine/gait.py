@@ -43,7 +43,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
                   samples_per_step: int = 2, force_limit: float | None = None, formulation=None,
                   timing: str | None = None, torque_mapping: str | None = None,
-                  joint_limits: bool | None = None) -> GaitResult:
+                  joint_limits: bool | None = None, cost: str | None = None) -> GaitResult:
     """Evaluate one stride of the bound from a decision vector.
 
     Parameters
@@ -86,6 +86,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     sf = _checks.positive("stride_frequency", stride_frequency)
     closure = _checks.choice("closure", closure, ("solve", "constraint"))
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            cost=cost,
                             force_limit=... if force_limit is None else force_limit)
     m = model_for(m, form)
     d = split(m, x, form.timing)

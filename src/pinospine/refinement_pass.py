@@ -35,16 +35,16 @@ def _torques(x: np.ndarray, reference: np.ndarray, base: int) -> np.ndarray:
 def refine_point(model: str, speed: float, stride_frequency: float, starts: list[tuple[str, list, tuple | None]],
                  formulation, budget: int = BUDGET) -> dict:
     """Refine one point from each start ``(origin, decision, found_at)`` (runs in a worker
-    process): ``{"origin", "gait", "evaluations", "attempts"}`` of the best refined gait
-    (feasible first, then the lowest cost of transport), ``gait`` None when no start gave a
-    feasible one."""
+    process): ``{"origin", "gait", "evaluations", "attempts", "start"}`` — the best refined
+    gait (feasible first, then the lowest cost of transport; None when no start gave a feasible
+    one) and the first start as evaluated under ``formulation``."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .models import load_model
 
     m = load_model(model)
     form = make_formulation(formulation)
     base = decision_size(m, timing=form.timing)
-    best, attempts, evaluations = None, [], 0
+    best, attempts, evaluations, first = None, [], 0, None
     own = np.asarray(starts[0][1], dtype=float) if starts else None
     for origin, x, at in starts:
         x = np.asarray(x, dtype=float)
@@ -56,21 +56,23 @@ def refine_point(model: str, speed: float, stride_frequency: float, starts: list
             t0 = time.perf_counter()
             ref = refine_gait(m, speed, stride_frequency, c, formulation=form, budget=budget)
             evaluations += ref.evaluations
+            first = first or ref.start
             g = ref.gait
             attempts.append({"budget": "refine", "start": origin, "evaluations": ref.evaluations,
                              "iterations": ref.iterations, "status": ref.status, "feasible": g.feasible,
                              "cost_of_transport": g.cost_of_transport, "violation_measure": g.violation_measure,
                              "cost_of_transport_before": ref.start.cost_of_transport,
+                             "feasible_before": ref.start.feasible,
                              "wall_time": time.perf_counter() - t0})
             if g.feasible and (best is None or g.cost_of_transport < best[1].cost_of_transport):
                 best = (origin, g)
     return {"origin": best[0] if best else None, "gait": best[1] if best else None, "evaluations": evaluations,
-            "attempts": attempts}
+            "attempts": attempts, "start": first}
 
 
 def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articulated"), budget: int = BUDGET,
                  neighbours: bool = False, again: bool = False, workers: int | None = None,
-                 time_limit: float | None = None, progress: bool = True) -> dict:
+                 time_limit: float | None = None, progress: bool = True, from_formulation=None) -> dict:
     """Refine the stored points of ``formulation`` in ``db`` (see the module docstring).
 
     Parameters
@@ -91,6 +93,12 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
         Worker processes (default: every core).
     time_limit : float, optional
         s: no point starts after this.
+    from_formulation : Formulation, dict or None
+        Start from the gaits stored under this other formulation (same decision layout) and
+        store the refined ones under ``formulation``: a variant computed from another's gaits
+        without annealing again. A point already stored under ``formulation`` is skipped unless
+        ``again``; one whose refinement finds no feasible gait is stored as its start evaluated
+        under ``formulation``.
 
     Returns
     -------
@@ -107,11 +115,15 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
         raise PinospineError(f"budget must be a positive integer number of evaluations, got {budget!r}")
     form = make_formulation(formulation)
+    source = None if from_formulation is None else make_formulation(from_formulation)
+    if source is not None and source.timing != form.timing:
+        raise PinospineError("from_formulation must have the same timing as formulation (the same decision layout)")
     t0 = time.perf_counter()
     jobs, skipped = [], 0
     with ResultStore(db, readonly=True) as store:
         for model in models:
-            rows = [r for r in store.points(model, with_gait=True, formulation=form)]
+            done_here = set() if source is None else set(store.finished(model, formulation=form))
+            rows = [r for r in store.points(model, with_gait=True, formulation=source or form)]
             finals = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[-1]}
             firsts = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[0]}
             decided = {p: {"feasible": bool(r["feasible"]), "complete": bool(r["complete"]),
@@ -120,7 +132,7 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                 if not r["complete"]:
                     skipped += 1
                     continue
-                if REFINED in str(r["budget"]) and not again:
+                if (source is None and REFINED in str(r["budget"]) or p in done_here) and not again:
                     skipped += 1
                     continue
                 starts = [("own", decided[p]["decision"], None)]
@@ -154,10 +166,10 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                 out["tried"] += 1
                 if bar is not None:
                     bar.update(1)
-                _store(store, final, first, res, form)
-                if res["gait"] is not None and (not final["feasible"]
-                                                or res["gait"].cost_of_transport < final["cost_of_transport"]):
-                    out["refined"] += 1
+                _store(store, final, first, res, form, source)
+                if source is not None or (res["gait"] is not None and (
+                        not final["feasible"] or res["gait"].cost_of_transport < final["cost_of_transport"])):
+                    out["refined"] += 1  # (from another formulation: every point is stored anew)
     if bar is not None:
         bar.close()
     out["pending"] = len(jobs)
@@ -165,15 +177,26 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     return out
 
 
-def _store(store: ResultStore, final: dict, first: dict | None, res: dict, form) -> None:
+def _store(store: ResultStore, final: dict, first: dict | None, res: dict, form, source=None) -> None:
     """Store a refined point: its stored selection row and the refined final row (replacing the
     stored final row when better), or, when the refinement found nothing better, the stored final
-    row relabelled as refined (so that the pass does not repeat it) with its attempts added."""
+    row relabelled as refined (so that the pass does not repeat it) with its attempts added.
+    From another formulation's gaits (``source``): the start and the refined gait (or the start
+    again) as the point's two rows under ``form``."""
     old_attempts = json.loads(final["attempts"]) if final.get("attempts") else []
     attempts = old_attempts + res["attempts"]
     label = str(final["budget"]) if REFINED in str(final["budget"]) else f"{final['budget']}{REFINED}"
     evaluations = int(final["evaluations"] or 0) + res["evaluations"]
     g = res["gait"]
+    if source is not None:
+        start = res["start"]
+        best = g if g is not None and (not start.feasible or g.cost_of_transport < start.cost_of_transport) else start
+        common = dict(budget=label, rng=final["rng"], seed_origin="variant", evaluations=evaluations,
+                      wall_time=sum(a["wall_time"] for a in res["attempts"]), restarts=0, seed_point=None,
+                      attempts=attempts)
+        store.put_point([point_row(start, STAGES[0], **common), point_row(best, STAGES[-1], **common)],
+                        replace="always")
+        return
     better = g is not None and (not final["feasible"] or g.cost_of_transport < final["cost_of_transport"])
     if better:
         seed_point = res["origin"].split("@", 1)[1] if res["origin"].startswith("neighbour@") else final["seed_point"]

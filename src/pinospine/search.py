@@ -189,7 +189,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
                 optimise_torques: bool = True, progress: bool = True, *, table: FixedPointTable | None = None,
                 active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False,
                 formulation=None, timing: str | None = None, torque_mapping: str | None = None,
-                joint_limits: bool | None = None, force_limit: float | None = None,
+                joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
                 refine: bool | int = False) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
@@ -250,6 +250,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     else:
         raise PinospineError(f"refine must be True, False or a positive number of evaluations, got {refine!r}")
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            cost=cost,
                             force_limit=... if force_limit is None else force_limit)
     torques = dict(DEFAULT_TORQUES)
     if active_torques:

@@ -24,7 +24,7 @@ import pinocchio as pin
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations
 from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
-from .energetics import selection_objective, stride_metrics
+from .energetics import actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
@@ -437,14 +437,21 @@ class StrideProblem:
                       - m._kinetic_energy(phases[lab].q0, phases[lab].qd0) for lab in ("2", "4")}
         parts = {lab: abs(t.kinetic_energy_change) for lab, t in transitions.items()}
         parts.update({lab: abs(v) for lab, v in stance_dke.items()})
-        total_work = float(sum(parts.values()))
+        ke_work = float(sum(parts.values()))
+        act_work, act_parts = actuator_work(m, phases, transitions, self.stance_torque)
+        # the CoT's measure (formulation.cost): eq. 3.11's kinetic-energy changes, or every
+        # actuator's absolute work; both are reported
+        total_work = act_work if self.formulation.cost == "actuator_work" else ke_work
         weight = m.total_mass * GRAVITY
         cot = total_work / (weight * self.sl)
         sm = selection_objective(transitions, self.stance_torque, geo.durations)
         metrics["min_stance_vertical_force"] = stance_min_force
         metrics["max_stance_friction_ratio"] = stance_friction
-        metrics.update(stride_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, vx_td, dl,
+        metrics.update(stride_metrics(m, geo, phases, transitions, stance_dke, parts, ke_work, vx_td, dl,
                                       closure_rel, self.stance_torque))
+        metrics["kinetic_energy_work"] = ke_work
+        metrics["actuator_work"] = act_work
+        metrics["actuator_work_parts"] = act_parts
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

@@ -37,6 +37,8 @@ class Variant:
     formulation: Formulation
     thin: bool  # every other speed and stride frequency of the dissertation's grid
     purpose: str
+    # computed from this other variant's stored gaits by the refinement pass (no annealing)
+    source: str | None = None
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
@@ -56,6 +58,9 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "the default with mean-speed timing: isolates what free timing changes"),
     Variant("force_limit", Formulation("free", "physical", True, 50.0), True,
             "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
+    Variant("actuator_work", Formulation(cost="actuator_work"), False,
+            "the default with the cost of transport from every actuator's absolute work instead of eq. 3.11's "
+            "kinetic-energy changes (computed from the default's gaits by the refinement pass)", source="default"),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
@@ -92,6 +97,18 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
         with ResultStore(p["db"]) as store:
             imported = store.import_rows(p["export"])
     out = {"variant": name, "imported": imported}
+    if v.source is not None:  # from the source variant's gaits, refined under this formulation
+        from .refinement_pass import refine_store
+
+        src = paths(v.source, root)["export"]
+        if not src.exists():
+            raise PinospineError(f"variant {name!r} is computed from {v.source!r}'s gaits: run that first")
+        with ResultStore(p["db"]) as store:
+            out["imported"] += store.import_rows(src)
+        out.update(refine_store(p["db"], formulation=v.formulation, from_formulation=variant(v.source).formulation,
+                                workers=workers, time_limit=minutes * 60.0, progress=progress, models=models))
+        write_outputs(name, root)
+        return out
     # both models in one sweep: the coordinator alternates between their frontiers
     rep = sweep(list(models), v.speeds(), {m: v.frequencies(m) for m in models}, preset=preset, db=p["db"],
                 workers=workers, rng=rng, progress=progress, formulation=v.formulation, time_limit=minutes * 60.0,

@@ -230,7 +230,8 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
     with path.open(newline="") as f:
         for r in csv.DictReader(f):
             by[(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"])].append(r)
-    budgets = ("quick", "standard", "paper")
+    order = ("quick", "quick+refine", "standard", "standard+refine", "paper", "paper+refine")
+    budgets = [b for b in order if any(k[3] == b for k in by)]
     table = []
     for (m, sp, sf) in sorted({k[:3] for k in by}):
         cells, prev, moves = [], None, []
@@ -245,13 +246,73 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
                 continue
             lo = min(cots)
             spread = (max(cots) - lo) / lo if lo > 0 else math.nan
-            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %)")
+            ev = sorted(float(r["evaluations"]) for r in rs)[len(rs) // 2]
+            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %, {ev:.0f} ev.)")
             if prev is not None:
                 moves.append(f"{100 * (lo - prev) / prev:+.1f} %")
             prev = lo
         table.append([m, _f(sp, "g"), _f(sf, "g")] + cells + [", ".join(moves) or "–"])
     return _table(["model", "speed m/s", "SF 1/s"] + [f"best CoT, {b}" for b in budgets]
-                  + ["change of the best between budgets"], table)
+                  + ["change of the best between columns"], table)
+
+
+def refinement_rows(root: str | Path, name: str) -> list[dict]:
+    """Per refined point of variant ``name`` (from its committed export's attempts): model,
+    speed, stride frequency, the CoT before the pass (the stored annealed gait's), after, and
+    the refinement's evaluations."""
+    import gzip
+    import json
+
+    path = paths(name, root)["export"]
+    if not path.exists():
+        return []
+    out = []
+    with gzip.open(path, "rt") as f:
+        for line in f:
+            r = json.loads(line)
+            if r["stage"] != "optimisation" or "+refine" not in str(r.get("budget")):
+                continue
+            tries = [a for a in json.loads(r.get("attempts") or "[]") if a.get("budget") == "refine"]
+            if not tries:
+                continue
+            before = tries[0].get("cost_of_transport_before")
+            searches = [a for a in json.loads(r.get("attempts") or "[]") if a.get("budget") != "refine"]
+            # the annealed gait was feasible when a search attempt of the point was (the store keeps
+            # the best attempt); a pass that made an infeasible point feasible has no ratio
+            was_feasible = tries[0].get("feasible_before", any(a.get("feasible") for a in searches))
+            out.append({"model": r["model"], "speed": r["speed"], "stride_frequency": r["stride_frequency"],
+                        "before": before if was_feasible and before is not None else math.nan,
+                        "made_feasible": bool(r["feasible"]) and not was_feasible,
+                        "after": r["cost_of_transport"] if r["feasible"] else math.nan,
+                        "feasible": bool(r["feasible"]), "evaluations": sum(a["evaluations"] for a in tries)})
+    return out
+
+
+def refinement_section(root: str | Path = ".") -> str:
+    """What the refinement pass changed, per variant and model: points refined, points whose
+    gait it made cheaper, and the median and range of the after/before CoT ratio."""
+    table = []
+    for name in VARIANTS:
+        rows = refinement_rows(root, name)
+        for m in MODELS:
+            rs = [r for r in rows if r["model"] == m]
+            if not rs:
+                continue
+            pairs = [(r["before"], r["after"]) for r in rs
+                     if r["before"] is not None and math.isfinite(r["before"] or math.nan)
+                     and math.isfinite(r["after"])]
+            ratio = np.array([a / b for b, a in pairs if b > 0])
+            cheaper = int(np.sum(ratio < 1 - 1e-9)) if len(ratio) else 0
+            ev = np.median([r["evaluations"] for r in rs])
+            made = sum(r["made_feasible"] for r in rs)
+            table.append([f"`{name}`", m, str(len(rs)), str(cheaper), str(made),
+                          _f(float(np.median(ratio)), ".2f") if len(ratio) else "–",
+                          f"{_f(float(ratio.min()), '.2f')}–{_f(float(ratio.max()), '.2f')}" if len(ratio) else "–",
+                          f"{ev:.0f}"])
+    if not table:
+        return "No refinement pass yet (`pinospine study refine VARIANT`)."
+    return _table(["variant", "model", "points refined", "made cheaper", "made feasible", "median CoT after / before",
+                   "range", "median evaluations"], table)
 
 
 def render(root: str | Path = ".") -> str:
@@ -268,6 +329,12 @@ def render(root: str | Path = ".") -> str:
              "annealer seed while infeasible; a constructive seed on the last rung of a point with no feasible "
              "neighbour; neighbours' gaits as seeds in both directions; one retry after a neighbour becomes "
              "feasible).", ""]
+    refined = sum(1 for rows in all_rows.values() for r in rows if "+refine" in str(r.get("budget", "")))
+    if refined:
+        lines += [f"{refined} stored points (budget label `...+refine`) were then refined locally by "
+                  "`pinospine study refine VARIANT` (SLSQP on the CoT under every feasibility check, from the "
+                  "point's own gait and, with `--neighbours`, its feasible neighbours'; docs/search.md, \"Local "
+                  "refinement\"); a refined gait replaced the stored one only when feasible and cheaper.", ""]
     lines += ["## Status", ""]
     st = []
     for name, v in VARIANTS.items():
@@ -291,9 +358,16 @@ def render(root: str | Path = ".") -> str:
         else:
             lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
+    lines += ["## What the local refinement changed", "",
+              "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
+              "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
+              "one it started from (feasible before and after).", "", refinement_section(root), ""]
     lines += ["## Convergence in search effort (`default`)", "",
               "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
-              "with three annealer seeds from the same starts (`pinospine study convergence`).", "",
+              "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
+              "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the least "
+              "feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
+              "(max - min, relative to the least) and the median evaluations per search.", "",
               convergence_section(root), ""]
     return "\n".join(lines) + "\n"
 

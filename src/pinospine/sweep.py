@@ -210,7 +210,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           budget=None, db: str | Path = "results.sqlite", workers: int | None = None, scheduler: str | None = None,
           rng: int = 0, optimise_torques: bool = True, progress: bool = True, constructive: bool | str = False,
           *, formulation=None, timing: str | None = None, torque_mapping: str | None = None,
-          joint_limits: bool | None = None, force_limit: float | None = None, budgets=None,
+          joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
+          budgets=None,
           max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False,
           retry_infeasible: bool = False, refine: bool | int = False) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
@@ -278,6 +279,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     retries = max_retries if max_retries is not None else (1 if len(ladder) > 1 else 0)
     policy = PointPolicy(budgets=ladder, rng=rng, constructive=constructive, max_retries=retries, refine=refine)
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
+                            cost=cost,
                             force_limit=... if force_limit is None else force_limit)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise PinospineError(f"workers must be a positive integer, got {workers!r}")
