@@ -15,6 +15,7 @@ from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, mod
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .refinement import Refinement, refine_gait
 from .refinement_pass import refine_store
+from .report import report
 from .search import SearchResult, search_gait
 from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
@@ -37,6 +38,7 @@ __all__ = [
     "Refinement",
     "refine_gait",
     "refine_store",
+    "report",
     "GaitResult",
     "Violation",
     "decision_bounds",

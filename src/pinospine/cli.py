@@ -392,6 +392,16 @@ def cmd_study(args) -> int:
     return 0
 
 
+def cmd_report(args) -> int:
+    import pinospine as ps
+    from pinospine.report import check_output_dir
+
+    check_output_dir(args.out, create=False, name="-o/--out")  # before any work
+    path = ps.report(args.db, args.out, progress=not args.quiet)
+    print(f"wrote {path} (figures in {path.parent / 'figures'}, playback pages in {path.parent / 'playback'})")
+    return 0
+
+
 def cmd_demo(args) -> int:
     import pinospine as ps
     from pinospine.store import ResultStore, search_rows
@@ -560,6 +570,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="convergence: end every search with the local refinement")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
+
+    rp = _sub(sub, "report", "the analysis report of a results database: PNG figures and one self-contained HTML page "
+              "(docs/report.md)")
+    rp.add_argument("--db", default=DEFAULT_DB, help="results database to report on (default: %(default)s)")
+    rp.add_argument("-o", "--out", required=True, metavar="DIR",
+                    help="output folder: index.html, figures/ and playback/ are written there")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.set_defaults(func=cmd_report)
 
     b = _sub(sub, "bench", "the benchmark suite (from a source checkout)")
     b.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run, not figures to quote)")

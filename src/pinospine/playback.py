@@ -59,10 +59,13 @@ def stride_frames(doc: dict, fps: float = 60.0, strides: int = 1) -> tuple[np.nd
 
 
 def gait_page(gait, path: str | Path | None = None, fps: float = 60.0, strides: int = 3, follow: bool = True,
-              repetitions: int = 1000) -> str:
+              repetitions: int = 1000, viewer_script: str | None = None) -> str:
     """The static HTML page that plays ``gait`` (GaitResult, JSON document or path).
 
-    Returns the HTML text; writes it to ``path`` when given.
+    Returns the HTML text; writes it to ``path`` when given. ``viewer_script``: None (default)
+    inlines meshcat's viewer script, so the page stands alone; a relative path (URL) makes the
+    page load it from there instead (written once with :func:`write_viewer_script`), so that
+    many pages share one copy.
     """
     import meshcat
     import meshcat.geometry as mg
@@ -126,16 +129,35 @@ def gait_page(gait, path: str | Path | None = None, fps: float = 60.0, strides: 
             T[:3, 3] = [span / 2 - 2.0 + shift, 0.0, -0.001]
             frame["ground/plane"].set_transform(T)
     vis.set_animation(anim, play=True, repetitions=repetitions)
-    html = _html(rec.commands, f"pinospine: {doc['model']} {doc['speed']:g} m/s, {doc['stride_frequency']:g}/s")
+    html = _html(rec.commands, f"pinospine: {doc['model']} {doc['speed']:g} m/s, {doc['stride_frequency']:g}/s",
+                 viewer_script)
     if path is not None:
         Path(path).write_text(html)
     return html
 
 
-def _html(commands: list[bytes], title: str) -> str:
+def _viewer_source() -> Path:
     import meshcat
 
-    script = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+    return Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+
+
+def write_viewer_script(folder: str | Path) -> Path:
+    """Write meshcat's viewer script into ``folder`` (once: an identical copy is kept) and
+    return its path, for pages made with ``gait_page(..., viewer_script=...)``."""
+    src = _viewer_source()
+    dest = Path(folder) / "meshcat.min.js"
+    if not (dest.is_file() and dest.stat().st_size == src.stat().st_size):
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        dest.write_bytes(src.read_bytes())
+    return dest
+
+
+def _html(commands: list[bytes], title: str, viewer_script: str | None = None) -> str:
+    if viewer_script is None:
+        viewer = f"<script>\n{_viewer_source().read_text()}\n</script>"
+    else:
+        viewer = f'<script src="{Path(viewer_script).as_posix().replace(chr(34), "%22")}"></script>'
     calls = "\n".join(
         "viewer.handle_command_bytearray(Uint8Array.from(atob(\"{}\"), c => c.charCodeAt(0)));".format(
             base64.b64encode(c).decode("ascii")) for c in commands)
@@ -145,9 +167,7 @@ def _html(commands: list[bytes], title: str) -> str:
 <style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style></head>
 <body>
 <div id="meshcat-pane"></div>
-<script>
-{script}
-</script>
+{viewer}
 <script>
 var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 window.viewer = viewer;
