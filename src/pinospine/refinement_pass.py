@@ -85,8 +85,10 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     budget : int
         Evaluations per refinement start.
     neighbours : bool
-        Also start from every feasible neighbour's stored gait (timing carried over as the
-        sweep's continuation does), not only the point's own.
+        Also start from the stored gait of every feasible neighbour that costs less than the
+        point's own (any feasible neighbour when the point is infeasible; timing carried over
+        as the sweep's continuation does); with ``again``, a refined point without such a
+        neighbour is skipped.
     again : bool
         Refine points already refined (a second pass, e.g. with ``neighbours`` after the first).
     workers : int, optional
@@ -137,10 +139,16 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                     continue
                 starts = [("own", decided[p]["decision"], None)]
                 if neighbours:
+                    # a feasible neighbour whose gait costs less than this point's (any, when this
+                    # point is infeasible) may lie in a cheaper basin: refine from it too
                     for origin, x in neighbour_seeds(decided, p):
-                        if decided[tuple(float(v) for v in origin.split("@", 1)[1].split(","))]["feasible"]:
-                            at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
+                        at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
+                        if decided[at]["feasible"] and (not r["feasible"]
+                                                        or finals[at]["cost_of_transport"] < r["cost_of_transport"]):
                             starts.append((origin, x, at))
+                    if len(starts) == 1 and REFINED in str(r["budget"]):
+                        skipped += 1  # refined already, and no cheaper neighbour to start from
+                        continue
                 jobs.append((model, p, starts, r, firsts.get(p)))
     # cheapest-looking first does not matter; the grid order keeps neighbours' refinements close
     out = {"refined": 0, "tried": 0, "skipped": skipped, "pending": 0}
