@@ -11,7 +11,7 @@ import pytest
 
 from pinospine.cli import main
 
-SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "import", "study", "bench"]
+SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "import", "study", "bench", "report"]
 
 
 def run(*args, timeout=300):

@@ -238,6 +238,18 @@ CASES = {
         (["bench", "quick"], "quick", "unrecognized arguments"),
         (["bench", "--bogus"], "--bogus", "unrecognized arguments"),
     ],
+    "report": [
+        (["report", "--db", f"{D}/adir", "-o", f"{D}/rep"], "db", "not a results database file"),
+        (["report", "--db", f"{D}/foreign.sqlite", "-o", f"{D}/rep"], "db", "not a pinospine results database"),
+        (["report", "--db", f"{D}/afile.txt", "-o", f"{D}/rep"], "db", "not a readable pinospine results database"),
+        (["report", "--db", f"{D}/future.sqlite", "-o", f"{D}/rep"], "db", "schema version 99, expected 2"),
+        (["report", "--db", f"{D}/missing/r.sqlite", "-o", f"{D}/rep"], "db", "no results database"),
+        (["report", "--db", f"{D}/store.sqlite", "-o", f"{D}/afile.txt"], "--out", "expected a folder"),
+        (["report", "--db", f"{D}/store.sqlite", "-o", f"{D}/afile.txt/sub"], "--out", "is a file, not a folder"),
+        (["report", "--db", f"{D}/store.sqlite", "-o", ""], "--out", "expected a folder"),
+        (["report", "--db", f"{D}/store.sqlite"], "--out", "required"),
+        (["report", "-o", f"{D}/rep", "--bogus"], "--bogus", "unrecognized arguments"),
+    ],
 }
 TABLE = [pytest.param(sub, args, name, expected, id=f"{sub}-{i}")
          for sub, rows in CASES.items() for i, (args, name, expected) in enumerate(rows)]

@@ -438,9 +438,10 @@ def cmd_demo(args) -> int:
     if len(sfs) > 1 or str(args.budget) == "quick":
         print(f"note: the rows are each model's reference point ({', '.join(f'{sf:g}' for sf in sorted(sfs))} "
               f"strides/s) at the {args.budget} budget: not a comparison of the backs (docs/study.md is)")
+    page = ps.report(db, out / "report", progress=not args.quiet)
     print(f"stored in {db}; gaits in {out}/rigid_gait.json and {out}/articulated_gait.json; figures "
           f"{out}/<model>_{{ground_forces,energy,work_shares,stick_figures}}.png; browser playback "
-          f"{out}/<model>_playback.html")
+          f"{out}/<model>_playback.html; the analysis report of the store: {page}")
     for name, _, _, g in results:
         for v in g.violations[:6]:
             print(f"  {name}: {v.name} at {v.where}: {v.value:.4g} (bound {v.bound:.4g})")
