@@ -66,7 +66,8 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
            "violation_measure", "max_impulse_force", "max_vertical_impulse", "max_impulsive_torque",
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
-           "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "budget", "rng", "restarts",
+           "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
+           "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
 
@@ -170,7 +171,17 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
             continue
         g = json.loads(r["gait"])
         met = g.get("metrics") or {}
+        if r["complete"] and "actuator_work" not in met:
+            # stored before the actuator work was reported: measured on the re-evaluated gait
+            from .gait import reevaluate
+
+            met = dict(met)
+            again = reevaluate(g).metrics
+            for k in ("kinetic_energy_work", "actuator_work", "actuator_work_parts"):
+                met[k] = again.get(k)
         shares = met.get("work_shares") or {}
+        if (g.get("formulation") or {}).get("cost") == "actuator_work" and met.get("actuator_work"):
+            shares = {k: v / met["actuator_work"] for k, v in (met.get("actuator_work_parts") or {}).items()}
         dom = max(shares.items(), key=lambda kv: kv[1] if kv[1] is not None else -1.0, default=(None, None))
         mid, stance = math.nan, math.nan
         for t in g.get("transitions", []):
@@ -183,6 +194,8 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
                 stance = max(max(joints), stance) if math.isfinite(stance) else max(joints)
         row = {k: r.get(k) for k in SUMMARY if k in r}
         row.update({"stance_fraction": met.get("stance_fraction"), "dominant_part": dom[0], "dominant_share": dom[1],
+                    "kinetic_energy_work": met.get("kinetic_energy_work", r.get("total_work")),
+                    "actuator_work": met.get("actuator_work"),
                     "midflight_joint_impulse": mid, "stance_joint_impulse": stance,
                     "feasible": int(bool(r["feasible"])), "complete": int(bool(r["complete"]))})
         out.append(row)

@@ -14,10 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from .constraints import IMPULSE_LIMIT
+from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
 MODELS = ("rigid", "articulated")
+MASS = 24.0  # kg, both built-in models (docs/models.md)
 
 
 def _f(v, spec=".3f") -> str:
@@ -75,6 +77,15 @@ def impulse_limited_cot(rows: list[dict], model: str, speed: float, limit: float
     return float(x), float(a2 * x + b2)
 
 
+def other_cot(row: dict, measure: str) -> float:
+    """The cost of transport of a stored gait under ``measure`` (``"actuator_work"`` or
+    ``"kinetic_energy_work"``, both in the summary): that work over m g SL (the models' 24 kg)."""
+    w = row.get(measure)
+    if w is None or not math.isfinite(w):
+        return math.nan
+    return w / (MASS * GRAVITY * row["speed"] / row["stride_frequency"])
+
+
 def variant_section(name: str, rows: list[dict]) -> str:
     v = VARIANTS[name]
     lines = [f"### `{name}` — {v.purpose}", ""]
@@ -88,23 +99,27 @@ def variant_section(name: str, rows: list[dict]) -> str:
                                           for m in MODELS) + ".")
     lines.append("")
     best = best_by_speed(rows)
+    other = "kinetic_energy_work" if f.cost == "actuator_work" else "actuator_work"
+    other_label = ("that gait's eq. 3.11 CoT" if other == "kinetic_energy_work"
+                   else "that gait's actuator-work CoT")
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
-              "largest work share"]
+              "largest work share", other_label]
     table = []
     for m in MODELS:
         for s in v.speeds():
             k, n = coverage(rows, m, s)
             b = best.get((m, s))
             if b is None:
-                table.append([m, _f(s, "g"), f"{k} / {n}"] + ["–"] * 7)
+                table.append([m, _f(s, "g"), f"{k} / {n}"] + ["–"] * 8)
                 continue
             table.append([m, _f(s, "g"), f"{k} / {n}", _f(b["cost_of_transport"], ".4f"),
                           _f(b["stride_frequency"], "g"), _f(abs(b["max_vertical_impulse"]), ".1f"),
                           f"{_f(b['max_impulsive_torque'], '.2f')} ({b['max_impulsive_torque_joint']}@"
                           f"{b['max_impulsive_torque_where']})", _f(b["midflight_joint_impulse"], ".2f"),
                           _f(b["stance_fraction"], ".2f"),
-                          f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %"])
+                          f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %",
+                          _f(other_cot(b, other), ".4f")])
     lines.append(_table(header, table))
     lines.append("")
     lines.append(ratio_table(rows, v.speeds()))
@@ -205,15 +220,18 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
             stance = np.mean([b["stance_fraction"] for b in bs])
             mid = np.nanmean([b["midflight_joint_impulse"] for b in bs])
             imp = np.mean([abs(b["max_vertical_impulse"]) for b in bs])
+            ratio = [b.get("actuator_work", math.nan) / b["kinetic_energy_work"] for b in bs
+                     if b.get("kinetic_energy_work") and math.isfinite(b.get("actuator_work", math.nan))]
+            cancel = float(np.mean(ratio)) if ratio else math.nan
             parts = defaultdict(int)
             for b in bs:
                 parts[b["dominant_part"]] += 1
             dom = ", ".join(f"{k} ×{n}" for k, n in sorted(parts.items(), key=lambda kv: -kv[1]))
             table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(imp, ".1f"), _f(mid, ".2f"),
-                          dom])
+                          dom, _f(cancel, ".1f")])
     return _table(["variant", "model", "speeds with a gait", "mean best CoT", "mean stance fraction",
                    "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
-                   "largest work share (count over speeds)"], table)
+                   "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work"], table)
 
 
 def convergence_section(root: str | Path, variant_name: str = "default") -> str:
