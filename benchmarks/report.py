@@ -53,8 +53,10 @@ def print_report(rows: list[Row], machine: dict, settings: Settings) -> None:
     if fam.get("api"):
         print("\n== 1. Model API calls vs the raw Pinocchio calls inside them (median per call)")
         body = [(r.model, r.name + (f"[{r.phase}]" if r.phase else ""), _t(r.seconds), _t(r.extra["raw_s"]),
-                 _t(r.extra["core_s"]), _x(r.ratio), r.notes.removeprefix("raw = ")[:70]) for r in api]
-        print(_table(("model", "call", "API", "raw", "core", "API/raw", "raw = Pinocchio calls inside"), body))
+                 _t(r.extra["core_s"]), _x(r.ratio), _t(r.extra.get("mapped_s")), _x(r.extra.get("ratio_mapped")),
+                 r.notes.removeprefix("raw = ")[:70]) for r in api]
+        print(_table(("model", "call", "API", "raw", "core", "API/raw", "mapped", "API/mapped",
+                      "raw = Pinocchio calls inside"), body))
         print("\n".join(_others(fam["api"])))
 
     hot = [r for r in fam.get("hotpath", []) if r.status == "ok"]

@@ -69,6 +69,7 @@ def test_api_rows_cover_every_call(report):
         assert names == API_CALLS, (model, API_CALLS ^ names)
     for r in api:
         assert _finite(r["raw_s"]) and _finite(r["ratio"]) and r["ratio"] > 0, r
+        assert _finite(r["mapped_s"]) and _finite(r["ratio_mapped"]) and r["ratio_mapped"] > 0, r
 
 
 def test_hotpath_rows_per_phase_model_kernel(report):
@@ -144,3 +145,14 @@ def test_native_parsing():
     assert total == 6 and counts["pinocchio"] == 3 and counts["interpreter"] == 1 and counts["numpy"] == 2
     assert native._per_call("warm-up\n12 calls 0.001500000 s/call\n") == pytest.approx(0.0015)
     assert native._per_call("no report") is None
+
+
+def test_api_ab_runs_against_a_revision():
+    """``python -m benchmarks.api_ab``: this checkout's API against HEAD's, every api row once."""
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.api_ab", "--against", "HEAD", "--rounds", "1"],
+                          cwd=str(REPO), capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    rows = [line for line in proc.stdout.splitlines()[1:] if line.strip()]
+    assert len(rows) == 2 * 9, proc.stdout
+    for line in rows:
+        assert line.split()[0] in MODELS and line.count("x ") >= 4, line

@@ -6,7 +6,10 @@ time, and return a :class:`QuadrupedModel` whose methods take and return the the
 coordinates of CONVENTIONS §1 (``docs/conventions.md``: SI units, radians, angles
 counter-clockwise positive). All dynamics are Pinocchio's: CRBA, ABA, the KKT contact
 dynamics for a pinned foot, impulse dynamics for a plastic touchdown, frame Jacobians.
-``Model``/``Data`` are built once per model and reused by every call.
+``Model``/``Data`` are built once per model and reused by every call, and so are the
+constant coordinate-map matrices and small work buffers of the public methods' fast paths
+(one ``ndarray.dot`` per vector argument maps it and checks it; docs/performance.md, "The
+model API's own cost"): a model, like its ``Data``, serves one thread at a time.
 """
 
 from __future__ import annotations
@@ -33,6 +36,56 @@ from .urdf_reading import (  # noqa: F401 (BUILTIN_MODELS, urdf_path re-exported
 GRAVITY = 9.81  # m/s^2, along -z (CONVENTIONS §1)
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]  # rows of a 3-D vector that live in the sagittal plane
+_XZ_INDEX = np.array(_XZ)  # the same as an index array: v[_XZ_INDEX] is a fresh (2,) array, the cheapest copy
+_isfinite = math.isfinite
+
+try:  # the gufunc behind np.linalg.solve, without its wrapper (~3 us of a 7x7 solve): same LAPACK call, same bits
+    from numpy.linalg._umath_linalg import solve1 as _gufunc_solve1
+except ImportError:  # pragma: no cover - numpy moved it
+    _gufunc_solve1 = None
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """``x = np.linalg.solve(a, b)`` and ``x.tolist()``, for a square float ``a`` and a vector
+    ``b``, minus the wrapper (the same gufunc, the same bits).
+
+    A result that is not finite (an overflow: the impulse systems solved here have
+    determinant +-1, or +-2 under the dissertation mapping, so they are never singular) and a
+    warning raised as an error are left to ``np.linalg.solve`` itself, which decides as it
+    always did."""
+    if _gufunc_solve1 is not None:
+        try:
+            x = _gufunc_solve1(a, b, signature="dd->d")
+        except RuntimeWarning:
+            pass
+        else:
+            xs = x.tolist()
+            if _isfinite(sum(xs)):  # Python floats: no overflow warning of their own
+                return x, xs
+    x = np.linalg.solve(a, b)
+    return x, x.tolist()
+
+
+def _to_pin(Pe: np.ndarray, value, out: np.ndarray, name: str, n: int) -> None:
+    """Write ``P @ value`` (Pinocchio coordinates) to ``out[:n]``, checking ``value`` as
+    :func:`pinospine._checks.vector` does (the same errors), at the cost of the map alone.
+
+    ``Pe`` is ``P`` with a row of ones below it, so ``out[n]`` is the sum of the entries,
+    finite exactly when every entry is (or on overflow, which the full check then accepts).
+    ``ndarray.dot`` into ``out`` accepts exactly the length-``n`` inputs with a float64
+    product (the same values ``np.asarray(value, dtype=float)`` gives); anything else
+    (another shape, strings, objects, complex, ...) takes the full check, which raises as
+    before. An infinite entry meets the zeros of ``P`` (``0 * inf``): numpy may warn
+    "invalid value encountered in dot" before the error (with warnings as errors, that
+    warning is caught here and the same error follows)."""
+    try:
+        Pe.dot(value, out)
+    except Exception:
+        ok = False
+    else:
+        ok = _isfinite(out[n])
+    if not ok:  # outside the except clause: the error does not chain to the dot's
+        Pe.dot(_checks.vector(name, value, n), out)  # raises for bad input (passes on a mere overflow of the sum)
 
 
 @quick_init
@@ -147,13 +200,44 @@ class QuadrupedModel:
         self._Pinv = self.cmap.P_inv
         self._zero = np.zeros(self.n)
         self._lower = np.tril_indices(self.n, -1)
+        self._init_fast_paths()
         # the torque mapping (pinospine.formulation): "physical", or "dissertation" on a variant
         # made by with_torque_mapping; the stance transitions' joint columns and the extra
         # generalized force a joint torque puts on the torso angle under that mapping
         self.torque_mapping = "physical"
         self.physical_model = self
         self._stance_joint_columns = self.cmap.joint_columns
+        self._columns_t = self._columns_template()
         self._torso_extra: dict[str, np.ndarray] = {}
+
+    def _init_fast_paths(self) -> None:
+        """Constants and work buffers of the public calls' fast paths (built once per model)."""
+        n, P = self.n, self._P
+        self._Pe = np.ascontiguousarray(np.vstack([P, np.ones(n)]))  # P, then the sum row (see _to_pin)
+        self._PT = np.ascontiguousarray(P.T)
+        self._negP = np.ascontiguousarray(-P)
+        self._tau0 = np.zeros(n)
+        self._tau0.flags.writeable = False
+        self._joint_slot = dict(self.cmap.joint_index)
+        # three (n + 1,) buffers for mapped inputs and their (n,) views, handed to Pinocchio only
+        # (never returned, never kept): one per vector argument of a call
+        self._buf = tuple(np.empty(n + 1) for _ in range(3))
+        self._bufn = tuple(b[:n] for b in self._buf)
+        # the mid-flight least-squares joint impulses of a velocity jump: the joint columns are
+        # constant, so lstsq(C, rhs) is L @ rhs with L = (C^T C)^-1 C^T (agrees to ~4e-15 relative)
+        C = np.array(self.cmap.joint_columns, dtype=float)
+        self._joint_lstsq = np.ascontiguousarray(np.linalg.solve(C.T @ C, C.T))
+        # pin.crba's Python binding fills the whole symmetric matrix (Pinocchio's C++ crba only
+        # the upper triangle): checked once, so mass_matrix symmetrises only if it ever does not
+        M = pin.crba(self.pin_model, self.pin_model.createData(), np.linspace(0.3, 1.1, n))
+        self._crba_full = bool(np.array_equal(M, M.T))
+
+    def _columns_template(self) -> np.ndarray:
+        """(n, n) C-ordered work array whose row k is column k of :meth:`impulse_columns` with
+        a foot: the stance joint columns filled in, the foot's three rows written per call."""
+        cols_t = np.zeros((self.n, self.n))
+        cols_t[:len(self.joints)] = np.asarray(self._stance_joint_columns).T
+        return cols_t
 
     # ------------------------------------------------------------------ input helpers
     def _q(self, q, name: str = "q") -> np.ndarray:
@@ -163,6 +247,19 @@ class QuadrupedModel:
         return _checks.choice("foot", foot, FEET)
 
     def _tau(self, torques) -> np.ndarray:
+        """Pinocchio torque vector (a fresh array) of checked joint torques ``{joint: N*m}``."""
+        if type(torques) is dict:  # the common case in one pass: the same values as pin_torque
+            tau, slot = [0.0] * self.n, self._joint_slot
+            try:
+                for joint, g in torques.items():
+                    g = float(g)
+                    if not _isfinite(g):
+                        raise ValueError(joint)
+                    tau[slot[joint]] -= g  # Pinocchio angle = -thesis relative angle
+            except (KeyError, TypeError, ValueError):
+                _checks.torques("torques", torques, self.joints)  # raises naming the entry
+            else:
+                return np.array(tau)
         return self.cmap.pin_torque(_checks.torques("torques", torques, self.joints))
 
     def torque_vector(self, torques=None) -> np.ndarray:
@@ -179,22 +276,24 @@ class QuadrupedModel:
     # ------------------------------------------------------------------ kinematics
     def feet(self, q) -> dict[str, np.ndarray]:
         """Foot points ``{"rear": [x, z], "front": [x, z]}`` (m, world) at configuration ``q``."""
-        qp = self._q(q)
-        m, d = self.pin_model, self.pin_data
-        pin.forwardKinematics(m, d, qp)
-        return {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ].copy() for f in FEET}
+        n, buf = self.n, self._buf[0]
+        _to_pin(self._Pe, q, buf, "q", n)
+        m, d, frame = self.pin_model, self.pin_data, self.foot_frame
+        pin.forwardKinematics(m, d, self._bufn[0])
+        return {"rear": pin.updateFramePlacement(m, d, frame["rear"]).translation[_XZ_INDEX],
+                "front": pin.updateFramePlacement(m, d, frame["front"]).translation[_XZ_INDEX]}
 
     def _foot_point(self, q: np.ndarray, foot: str) -> np.ndarray:
         """One foot point ``[x, z]`` (m) at a checked thesis ``q`` (hot path: no argument checks)."""
         m, d = self.pin_model, self.pin_data
         pin.forwardKinematics(m, d, self._P @ q)
-        return pin.updateFramePlacement(m, d, self.foot_frame[foot]).translation[0:3:2].copy()
+        return pin.updateFramePlacement(m, d, self.foot_frame[foot]).translation[_XZ_INDEX]
 
     def _com_and_feet(self, q: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Centre of mass and both foot points at a checked thesis ``q`` (one kinematics pass)."""
         m, d = self.pin_model, self.pin_data
-        c = pin.centerOfMass(m, d, self._P @ q)[0:3:2].copy()  # also places every joint (data.oMi)
-        return c, {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[0:3:2].copy() for f in FEET}
+        c = pin.centerOfMass(m, d, self._P @ q)[_XZ_INDEX]  # also places every joint (data.oMi)
+        return c, {f: pin.updateFramePlacement(m, d, self.foot_frame[f]).translation[_XZ_INDEX] for f in FEET}
 
     def feet_along(self, Q: np.ndarray) -> dict[str, np.ndarray]:
         """Foot points along a trajectory: ``{"rear": (k, 2), "front": (k, 2)}`` (m, world) for
@@ -226,7 +325,8 @@ class QuadrupedModel:
 
     def com(self, q) -> np.ndarray:
         """Centre of mass ``[x, z]`` (m, world)."""
-        return pin.centerOfMass(self.pin_model, self.pin_data, self._q(q))[_XZ].copy()
+        _to_pin(self._Pe, q, self._buf[0], "q", self.n)
+        return pin.centerOfMass(self.pin_model, self.pin_data, self._bufn[0])[_XZ_INDEX]
 
     def com_velocity(self, q, qd) -> np.ndarray:
         """Velocity of the centre of mass ``[vx, vz]`` (m/s, world)."""
@@ -241,8 +341,7 @@ class QuadrupedModel:
 
     def _foot_jacobian_pin(self, qp: np.ndarray, foot: str) -> np.ndarray:
         m, d = self.pin_model, self.pin_data
-        J = pin.computeFrameJacobian(m, d, qp, self.foot_frame[foot], _LWA)
-        return J[_XZ]
+        return pin.computeFrameJacobian(m, d, qp, self.foot_frame[foot], _LWA)[0:3:2]  # a view of a fresh array
 
     def foot_velocity(self, q, qd, foot) -> np.ndarray:
         """Velocity ``[vx, vz]`` (m/s, world) of a foot point."""
@@ -257,14 +356,19 @@ class QuadrupedModel:
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """Mass matrix (n, n) in thesis coordinates (kg, kg*m, kg*m^2)."""
-        M = pin.crba(self.pin_model, self.pin_data, self._q(q))
-        M[self._lower] = M.T[self._lower]  # crba fills the upper triangle only
-        return self._P.T @ M @ self._P
+        _to_pin(self._Pe, q, self._buf[0], "q", self.n)
+        M = pin.crba(self.pin_model, self.pin_data, self._bufn[0])  # a fresh array
+        if not self._crba_full:  # pragma: no cover - pin's binding symmetrises (checked per model)
+            M[self._lower] = M.T[self._lower]
+        return self._PT.dot(M).dot(self._P)
 
     def flight_acceleration(self, q, qd, torques=None) -> np.ndarray:
         """Accelerations (n,) in flight: gravity plus optional joint torques ``{joint: N*m}``."""
-        a = pin.aba(self.pin_model, self.pin_data, self._q(q), self._q(qd, "qd"), self._tau(torques))
-        return self._Pinv @ a
+        n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
+        _to_pin(Pe, q, buf[0], "q", n)
+        _to_pin(Pe, qd, buf[1], "qd", n)
+        tau = self._tau0 if torques is None else self._tau(torques)
+        return self._Pinv.dot(pin.aba(self.pin_model, self.pin_data, bufn[0], bufn[1], tau))
 
     def stance_acceleration(self, q, qd, foot, torques=None) -> tuple[np.ndarray, np.ndarray]:
         """Accelerations with ``foot`` pinned to the ground, and the ground force on it.
@@ -278,23 +382,31 @@ class QuadrupedModel:
         ground_force : (2,) ndarray
             ``[Fx, Fz]`` (N) the ground exerts on the foot, world frame; ``Fz > 0`` compressive.
         """
-        foot = self._foot(foot)
-        qp, vp = self._q(q), self._q(qd, "qd")
-        tau = self._tau(torques)
+        if foot not in FEET:
+            self._foot(foot)  # raises
+        n, Pe, buf = self.n, self._Pe, self._buf
+        _to_pin(Pe, q, buf[0], "q", n)
+        _to_pin(Pe, qd, buf[1], "qd", n)
+        qp, vp = self._bufn[0], self._bufn[1]
+        tau = self._tau0 if torques is None else self._tau(torques)
         m, d = self.pin_model, self.pin_data
-        J = self._foot_jacobian_pin(qp, foot)
-        vfoot = J @ vp
-        if np.max(np.abs(vfoot)) > 1e-3:  # misuse; integrators' probes may sit slightly off the constraint
-            raise _checks.PinospineError(f"qd moves the pinned {foot} foot at {vfoot.tolist()} m/s; a stance "
+        frame = self.foot_frame[foot]
+        J = pin.computeFrameJacobian(m, d, qp, frame, _LWA)[0:3:2]  # a view of a fresh (6, n) array
+        vx, vz = J.dot(vp).tolist()
+        if abs(vx) > 1e-3 or abs(vz) > 1e-3:  # misuse; integrators' probes may sit slightly off the constraint
+            raise _checks.PinospineError(f"qd moves the pinned {foot} foot at {[vx, vz]} m/s; a stance "
                                          "velocity must give the stance foot zero velocity")
         pin.forwardKinematics(m, d, qp, vp, self._zero)
-        gamma = pin.getFrameClassicalAcceleration(m, d, self.foot_frame[foot], _LWA).linear[_XZ]
-        a = pin.forwardDynamics(m, d, qp, vp, tau, J, gamma, 0.0)
-        return self._Pinv @ a, d.lambda_c.copy()
+        acc = pin.getFrameClassicalAcceleration(m, d, frame, _LWA)  # kept: .linear is a view into it
+        a = pin.forwardDynamics(m, d, qp, vp, tau, J, acc.linear[0:3:2], 0.0)
+        return self._Pinv.dot(a), d.lambda_c.copy()  # lambda_c: a view into Data
 
     def kinetic_energy(self, q, qd) -> float:
         """Kinetic energy (J)."""
-        return self._kinetic_energy(_checks.vector("q", q, self.n), _checks.vector("qd", qd, self.n))
+        n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
+        _to_pin(Pe, q, buf[0], "q", n)
+        _to_pin(Pe, qd, buf[1], "qd", n)
+        return pin.computeKineticEnergy(self.pin_model, self.pin_data, bufn[0], bufn[1])  # a float
 
     def potential_energy(self, q) -> float:
         """Gravitational potential energy ``M g z_com`` (J), zero at ground level (z = 0)."""
@@ -334,18 +446,47 @@ class QuadrupedModel:
         of mass by more than ``tolerance`` (kg*m/s, kg*m^2/s) raises :class:`ImpulseError`;
         below it the least-squares joint impulses are returned with the residual.
         """
-        q = _checks.vector("q", q, self.n)
-        qd_b = _checks.vector("qd_before", qd_before, self.n)
-        qd_a = _checks.vector("qd_after", qd_after, self.n)
-        foot = None if foot is None else self._foot(foot)
-        jump = self._jump(q, qd_b, qd_a, foot)
-        h = jump.impulses.momentum_residual
-        if foot is None and not np.all(np.abs(h) <= tolerance):
-            raise ImpulseError(
-                "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
-                f"dPx={h[0]:.3e} kg*m/s, dPz={h[1]:.3e} kg*m/s, dL={h[2]:.3e} kg*m^2/s (tolerance "
-                f"{tolerance:g})")
-        return jump.impulses
+        # the lean form of _jump (the reference, which the gait's kernels are tested against):
+        # the same operations on the same values, less what only the gait reads
+        n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
+        _to_pin(Pe, q, buf[0], "q", n)
+        _to_pin(Pe, qd_before, buf[1], "qd_before", n)
+        _to_pin(Pe, qd_after, buf[2], "qd_after", n)
+        if foot is not None and foot not in FEET:
+            self._foot(foot)  # raises
+        m, d, joints = self.pin_model, self.pin_data, self.joints
+        qp, vb, va = bufn
+        M = pin.crba(m, d, qp)
+        if not self._crba_full:  # pragma: no cover - pin's binding symmetrises (checked per model)
+            M[self._lower] = M.T[self._lower]
+        rhs = self._PT.dot(M.dot(va - vb))
+        nj = len(joints)
+        if foot is None:
+            x = self._joint_lstsq.dot(rhs).tolist()
+            hb = pin.computeCentroidalMomentum(m, d, qp, vb)  # Force objects: .vector (linear, angular) is
+            ha = pin.computeCentroidalMomentum(m, d, qp, va)  # a view into each, so both are kept
+            b, a = hb.vector, ha.vector
+            dpx, dpz, dl = a[0] - b[0], a[2] - b[2], (-a[4]) - (-b[4])  # as _momentum_pin(va) - _momentum_pin(vb)
+            dh = np.array([dpx, dpz, dl])
+            if type(tolerance) is float or type(tolerance) is int:
+                ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
+            else:  # anything else compares as it always did
+                ok = np.all(np.abs(dh) <= tolerance)
+            if not ok:
+                raise ImpulseError(
+                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
+                    f"dPx={dpx:.3e} kg*m/s, dPz={dpz:.3e} kg*m/s, dL={dl:.3e} kg*m^2/s (tolerance "
+                    f"{tolerance:g})")
+            return TransitionImpulses(dict(zip(joints, x, strict=True)), None, None, dh)
+        pin.computeJointJacobians(m, d, qp)
+        pin.updateFramePlacements(m, d)
+        cols_t = self._columns_t  # row k: column k of the square system (the joint rows are constant)
+        P = self._P
+        pin.getFrameJacobian(m, d, self.foot_frame[foot], _LWA)[0:3:2].dot(P, cols_t[nj:nj + 2])
+        pin.getJointJacobian(m, d, self.foot_joint[foot], _LWA)[4].dot(self._negP, cols_t[nj + 2])  # the ankle
+        sol, x = _solve(cols_t.T, rhs)
+        return TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), sol[nj:nj + 2].copy(), x[nj + 2],
+                                  np.zeros(3))
 
     def _jump(self, q: np.ndarray, qd_b: np.ndarray, qd_a: np.ndarray, foot: str | None) -> _Jump:
         """Everything the gait reads at one velocity jump, from one pass over Pinocchio (inputs
@@ -416,17 +557,24 @@ class QuadrupedModel:
         Pinocchio's impulse dynamics with restitution 0: afterwards the foot is at rest and
         the kinetic energy has not increased.
         """
-        qd_after, _ = self.touchdown_with_impulse(q, qd, foot)
-        return qd_after
+        return self._touchdown(q, qd, foot)[0]
 
     def touchdown_with_impulse(self, q, qd, foot) -> tuple[np.ndarray, np.ndarray]:
         """Like :meth:`touchdown`, also returning the ground impulse ``[Fx, Fz]`` (N*s)."""
-        foot = self._foot(foot)
-        qp, vp = self._q(q), self._q(qd, "qd")
+        v_after, d = self._touchdown(q, qd, foot)
+        return v_after, d.impulse_c.copy()  # impulse_c: a view into Data
+
+    def _touchdown(self, q, qd, foot):
+        """``(qd after, Data)`` of :meth:`touchdown_with_impulse` (checks every argument)."""
+        if foot not in FEET:
+            self._foot(foot)  # raises
+        n, Pe, buf = self.n, self._Pe, self._buf
+        _to_pin(Pe, q, buf[0], "q", n)
+        _to_pin(Pe, qd, buf[1], "qd", n)
         m, d = self.pin_model, self.pin_data
-        J = self._foot_jacobian_pin(qp, foot)
-        v_after = pin.impulseDynamics(m, d, qp, vp, J, 0.0, 0.0)
-        return self._Pinv @ v_after, d.impulse_c.copy()
+        qp = self._bufn[0]
+        J = pin.computeFrameJacobian(m, d, qp, self.foot_frame[foot], _LWA)[0:3:2]  # a view of a fresh array
+        return self._Pinv.dot(pin.impulseDynamics(m, d, qp, self._bufn[1], J, 0.0, 0.0)), d
 
     # ------------------------------------------------------------------ description
     def parameters(self) -> dict[str, dict[str, float]]:
@@ -499,6 +647,9 @@ def with_torque_mapping(model: QuadrupedModel, torque_mapping: str) -> Quadruped
         cols[:, base.joints.index(joint)] += e
     cols.flags.writeable = False
     variant._stance_joint_columns = cols
+    variant._columns_t = variant._columns_template()
+    variant._buf = tuple(np.empty(base.n + 1) for _ in range(3))
+    variant._bufn = tuple(b[:base.n] for b in variant._buf)
     variant._torso_extra = extra
     _VARIANTS[(id(base), mapping)] = variant
     return variant
