@@ -452,6 +452,12 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
         return conn
     except sqlite3.OperationalError:
         conn.close()
+    wal = Path(f"{path}-wal")
+    if wal.exists() and wal.stat().st_size > 0:
+        # immutable=1 reads the main file only: the rows still in the WAL would be silently missing
+        raise PinospineError(f"db: {str(path)!r} has changes in {wal.name} that SQLite cannot read here (a "
+                             f"read-only folder or mount without its -shm file); copy the database with its "
+                             f"-wal file to a writable place, or open it once where it is writable, to read them")
     return sqlite3.connect(f"file:{path}?mode=ro&immutable=1", uri=True, timeout=30.0, isolation_level=None)
 
 
