@@ -11,11 +11,12 @@ Gradients: forward differences of the whole evaluation, one evaluation per free 
 check's derivative from the same evaluations (the step :data:`STEP` times each variable's scale
 :data:`SCALES`; the evaluation is smooth to about 1e-9 — the fixed points' tolerance, the
 accuracy check and the closure's stopping test — so the derivatives are good to about 1e-4 of
-their size). Where the functions are not smooth (the minimum over a trajectory of a path
-check, the absolute values of the work sum) SLSQP sees the active piece: each sample's minimum
-is a separate check only through its stance or phase, so a kink can stall the method; it then
-stops with its best point, which is what the record says. Strides that do not complete count
-as violating every check by 1 (scaled), which sends the line search back.
+their size). Where the functions are not smooth (a path check is the least value over a
+phase's samples, so the sample that attains it can switch; the work sums absolute values)
+SLSQP sees the active piece only, and a kink can stall it; it then stops with its best point
+and the record says why. Strides that do not complete count as violating every check by 1
+(scaled), which sends the line search back. Exact gradients (implicit differentiation of the
+fixed points) would replace the differences without changing anything else here.
 
 Deterministic: no random numbers; the same start and options give the same result (with a
 private fixed-point table). The best feasible stride evaluated anywhere (line-search points and
