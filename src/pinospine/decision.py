@@ -177,22 +177,28 @@ def _seed_angles(model, anatomical_knees: bool = True) -> dict[str, list[float]]
     return {w: torso + list(v) for w, v in legs.items()}
 
 
-def default_seed(model, speed: float = 7.5, stride_frequency: float | None = None,
+def default_seed(model, speed: float | None = None, stride_frequency: float | None = None,
                  extended_share: float = 0.5, with_torques: bool = False, timing="free",
                  anatomical_knees: bool = True) -> np.ndarray:
     """The built-in symmetric seed (§3.2.3) at ``speed`` and ``stride_frequency``.
 
     The front foot plant is placed so that the extended flight (1a + 1b) takes
-    ``extended_share`` of the stride's flight time. Default stride frequency: 1.5 /s (rigid),
-    3.0 /s (articulated). With free ``timing`` the timing values are those that reproduce the
+    ``extended_share`` of the stride's flight time. Default speed 7.5 m/s and stride
+    frequency 1.5 /s (rigid), 3.0 /s (articulated); for a model derived from a real quadruped
+    (docs/robots.md) both scaled by Froude number (:func:`pinospine.robots.froude_scale`), and
+    the stance torques by ``M g L`` (:func:`pinospine.robots.torque_scale`, within the +-60
+    N*m bound). With free ``timing`` the timing values are those that reproduce the
     mean-speed timing (:func:`mean_speed_timing`), so the seed is the same stride either way.
     ``anatomical_knees``: the fore knee points back at every waypoint (the default joint
     ranges' knee direction); False gives the seed the project used before joint ranges
     existed, whose fore knee points forward at 1b, 2 and 3.
     """
-    speed = _checks.positive("speed", speed)
+    from .robots import froude_scale, scaled
+
+    s = froude_scale(model)  # 1.0 for the built-in models
+    speed = _checks.positive("speed", scaled((7.5,), s)[0] if speed is None else speed)
     if stride_frequency is None:
-        stride_frequency = 1.5 if model.kind == "rigid" else 3.0
+        stride_frequency = scaled((1.5 if model.kind == "rigid" else 3.0,), 1.0 / s)[0]
     sf = _checks.positive("stride_frequency", stride_frequency)
     angles = {w: np.deg2rad(v) for w, v in _seed_angles(model, anatomical_knees).items()}
     sl = speed / sf
@@ -210,8 +216,21 @@ def default_seed(model, speed: float = 7.5, stride_frequency: float | None = Non
     if _timing(timing) == "free":
         x = with_timing(model, speed, sf, x)
     if with_torques:
-        x = np.concatenate([x, [DEFAULT_TORQUES["hip_rear"], DEFAULT_TORQUES["hip_front"]]])
+        t = default_torques(model)
+        x = np.concatenate([x, [t["hip_rear"], t["hip_front"]]])
     return x
+
+
+def default_torques(model) -> dict[str, float]:
+    """:data:`DEFAULT_TORQUES` for ``model``: unchanged for the built-in models; for a model
+    derived from a real quadruped scaled by ``M g L`` (:func:`pinospine.robots.torque_scale`)
+    within the +-:data:`TORQUE_LIMIT` bound."""
+    from .robots import torque_scale
+
+    k = torque_scale(model)
+    if k == 1.0:
+        return dict(DEFAULT_TORQUES)
+    return {j: float(min(max(v * k, -TORQUE_LIMIT), TORQUE_LIMIT)) for j, v in DEFAULT_TORQUES.items()}
 
 
 def decision_bounds(model, seed, angle_range_deg: float = 40.0, foot_range: float | None = None,
@@ -271,11 +290,33 @@ def seed_library(model, formulation=None) -> list[dict]:
                     formulation=make_formulation(e.get("formulation", LEGACY)))
                for e in _library() if e["model"] == model.kind
                and len(e["decision"]) in (decision_size(model, True), decision_size(model, True, "free"))]
+    entries = [_froude_scaled(model, e) for e in entries]
     if formulation is not None:
         form = make_formulation(formulation)
         same = [e for e in entries if e["formulation"] == form]
         entries = same or entries
     return entries
+
+
+def _froude_scaled(model, entry: dict) -> dict:
+    """A shipped seed entry as the same gait at equal Froude number on ``model``: for a model
+    derived from a real quadruped (docs/robots.md; ``s = sqrt(L / 0.6 m)``) speeds times ``s``,
+    stride frequency divided by it, the foot plant times ``s^2`` (lengths), stance durations and
+    the extended flight's speed times ``s``, torques times ``M g L / (24 kg g 0.6 m)`` within the
+    bound; the angles unchanged. The built-in models' entries are returned as they are."""
+    from .robots import froude_scale, torque_scale
+
+    s, k = froude_scale(model), torque_scale(model)
+    if s == 1.0 and k == 1.0:
+        return entry
+    x = entry["decision"].copy()
+    legacy = decision_size(model)
+    x[legacy - 1] *= s * s
+    if len(x) == legacy + 5:  # free timing: T2, T4 (s) and v_extended (m/s)
+        x[legacy:legacy + 3] *= s
+    x[-2:] = np.clip(x[-2:] * k, -TORQUE_LIMIT, TORQUE_LIMIT)
+    return dict(entry, decision=x, speed=round(entry["speed"] * s, 6),
+                stride_frequency=round(entry["stride_frequency"] / s, 6))
 
 
 def library_entries(model, speed: float, stride_frequency: float, formulation=None) -> list[dict]:

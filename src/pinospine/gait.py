@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _checks
 from .cycle import PHASE_KIND, PHASE_LABELS, TRANSITION_FOOT, TRANSITION_LABELS
-from .decision import DEFAULT_TORQUES, TORQUE_LIMIT, split
+from .decision import TORQUE_LIMIT, default_torques, split
 from .documents import LoadedGait, gait_document, load_gait
 from .energetics import selection_objective
 from .errors import PinospineError
@@ -59,7 +59,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         stance torques.
     active_torques : dict, optional
         ``{"hip_rear": G4, "hip_front": G2}`` constant stance torques (N*m, |G| <= 60); default
-        -60 and -45 N*m (§3.1.9, propulsive). Ignored when ``x`` carries the torques.
+        -60 and -45 N*m (§3.1.9, propulsive; for a derived robot model scaled by ``M g L``,
+        :func:`pinospine.decision.default_torques`). Ignored when ``x`` carries the torques.
     closure : {"solve", "constraint"}
         How the mid-flight angular momentum is closed (module docstring).
     table : FixedPointTable, None or False
@@ -91,7 +92,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     m = model_for(m, form)
     d = split(m, x, form.timing)
     angles, foot_front, x_torques = d.angles, d.foot_front, d.torques
-    torques = dict(DEFAULT_TORQUES)
+    torques = default_torques(m)  # DEFAULT_TORQUES (scaled for a derived robot model, docs/robots.md)
     if x_torques is not None:
         torques = x_torques
     elif active_torques is not None:

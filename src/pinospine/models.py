@@ -670,8 +670,10 @@ def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") ->
     ----------
     model : str or path
         ``"rigid"`` (5 bodies, 7 coordinates) or ``"articulated"`` (6 bodies, spine joint, 8
-        coordinates), or the path of a URDF with the same joint and frame names (the kind is
-        ``"articulated"`` when it has a ``spine`` joint).
+        coordinates), the name of a model derived from a real quadruped (``"solo12"``,
+        ``"solo12_spine"``, ...: :func:`pinospine.robots.model_names`, docs/robots.md), or the
+        path of a URDF with the same joint and frame names (the kind is ``"articulated"`` when it
+        has a ``spine`` joint).
     torque_mapping : {"physical", "dissertation"}
         How joint torques and impulses act (:func:`with_torque_mapping`); ``"dissertation"``
         is Appendix B's non-physical mapping.
@@ -679,7 +681,7 @@ def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") ->
     Returns
     -------
     QuadrupedModel
-        Built-in models are cached: repeated loads return the same object.
+        Built-in and derived models are cached: repeated loads return the same object.
     """
     if torque_mapping != "physical":
         return with_torque_mapping(load_model(model), torque_mapping)
@@ -689,6 +691,14 @@ def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") ->
         if model not in _CACHE:
             _CACHE[model] = _load_urdf(urdf_path(model), model)
         return _CACHE[model]
+    if isinstance(model, str) and not model.lower().endswith(".urdf"):
+        from .robots import derived_urdf, parse_name
+
+        if parse_name(model) is not None:  # a model derived from an example-robot-data quadruped (docs/robots.md)
+            if model not in _CACHE:
+                text, source = derived_urdf(model)
+                _CACHE[model] = model_from_urdf_string(text, name=model, source=source)
+            return _CACHE[model]
     if isinstance(model, str | Path):
         path = Path(model)
         if path.suffix.lower() == ".urdf" or path.exists():
@@ -696,4 +706,4 @@ def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") ->
                 raise ModelError(f"model: URDF file {str(path)!r} does not exist")
             return _load_urdf(path, path.stem)
     raise ModelError(f"model must be one of {', '.join(map(repr, BUILTIN_MODELS))} or the path of a URDF "
-                     f"file; got {model!r}")
+                     f"file, or a derived robot model such as 'solo12' (pinospine models list); got {model!r}")

@@ -44,6 +44,7 @@ from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .models import BUILTIN_MODELS
+from .robots import froude_scale, model_names, parse_name, scaled
 from .store import STAGES, ResultStore, claim_owner, key, search_rows
 
 REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
@@ -112,12 +113,14 @@ def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") ->
     p = PRESETS[preset]
     points = []
     for mname in models:
-        sp = tuple(speeds) if speeds is not None else p["speeds"]
+        scale = _scale(mname)  # 1.0 for the built-in models
+        sp = tuple(speeds) if speeds is not None else scaled(p["speeds"], scale)
         if isinstance(stride_frequencies, dict):  # per model
             fr = tuple(stride_frequencies[mname])
         else:
-            fr = tuple(stride_frequencies) if stride_frequencies is not None else p["frequencies"][_kind(mname)]
-        ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
+            fr = (tuple(stride_frequencies) if stride_frequencies is not None
+                  else scaled(p["frequencies"][_kind(mname)], 1.0 / scale))
+        ref = reference(mname)
         pts = [SweepPoint(mname, key(s), key(f)) for s in sp for f in fr]
         pts.sort(key=lambda q: (abs(q.speed - ref[0]) / 0.5) ** 2 + (abs(q.stride_frequency - ref[1]) / 0.3) ** 2)
         points += pts
@@ -125,7 +128,23 @@ def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") ->
 
 
 def _kind(name: str) -> str:
-    return name if name in BUILTIN_MODELS else "rigid"
+    if name in BUILTIN_MODELS:
+        return name
+    derived = parse_name(name)
+    return "articulated" if derived is not None and derived[1] else "rigid"
+
+
+def _scale(name: str) -> float:
+    """The Froude scale of a derived robot model's grid (docs/robots.md); 1.0 for the built-in models."""
+    return 1.0 if name in BUILTIN_MODELS else froude_scale(name)
+
+
+def reference(name: str) -> tuple[float, float]:
+    """A model's reference point: :data:`REFERENCE`, scaled by Froude number for a model derived
+    from a real quadruped (:func:`pinospine.robots.froude_scale`)."""
+    ref = REFERENCE.get(_kind(name), (7.5, 2.0))
+    s = _scale(name)
+    return ref if s == 1.0 else (scaled(ref[:1], s)[0], scaled(ref[1:], 1.0 / s)[0])
 
 
 def run_point(model: str, speed: float, stride_frequency: float, budget, rng: int, seeds: list,
@@ -219,7 +238,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     Parameters
     ----------
     models : iterable of str
-        Model names (``"rigid"``, ``"articulated"``).
+        Model names (``"rigid"``, ``"articulated"``, or a derived robot model's such as
+        ``"solo12"``: its preset grid and reference point scaled by Froude number, docs/robots.md).
     speeds, stride_frequencies : iterables of float, optional
         The grid (default: the preset's; stride frequencies per model, or a dict model ->
         stride frequencies).
@@ -265,7 +285,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     """
     models = tuple(models)
     for mname in models:
-        _checks.choice("model", mname, BUILTIN_MODELS)
+        _checks.choice("model", mname, BUILTIN_MODELS + model_names())
     preset = _checks.choice("preset", preset, tuple(PRESETS))
     if budget is not None and budgets is not None:
         raise PinospineError("give budget (one search per point) or budgets (a ladder), not both")
@@ -330,7 +350,7 @@ def _frontiers(store, points, todo, form) -> dict[str, Frontier]:
     """One :class:`Frontier` per model: its pending points and what the store already holds."""
     out = {}
     for mname in dict.fromkeys(p.model for p in points):
-        ref = REFERENCE.get(_kind(mname), (7.5, 2.0))
+        ref = reference(mname)
         pending = [(p.speed, p.stride_frequency) for p in todo if p.model == mname]
         mine = {(p.speed, p.stride_frequency) for p in points if p.model == mname}
         fr = Frontier(ref, pending, grid=mine, radius=neighbour_radius(mine))
