@@ -174,3 +174,14 @@ def test_stored_gait_without_trajectories_is_reevaluated(rigid):
                       total_work=None, cost_of_transport=None, selection_objective=None)
     with pytest.raises(ps.PinospineError, match="incomplete"):
         playable(incomplete)
+
+
+def test_a_smaller_robot_is_framed_and_drawn_to_its_size(rigid):
+    m = ps.load_model("solo12")  # a derived model: legs of about half the dissertation's
+    g = json.loads(ps.evaluate_gait(m, 5.5, 2.0, ps.default_seed(m, 5.5, 2.0), table=False,
+                                    samples_per_step=1).to_json())
+    p = m.points(np.zeros(m.n))
+    leg = float(np.hypot(*(p["hip_rear"] - p["foot_rear"])))
+    small, large = Scene([playable(g)]), Scene([playable(rigid)])
+    assert large.scale == pytest.approx(1.0) and small.scale == pytest.approx(leg / 0.6) and small.scale < 0.8
+    assert f"ground impulse arrow {FORCE_ARROW * small.scale:.2g} m" in small.info()["legend"]

@@ -34,6 +34,7 @@ from .errors import PinospineError
 from .models import load_model
 
 WINDOW = 0.12  # a transition's label and arrows show for this share of the stride (at most half the gap to the next)
+LEG = 0.6  # m: the dissertation's leg (l1 + l2); lengths below are for it and scale with a model's leg
 FORCE_ARROW = 0.45  # m: length of the largest ground impulse's arrow
 ARC_SWEEP = 1.7 * math.pi  # rad: sweep of the largest joint or ankle impulse's arc
 ARC_RADIUS = {"joint": 0.075, "ankle": 0.05}  # m
@@ -140,7 +141,7 @@ def arrow_mesh(vec, width: float = 0.018, y: float = -0.1):
     length = float(np.hypot(*vec))
     u = vec / length
     n = np.array([-u[1], u[0]])
-    head = min(0.4 * length, 0.07)
+    head = min(0.4 * length, 4.0 * width)
     base = (length - head) * u
     p = np.array([0.5 * width * n, -0.5 * width * n, base - 0.5 * width * n, base + 0.5 * width * n,
                   base + 1.6 * width * n, base - 1.6 * width * n, length * u])
@@ -150,7 +151,7 @@ def arrow_mesh(vec, width: float = 0.018, y: float = -0.1):
 def arc_mesh(sweep: float, radius: float, width: float = 0.014, y: float = -0.1, start: float = 0.5 * math.pi):
     """A flat arc arrow about the origin in the x-z plane at ``y``: from angle ``start`` (from
     +x towards +z) through ``sweep`` radians (positive: counter-clockwise), head at its end."""
-    head = min(0.6 * abs(sweep), 0.035 / radius * 2.0)
+    head = min(0.6 * abs(sweep), 5.0 * width / radius)
     body = sweep - math.copysign(head, sweep)
     n = max(2, int(abs(body) / 0.15) + 1)
     a = start + np.linspace(0.0, body, n)
@@ -232,8 +233,14 @@ class Scene:
     def __init__(self, docs: list[dict], strides: int = 3, follow: bool = True):
         if not 1 <= len(docs) <= 2:
             raise PinospineError(f"playback: one gait, or two to compare, got {len(docs)}")
-        ys = (0.0,) if len(docs) == 1 else (-0.75, 0.75)
-        self.lanes = [_Lane(d, i, y) for i, (d, y) in enumerate(zip(docs, ys, strict=False))]
+        self.lanes = [_Lane(d, i, 0.0) for i, d in enumerate(docs)]
+        legs = []
+        for ln in self.lanes:  # legs straight down: the hip-to-foot distance is the leg's length
+            p = ln.model.points(np.zeros(ln.model.n))
+            legs.append(float(np.hypot(*(p["hip_rear"] - p["foot_rear"]))))
+        self.scale = s = float(np.clip(max(legs) / LEG, 0.2, 5.0))  # camera, lanes, markers, arrows
+        if len(docs) == 2:
+            self.lanes[0].y, self.lanes[1].y = -0.75 * s, 0.75 * s
         self.strides, self.follow = int(strides), bool(follow)
         self.duration = self.strides * self.lanes[0].period
         forces = [float(np.hypot(*v)) for ln in self.lanes for (_, _, k, _, v) in ln.impulses if k == "force"]
@@ -241,7 +248,7 @@ class Scene:
         self.force_max = max(forces, default=1.0) or 1.0
         self.torque_max = max(torques, default=1.0) or 1.0
         # the camera aims at half the body's height (two lanes: a little higher, so both sit below the text)
-        self.h = 0.5 * float(np.mean(self.lanes[0].q[:, 1])) + (0.25 if len(docs) == 2 else 0.0)
+        self.h = 0.5 * float(np.mean(self.lanes[0].q[:, 1])) + (0.25 * s if len(docs) == 2 else 0.0)
         self.run = self.strides * max(ln.sl for ln in self.lanes)
 
     # ------------------------------------------------------------------ what is drawn once
@@ -256,9 +263,9 @@ class Scene:
         vis["/Background"].set_property("bottom_color", [0.93, 0.95, 0.97])
         two = len(self.lanes) == 2
         if self.follow:
-            width = 2.9 if not two else 4.6
+            width = (2.9 if not two else 4.6) * self.scale
         else:
-            width = self.run + 2.0
+            width = self.run + 2.0 * self.scale
         d = 0.5 * width / (16 / 9 * math.tan(math.radians(FOV / 2)))
         e = (0.3 if two else 0.14 if self.follow else 0.07) * d
         vis["/Cameras/default"].set_transform(np.eye(4))
@@ -275,33 +282,33 @@ class Scene:
     def _setup_lane(self, vis, ln: _Lane) -> None:
         import meshcat.geometry as mg
 
-        node = ln.node
+        node, s = ln.node, self.scale
         length = self.strides * ln.sl + 12.0
-        vis[f"{node}/ground/track"].set_object(mg.Box([length, 0.9, 0.004]),
+        vis[f"{node}/ground/track"].set_object(mg.Box([length, 0.9 * s, 0.004]),
                                                mg.MeshLambertMaterial(color=LANE_COLOURS[ln.index]))
         vis[f"{node}/ground/track"].set_transform(_T([ln.x0 + 0.5 * self.strides * ln.sl, 0.0, -0.001]))
-        step = ln.sl / max(1, round(ln.sl / 0.5))  # SL a whole number of steps: the loop shows no jump
+        step = ln.sl / max(1, round(ln.sl / (0.5 * s)))  # SL a whole number of steps: the loop shows no jump
         for i, x in enumerate(np.arange(ln.x0 - 6.0, ln.x0 + self.strides * ln.sl + 6.0, step)):
-            vis[f"{node}/ground/stripe{i}"].set_object(mg.Box([0.04, 0.9, 0.004]),
+            vis[f"{node}/ground/stripe{i}"].set_object(mg.Box([0.04 * s, 0.9 * s, 0.004]),
                                                        mg.MeshLambertMaterial(color=0xf4f4f4 if i % 2 else 0x555555))
             vis[f"{node}/ground/stripe{i}"].set_transform(_T([x, 0.0, 0.0005]))
         ln.viz.initViewer(viewer=vis)
         ln.viz.loadViewerModel(rootNodeName=f"{node}/robot")
-        vis[f"{node}/stance"].set_object(mg.Sphere(0.045), mg.MeshBasicMaterial(color=COLOURS["stance"]))
+        vis[f"{node}/stance"].set_object(mg.Sphere(0.045 * s), mg.MeshBasicMaterial(color=COLOURS["stance"]))
         for k in range(self.strides):
             for foot, (_, x, z) in ln.plants.items():
                 path = f"{node}/plants/{foot}{k}"
-                vis[path].set_object(mg.Box([0.1, 0.14, 0.006]), mg.MeshBasicMaterial(color=COLOURS[foot]))
+                vis[path].set_object(mg.Box([0.1 * s, 0.14 * s, 0.006]), mg.MeshBasicMaterial(color=COLOURS[foot]))
                 vis[path].set_transform(_T([x + k * ln.sl, 0.0, max(z, 0.0) + 0.002]))
         for tr, name, kind, _, v in ln.impulses:
             if kind == "force":
                 if np.hypot(*v) < 1e-3 * self.force_max:
                     continue
-                geom = arrow_mesh(FORCE_ARROW * v / self.force_max)
+                geom = arrow_mesh(FORCE_ARROW * s * v / self.force_max, width=0.018 * s, y=-0.1 * s)
             else:
                 if abs(v) < 1e-3 * self.torque_max:
                     continue
-                geom = arc_mesh(ARC_SWEEP * v / self.torque_max, ARC_RADIUS[kind])
+                geom = arc_mesh(ARC_SWEEP * v / self.torque_max, ARC_RADIUS[kind] * s, width=0.014 * s, y=-0.1 * s)
             vis[f"{node}/impulses/{tr}/{name}"].set_object(geom, mg.MeshBasicMaterial(color=COLOURS[kind]))
 
     # ------------------------------------------------------------------ one frame
@@ -366,7 +373,8 @@ class Scene:
                 "lanes": [{"title": ln.title(), "period": ln.period, "segments": ln.tl["segments"],
                            "where": ("near lane" if ln.index == 0 else "far lane") if len(self.lanes) == 2 else "",
                            "colour": f"#{LANE_COLOURS[ln.index]:06x}"} for ln in self.lanes],
-                "legend": (f"ground impulse arrow {FORCE_ARROW:g} m = {self.force_max:.3g} N·s; joint / ankle "
+                "legend": (f"ground impulse arrow {FORCE_ARROW * self.scale:.2g} m = {self.force_max:.3g} N·s; "
+                           "joint / ankle "
                            f"impulse arc {math.degrees(ARC_SWEEP):.0f}° = {self.torque_max:.3g} N·m·s "
                            "(counter-clockwise positive); yellow: stance foot; blue / red plates: front / rear "
                            "foot plants")}
