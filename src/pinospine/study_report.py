@@ -252,6 +252,9 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
     budgets = [b for b in order if any(k[3] == b for k in by)]
     table = []
     for (m, sp, sf) in sorted({k[:3] for k in by}):
+        every = [float(r["cost_of_transport"]) for b in budgets for r in by.get((m, sp, sf, b), [])
+                 if r["feasible"] == "1"]
+        best_ever = min(every) if every else math.nan
         cells, prev, moves = [], None, []
         for b in budgets:
             rs = by.get((m, sp, sf, b), [])
@@ -265,7 +268,10 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
             lo = min(cots)
             spread = (max(cots) - lo) / lo if lo > 0 else math.nan
             ev = sorted(float(r["evaluations"]) for r in rs)[len(rs) // 2]
-            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %, {ev:.0f} ev.)")
+            wt = sorted(float(r["wall_time"]) for r in rs)[len(rs) // 2]
+            near = sum(1 for c in cots if c <= 1.01 * best_ever)
+            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %, {near} within 1 % of "
+                         f"the best found; {ev:.0f} ev., {wt:.0f} s)")
             if prev is not None:
                 moves.append(f"{100 * (lo - prev) / prev:+.1f} %")
             prev = lo
@@ -385,7 +391,9 @@ def render(root: str | Path = ".") -> str:
               "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
               "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the least "
               "feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
-              "(max - min, relative to the least) and the median evaluations per search.", "",
+              "(max - min, relative to the least), how many seeds came within 1 % of the least CoT any search "
+              "found at the point, and the median evaluations and wall time per search (2 workers on 2 cores, "
+              "other work running beside them: times are indicative).", "",
               convergence_section(root), ""]
     return "\n".join(lines) + "\n"
 
