@@ -11,7 +11,8 @@ import pytest
 
 from pinospine.cli import main
 
-SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "import", "study", "bench", "report"]
+SUBCOMMANDS = ["demo", "info", "search", "sweep", "show", "export", "import", "study", "bench", "report",
+               "models", "play"]
 
 
 def run(*args, timeout=300):

@@ -18,13 +18,14 @@ import json
 import shutil
 import sqlite3
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 import pinospine as ps
 import pinospine.documents
+import pinospine.live_playback
+import pinospine.playback
 import pinospine.search
 import pinospine.study
 import pinospine.study_report
@@ -46,6 +47,11 @@ def _sweep(*extra):
 
 def _demo(*extra):
     return ["demo", "--out-dir", f"{D}/demo", "--quiet", *extra]
+
+
+def _play_db(*extra):
+    return ["play", "--db", f"{D}/store.sqlite", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5",
+            "--no-browser", *extra]
 
 
 # (arguments, the argument the error line must name, what it must say was expected)
@@ -238,6 +244,24 @@ CASES = {
         (["bench", "quick"], "quick", "unrecognized arguments"),
         (["bench", "--bogus"], "--bogus", "unrecognized arguments"),
     ],
+    "models": [
+        (["models"], "action", "required"),
+        (["models", "lists"], "action", "invalid choice"),
+        (["models", "derive"], "robot", "needs a robot"),
+        (["models", "derive", "spot"], "robot", "solo12"),
+        (["models", "derive", "solo12_spine"], "robot", "solo12"),  # a model's name, not a robot's
+        (["models", "derive", "solo12", "-o", f"{D}/adir"], "--out", "expected a file path"),
+        (["models", "derive", "solo12", "-o", f"{D}/afile.txt/sub/s.urdf"], "--out", "expected a folder"),
+        (["models", "derive", "solo12", "-o", f"{D}/solo12.xml"], "--out", "a .urdf file"),
+        (["models", "derive", "solo12", "-o", ""], "--out", "expected a file path"),
+        (["models", "derive", "spot", "-o", f"{D}/spot.urdf"], "robot", "must be one of"),
+        (["models", "list", "solo12"], "robot", "takes no robot"),
+        (["models", "list", "--spine"], "--spine", "option of `models derive`"),
+        (["models", "list", "-o", f"{D}/x.urdf"], "--out", "option of `models derive`"),
+        (["models", "derive", "solo12", "--bogus"], "--bogus", "unrecognized arguments"),
+        (["sweep", "--model", "solo13", "--db", f"{D}/new.sqlite"], "--model", "invalid choice"),
+        (["search", "--model", "spot", "--speed", "5", "--stride-frequency", "2"], "--model", "invalid choice"),
+    ],
     "report": [
         (["report", "--db", f"{D}/adir", "-o", f"{D}/rep"], "db", "not a results database file"),
         (["report", "--db", f"{D}/foreign.sqlite", "-o", f"{D}/rep"], "db", "not a pinospine results database"),
@@ -249,6 +273,45 @@ CASES = {
         (["report", "--db", f"{D}/store.sqlite", "-o", ""], "--out", "expected a folder"),
         (["report", "--db", f"{D}/store.sqlite"], "--out", "required"),
         (["report", "-o", f"{D}/rep", "--bogus"], "--bogus", "unrecognized arguments"),
+    ],
+    "play": [
+        (["play"], "gait", "expected a gait JSON file"),
+        (["play", f"{D}/missing.json"], "gait", "no gait file"),
+        (["play", f"{D}/adir"], "gait", "expected a gait JSON file"),
+        (["play", f"{D}/gait.json"], "gait", "not a JSON gait document"),
+        (["play", f"{D}/bad.urdf"], "gait", "not a JSON gait document"),
+        (["play", f"{D}/good_gait.json", "--compare", f"{D}/missing.json"], "--compare", "no gait file"),
+        (["play", f"{D}/good_gait.json", "--compare", f"{D}/gait.json"], "--compare", "not a JSON gait document"),
+        (["play", f"{D}/good_gait.json", "--compare", "rigid"], "--compare", "no gait file"),  # a model: only with --db
+        (["play", f"{D}/good_gait.json", "--slow", "0"], "--slow", "positive finite number"),
+        (["play", f"{D}/good_gait.json", "--slow", "nan"], "--slow", "positive finite number"),
+        (["play", f"{D}/good_gait.json", "--slow", "abc"], "--slow", "must be a number"),
+        (["play", f"{D}/good_gait.json", "--fps", "0"], "--fps", "positive finite number"),
+        (["play", f"{D}/good_gait.json", "--strides", "0"], "--strides", "positive integer"),
+        (["play", f"{D}/good_gait.json", "--strides", "two"], "--strides", "invalid int value"),
+        (["play", f"{D}/good_gait.json", "--port", "70000"], "--port", "0 to 65535"),
+        (["play", f"{D}/good_gait.json", "--port=-1"], "--port", "0 to 65535"),
+        (["play", f"{D}/good_gait.json", "--host", ""], "--host", "an address to listen on"),
+        (["play", f"{D}/good_gait.json", "--html", f"{D}/adir"], "--html", "expected a file path"),
+        (["play", f"{D}/good_gait.json", "--html", f"{D}/afile.txt/p.html"], "--html", "expected a folder"),
+        (["play", f"{D}/good_gait.json", "--speed", "7.5"], "--speed", "only with --db"),
+        (["play", f"{D}/good_gait.json", "--timing", "free"], "--timing", "only with --db"),
+        (["play", f"{D}/good_gait.json", "--db", f"{D}/store.sqlite"], "gait", "not both"),
+        (["play", "--db", f"{D}/store.sqlite", "--model", "rigid", "--speed", "7.5"], "--stride-frequency",
+         "required with --db"),
+        (["play", "--db", f"{D}/store.sqlite", "--speed", "7.5", "--stride-frequency", "1.5"], "--model",
+         "required with --db"),
+        (_play_db("--speed", "0"), "--speed", "positive finite number"),
+        (_play_db("--stride-frequency", "x"), "--stride-frequency", "must be a number"),
+        (_play_db("--force-limit", "0"), "--force-limit", "positive finite number"),
+        (_play_db(), "db", "no stored rigid gait at 7.5 m/s, 1.5 strides/s"),
+        (_play_db("--compare", "articulated"), "db", "no stored rigid gait"),
+        (_play_db("--db", f"{D}/missing.sqlite"), "db", "no results database"),
+        (_play_db("--db", f"{D}/foreign.sqlite"), "db", "not a pinospine results database"),
+        (_play_db("--db", f"{D}/junk.sqlite"), "db", "not a readable pinospine results database"),
+        (_play_db("--db", f"{D}/future.sqlite"), "db", "schema version 99, expected 2"),
+        (["play", f"{D}/good_gait.json", f"{D}/gait.json"], "gait.json", "unrecognized arguments"),
+        (["play", "--bogus"], "--bogus", "unrecognized arguments"),
     ],
 }
 TABLE = [pytest.param(sub, args, name, expected, id=f"{sub}-{i}")
@@ -325,6 +388,7 @@ def template(tmp_path_factory, gait_doc):
     _export(d / "secondbad.jsonl.gz", good, _row(gait_doc, model="rigid", speed=8.0, gait="{broken"))
     (d / "bad.urdf").write_text("<robot><link")
     (d / "gait.json").write_text('{"schema": "pinospine.gait/1", "phases": [')
+    (d / "good_gait.json").write_text(json.dumps(gait_doc))  # a good gait, for the bad options of `play`
     return d
 
 
@@ -340,6 +404,9 @@ def workdir(template, tmp_path, monkeypatch):
     monkeypatch.setattr(pinospine.study_report, "write_report", _work_started("write_report"))
     monkeypatch.setitem(sys.modules, "benchmarks", None)  # never the benchmark suite: "not a checkout"
     monkeypatch.setitem(sys.modules, "benchmarks.__main__", None)
+    for name in ("playable", "gait_page"):  # never a playback: a re-evaluation, a page or a server
+        monkeypatch.setattr(pinospine.playback, name, _work_started(f"playback.{name}"))
+    monkeypatch.setattr(pinospine.live_playback, "LivePlayback", _work_started("LivePlayback"))
     return d
 
 
@@ -353,14 +420,12 @@ def test_bad_input_is_refused_before_any_work(sub, args, name, expected, workdir
     argv = [a.replace(D, str(workdir)) for a in args]
     before = _snapshot(workdir)
     capsys.readouterr()
-    t0 = time.perf_counter()
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse's refusals
         code = exc.code
     except Exception as exc:  # noqa: BLE001 - on the command line this is a traceback
         pytest.fail(f"{argv}: uncaught {type(exc).__name__}: {exc} (a traceback on the command line)")
-    elapsed = time.perf_counter() - t0
     out, err = capsys.readouterr()
     assert code == 2, f"{argv}: exit status {code}"
     assert "Traceback" not in err
@@ -373,7 +438,8 @@ def test_bad_input_is_refused_before_any_work(sub, args, name, expected, workdir
     assert expected in line, f"the error line does not say {expected!r}: {line}"
     assert out == "", f"output before the refusal: {out!r}"
     assert _snapshot(workdir) == before, "a file or folder was written or changed"
-    assert elapsed < 2.0, f"{elapsed:.2f} s: refused after work started?"
+    # (no timing assertion: the tripwires on the searches, study actions and benchmarks prove
+    # that nothing computed; timings belong in benchmarks)
 
 
 def test_every_subcommand_has_a_table():

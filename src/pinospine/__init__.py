@@ -11,11 +11,13 @@ from .errors import ImpulseError, ModelError, PinospineError
 from .fixed_point_table import FixedPointTable
 from .fixed_points import FixedPoint, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait, reevaluate
+from .live_playback import play
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .refinement import Refinement, refine_gait
 from .refinement_pass import refine_store
 from .report import report
+from .robots import derive_model
 from .search import SearchResult, search_gait
 from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
@@ -39,6 +41,7 @@ __all__ = [
     "refine_gait",
     "refine_store",
     "report",
+    "derive_model",
     "GaitResult",
     "Violation",
     "decision_bounds",
@@ -47,6 +50,7 @@ __all__ = [
     "evaluate_gait",
     "load_gait",
     "reevaluate",
+    "play",
     "FixedPoint",
     "FixedPointTable",
     "PHASES",

@@ -178,6 +178,53 @@ def cmd_info(args) -> int:
     return 0
 
 
+def cmd_models(args) -> int:
+    """``models list`` / ``models derive ROBOT [--spine] [-o NAME.urdf]`` (docs/robots.md)."""
+    from pinospine import robots
+    from pinospine.sweep import reference
+
+    if args.action == "list":
+        if args.robot is not None:
+            raise PinospineError(f"robot: `models list` takes no robot (that is `models derive ROBOT`), got "
+                                 f"{args.robot!r}")
+        for flag, given in (("--spine", args.spine), ("--out", args.out is not None)):
+            if given:
+                raise PinospineError(f"{flag} is an option of `models derive`, not of `models list`")
+        have = robots.available()
+        rows = []
+        for name, (_, title) in robots.ROBOTS.items():
+            if have[name] is None:
+                rows.append([name, title, "-", "-", "-", "-", "-", "not shipped by the installed example-robot-data"])
+                continue
+            d = robots.derivation(name)
+            v, sf = reference(name)
+            rows.append([name, title, _fmt(d.total_mass, ".2f"), _fmt(d.legs["rear"].upper_length, ".3f"),
+                         _fmt(d.legs["rear"].lower_length, ".3f"), _fmt(2 * d.half_length, ".3f"),
+                         _fmt(d.froude_scale, ".3f"),
+                         f"{v:g} m/s at {sf:g} /s (rigid), {reference(name + robots.SPINE_SUFFIX)[1]:g} /s (spine)"])
+        print(_table(rows, ["robot", "", "mass kg", "thigh m", "shank m", "hip-hip m", "Froude scale",
+                            "reference point"]))
+        print("models: ROBOT (rigid back) and ROBOT_spine (spine joint), e.g. `pinospine sweep --model solo12`; "
+              "write one with `pinospine models derive ROBOT [--spine] -o NAME.urdf`")
+        return 0
+    if args.robot is None:
+        raise PinospineError("robot: `models derive` needs a robot (one of `pinospine models list`)")
+    if args.robot not in robots.ROBOTS:
+        raise PinospineError(f"robot must be one of {', '.join(robots.ROBOTS)}; got {args.robot!r}")
+    out = _output_file(args.out, "--out")
+    if out is not None and out.suffix.lower() != ".urdf":
+        raise PinospineError(f"--out must name a .urdf file (NAME.urdf), got {args.out!r}")
+    m, path = robots.derive_model(args.robot, spine=args.spine, path=out)
+    v, sf = reference(m.name)
+    print(f"wrote {path}: {m!r} from {m.source}")
+    rows = [[b, _fmt(p["mass"], ".4g"), _fmt(p["inertia"], ".4g"), _fmt(p["com_offset"], ".4g")]
+            for b, p in m.parameters().items()]
+    print(_table(rows, ["body", "mass kg", "I kg*m^2", "COM offset m"]))
+    print(f"Froude scale {robots.froude_scale(m):.4f}: reference point {v:g} m/s at {sf:g} strides/s; load it with "
+          f"ps.load_model({str(path)!r}) or by its name {m.name!r}")
+    return 0
+
+
 def _summary_rows(results):
     rows = []
     for name, speed, sf, g in results:
@@ -402,6 +449,113 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_play(args) -> int:
+    """A gait played in the browser: live from a loopback server until interrupted, or --html."""
+    import signal
+    import time
+
+    import pinospine as ps
+    from pinospine.live_playback import DEFAULT_HOST, LivePlayback, open_in_browser
+    from pinospine.playback import gait_page, playable
+
+    slow = _finite(args.slow, "slow")
+    fps = _finite(args.fps, "fps") if args.fps is not None else None
+    if args.strides < 1:
+        raise PinospineError(f"--strides must be a positive integer, got {args.strides!r}")
+    if args.port is not None and not 0 <= args.port <= 65535:
+        raise PinospineError(f"--port must be an integer from 0 to 65535, got {args.port!r}")
+    if args.host is not None and not args.host.strip():
+        raise PinospineError("--host must be an address to listen on (e.g. 127.0.0.1), got ''")
+    html_path = _output_file(args.html, "--html")
+    point = {"--model": args.model, "--speed": args.speed, "--stride-frequency": args.stride_frequency}
+    flags = [f for f, v in (("--timing", args.timing), ("--torque-mapping", args.torque_mapping), ("--cost", args.cost),
+                            ("--no-joint-limits", args.no_joint_limits), ("--force-limit", args.force_limit)) if v]
+    if args.db is None:
+        if args.gait is None:
+            raise PinospineError("gait: expected a gait JSON file, or --db with --model, --speed and "
+                                 "--stride-frequency")
+        given = [f for f, v in point.items() if v is not None] + flags
+        if given:
+            raise PinospineError(f"{given[0]}: selects a stored point, only with --db (a gait file is played as it is)")
+    else:
+        if args.gait is not None:
+            raise PinospineError(f"gait: either a gait file ({args.gait!r}) or --db, not both")
+        missing = [f for f, v in point.items() if v is None]
+        if missing:
+            raise PinospineError(f"{missing[0]}: required with --db (the stored point to play: --model, --speed, "
+                                 "--stride-frequency)")
+        speed, sf = _finite(args.speed, "speed"), _finite(args.stride_frequency, "stride-frequency")
+        form = _formulation(args)
+
+    def gait_file(path: str, flag: str):
+        p = Path(path)
+        if p.is_dir():
+            raise PinospineError(f"{flag}: {path!r} is a directory; expected a gait JSON file")
+        if not p.is_file():
+            raise PinospineError(f"{flag}: no gait file at {path!r}")
+        try:
+            return ps.load_gait(p)
+        except PinospineError as exc:
+            raise PinospineError(f"{flag}: {str(exc).removeprefix('source: ')}") from None
+
+    def stored(store, model: str, flag: str):
+        row = store.get(model, speed, sf, formulation=form)
+        if row is None:
+            raise PinospineError(f"{flag}: no stored {model} gait at {speed:g} m/s, {sf:g} strides/s "
+                                 f"({form.label()}) in {args.db!r}")
+        try:
+            return row.gait_document
+        except (TypeError, json.JSONDecodeError) as exc:
+            raise PinospineError(f"{flag}: the stored {model} gait is damaged ({exc})") from None
+
+    other = args.compare
+    by_model = (args.db is not None and other is not None and not other.lower().endswith(".json")
+                and "/" not in other and not Path(other).exists())  # a model's stored point, not a file
+    if args.db is None:
+        gaits = [gait_file(args.gait, "gait")]
+    else:
+        with _open_store(args.db) as store:
+            gaits = [stored(store, args.model, "db")]
+            if by_model:
+                gaits.append(stored(store, args.compare, "--compare"))
+    if args.compare is not None and not by_model:
+        gaits.append(gait_file(args.compare, "--compare"))
+    docs = [playable(g) for g in gaits]  # the work starts here (a stored gait is re-evaluated)
+    if html_path is not None:
+        html_path.parent.mkdir(parents=True, exist_ok=True)
+        gait_page(docs[0], html_path, fps=fps or 60.0, strides=args.strides, follow=not args.travel,
+                  compare=docs[1] if len(docs) > 1 else None, slow=slow)
+        print(f"wrote {html_path}")
+        return 0
+    host = args.host or DEFAULT_HOST
+    pb = LivePlayback(docs, slow=slow, strides=args.strides, follow=not args.travel, fps=fps or 30.0, host=host,
+                      port=args.port)
+    what = " vs ".join(f"{d['model']} {d['speed']:g} m/s {d['stride_frequency']:g}/s" for d in docs)
+    print(f"playing {what} at {pb.url} (Ctrl-C to stop)", flush=True)
+    if host not in ("127.0.0.1", "localhost", "::1"):
+        print(f"pinospine: warning: listening on {host}: the playback is reachable from other machines",
+              file=sys.stderr)
+    if not args.no_browser and not open_in_browser(pb.url):
+        print("pinospine: no desktop browser to open: open the URL yourself", file=sys.stderr)
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, h) for s, h in ((signal.SIGTERM, interrupt),  # Ctrl-C even when started in
+                                                    (signal.SIGINT, signal.default_int_handler))}  # the background
+    try:
+        while pb.running:
+            time.sleep(0.25)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        pb.stop()
+        for s, h in previous.items():
+            signal.signal(s, h)
+    print("pinospine: playback stopped", file=sys.stderr)
+    return 0
+
+
 def cmd_demo(args) -> int:
     import pinospine as ps
     from pinospine.store import ResultStore, search_rows
@@ -532,6 +686,22 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=cmd_sweep)
 
+    mo = _sub(sub, "models", "planar virtual-leg models derived from the quadrupeds of example-robot-data "
+              "(docs/robots.md)")
+    mo.add_argument("action", choices=["list", "derive"],
+                    help="list: the derivable robots and their parameters; derive: write one robot's URDF")
+    mo.add_argument("robot", nargs="?", help="derive: the robot (a name `models list` shows)")
+    mo.add_argument("--spine", action="store_true",
+                    help="derive: the spine-jointed model (torso split at its midpoint)")
+    mo.add_argument("-o", "--out", metavar="NAME.urdf",
+                    help="derive: the URDF to write (default: the user cache, ~/.cache/pinospine/robots)")
+    mo.set_defaults(func=cmd_models)
+    from .robots import model_names
+
+    for action in (*s._actions, *w._actions):  # search and sweep --model also take the derived models' names
+        if action.dest == "model":
+            action.choices = [*action.choices, *model_names()]
+
     sh = _sub(sub, "show", "the stored points as a table (or JSON)")
     sh.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     sh.add_argument("--format", choices=["table", "json"], default="table",
@@ -579,6 +749,28 @@ def build_parser() -> argparse.ArgumentParser:
                     help="output folder: index.html, figures/ and playback/ are written there")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     rp.set_defaults(func=cmd_report)
+
+    pl = _sub(sub, "play", "play a gait in the browser: a live meshcat viewer on 127.0.0.1, or one static page "
+              "(docs/playback.md)")
+    pl.add_argument("gait", nargs="?", metavar="GAIT", help="gait JSON file (or select a stored point with --db)")
+    pl.add_argument("--db", help="results database to take the gait from (with --model, --speed, --stride-frequency)")
+    pl.add_argument("--model", help="with --db: the model (rigid, articulated or a derived model's name)")
+    pl.add_argument("--speed", help="with --db: m/s")
+    pl.add_argument("--stride-frequency", help="with --db: strides per second")
+    _add_formulation(pl)
+    pl.add_argument("--compare", metavar="OTHER",
+                    help="play another gait beside it, aligned by stride fraction: a gait JSON file, or with --db a "
+                         "model name (its stored point at the same speed, stride frequency and formulation)")
+    pl.add_argument("--slow", default="1", help="play this many times slower than real time (default: %(default)s)")
+    pl.add_argument("--strides", type=int, default=3, help="strides in sequence before the loop (default: %(default)s)")
+    pl.add_argument("--travel", action="store_true",
+                    help="the body runs through a wide, still view (default: a treadmill, the camera on the body)")
+    pl.add_argument("--fps", help="frames per second (default: 30 live, 60 keyframes in --html)")
+    pl.add_argument("--html", metavar="FILE", help="write the self-contained static page here instead (no server)")
+    pl.add_argument("--no-browser", action="store_true", help="serve and print the URL only")
+    pl.add_argument("--host", help="address to listen on (default: 127.0.0.1, this machine only)")
+    pl.add_argument("--port", type=int, help="port (default: the first free one from 7000; 0: any free one)")
+    pl.set_defaults(func=cmd_play)
 
     b = _sub(sub, "bench", "the benchmark suite (from a source checkout)")
     b.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run, not figures to quote)")
