@@ -9,7 +9,8 @@ dynamics for a pinned foot, impulse dynamics for a plastic touchdown, frame Jaco
 ``Model``/``Data`` are built once per model and reused by every call, and so are the
 constant coordinate-map matrices and small work buffers of the public methods' fast paths
 (one ``ndarray.dot`` per vector argument maps it and checks it; docs/performance.md, "The
-model API's own cost"): a model, like its ``Data``, serves one thread at a time.
+model API's own cost"; :mod:`pinospine.model_fast_paths`): a model, like its ``Data``, serves
+one thread at a time. The torque mapping variants are :mod:`pinospine.torque_mapping`'s.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ from . import _checks
 from ._records import quick_init
 from .coordinates import COORDINATES, FEET, JOINTS, CoordinateMap, build_map
 from .errors import ImpulseError, ModelError
+from .model_fast_paths import _solve, _to_pin, init_fast_paths
+from .torque_mapping import model_for, with_torque_mapping  # noqa: F401 (model_for re-exported)
 from .urdf_reading import (  # noqa: F401 (BUILTIN_MODELS, urdf_path re-exported)
     BUILTIN_MODELS,
     ROOT_JOINTS,
@@ -38,55 +41,6 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]  # rows of a 3-D vector that live in the sagittal plane
 _XZ_INDEX = np.array(_XZ)  # the same as an index array: v[_XZ_INDEX] is a fresh (2,) array, the cheapest copy
 _isfinite = math.isfinite
-
-try:  # the gufunc behind np.linalg.solve, without its wrapper (~3 us of a 7x7 solve): same LAPACK call, same bits
-    from numpy.linalg._umath_linalg import solve1 as _gufunc_solve1
-except ImportError:  # pragma: no cover - numpy moved it
-    _gufunc_solve1 = None
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, list[float]]:
-    """``x = np.linalg.solve(a, b)`` and ``x.tolist()``, for a square float ``a`` and a vector
-    ``b``, minus the wrapper (the same gufunc, the same bits).
-
-    A result that is not finite (an overflow: the impulse systems solved here have
-    determinant +-1, or +-2 under the dissertation mapping, so they are never singular) and a
-    warning raised as an error are left to ``np.linalg.solve`` itself, which decides as it
-    always did."""
-    if _gufunc_solve1 is not None:
-        try:
-            x = _gufunc_solve1(a, b, signature="dd->d")
-        except RuntimeWarning:
-            pass
-        else:
-            xs = x.tolist()
-            if _isfinite(sum(xs)):  # Python floats: no overflow warning of their own
-                return x, xs
-    x = np.linalg.solve(a, b)
-    return x, x.tolist()
-
-
-def _to_pin(Pe: np.ndarray, value, out: np.ndarray, name: str, n: int) -> None:
-    """Write ``P @ value`` (Pinocchio coordinates) to ``out[:n]``, checking ``value`` as
-    :func:`pinospine._checks.vector` does (the same errors), at the cost of the map alone.
-
-    ``Pe`` is ``P`` with a row of ones below it, so ``out[n]`` is the sum of the entries,
-    finite exactly when every entry is (or on overflow, which the full check then accepts).
-    ``ndarray.dot`` into ``out`` accepts exactly the length-``n`` inputs with a float64
-    product (the same values ``np.asarray(value, dtype=float)`` gives); anything else
-    (another shape, strings, objects, complex, ...) takes the full check, which raises as
-    before. An infinite entry meets the zeros of ``P`` (``0 * inf``): numpy may warn
-    "invalid value encountered in dot" before the error (with warnings as errors, that
-    warning is caught here and the same error follows)."""
-    try:
-        Pe.dot(value, out)
-    except Exception:
-        ok = False
-    else:
-        ok = _isfinite(out[n])
-    if not ok:  # outside the except clause: the error does not chain to the dot's
-        Pe.dot(_checks.vector(name, value, n), out)  # raises for bad input (passes on a mere overflow of the sum)
-
 
 @quick_init
 @dataclass(frozen=True)
@@ -200,7 +154,7 @@ class QuadrupedModel:
         self._Pinv = self.cmap.P_inv
         self._zero = np.zeros(self.n)
         self._lower = np.tril_indices(self.n, -1)
-        self._init_fast_paths()
+        init_fast_paths(self)
         # the torque mapping (pinospine.formulation): "physical", or "dissertation" on a variant
         # made by with_torque_mapping; the stance transitions' joint columns and the extra
         # generalized force a joint torque puts on the torso angle under that mapping
@@ -209,28 +163,6 @@ class QuadrupedModel:
         self._stance_joint_columns = self.cmap.joint_columns
         self._columns_t = self._columns_template()
         self._torso_extra: dict[str, np.ndarray] = {}
-
-    def _init_fast_paths(self) -> None:
-        """Constants and work buffers of the public calls' fast paths (built once per model)."""
-        n, P = self.n, self._P
-        self._Pe = np.ascontiguousarray(np.vstack([P, np.ones(n)]))  # P, then the sum row (see _to_pin)
-        self._PT = np.ascontiguousarray(P.T)
-        self._negP = np.ascontiguousarray(-P)
-        self._tau0 = np.zeros(n)
-        self._tau0.flags.writeable = False
-        self._joint_slot = dict(self.cmap.joint_index)
-        # three (n + 1,) buffers for mapped inputs and their (n,) views, handed to Pinocchio only
-        # (never returned, never kept): one per vector argument of a call
-        self._buf = tuple(np.empty(n + 1) for _ in range(3))
-        self._bufn = tuple(b[:n] for b in self._buf)
-        # the mid-flight least-squares joint impulses of a velocity jump: the joint columns are
-        # constant, so lstsq(C, rhs) is L @ rhs with L = (C^T C)^-1 C^T (agrees to ~4e-15 relative)
-        C = np.array(self.cmap.joint_columns, dtype=float)
-        self._joint_lstsq = np.ascontiguousarray(np.linalg.solve(C.T @ C, C.T))
-        # pin.crba's Python binding fills the whole symmetric matrix (Pinocchio's C++ crba only
-        # the upper triangle): checked once, so mass_matrix symmetrises only if it ever does not
-        M = pin.crba(self.pin_model, self.pin_model.createData(), np.linspace(0.3, 1.1, n))
-        self._crba_full = bool(np.array_equal(M, M.T))
 
     def _columns_template(self) -> np.ndarray:
         """(n, n) C-ordered work array whose row k is column k of :meth:`impulse_columns` with
@@ -606,61 +538,6 @@ def model_from_urdf_string(xml: str, name: str = "custom", source: str = "<strin
 
 
 _CACHE: dict[str, QuadrupedModel] = {}
-
-
-def with_torque_mapping(model: QuadrupedModel, torque_mapping: str) -> QuadrupedModel:
-    """``model`` whose joint torques and stance-transition joint impulses map as
-    ``torque_mapping`` says (:mod:`pinospine.formulation`).
-
-    ``"physical"``: a joint torque acts between the two bodies it joins (CONVENTIONS §2).
-    ``"dissertation"`` (**not physical**): as Appendix B's ``DgsT``, the haunch torque
-    ``hip_rear`` also puts ``-G`` on the rear torso angle (theta, or theta1) and the shoulder
-    torque ``hip_front`` ``-G`` on the front one (theta, or theta2) — an external moment on
-    the torso that no ground contact supplies. It applies to the stance torques
-    (:meth:`QuadrupedModel.torque_vector`, hence the stance phases) and to the joint impulse
-    columns of the four stance transitions; the mid-flight transition keeps the physical
-    columns (there the foot is off the ground and the closure's exact momentum balance is what
-    makes the stride cyclic; with DgsT's columns the mid-flight jump would have no exact
-    solution). Variants are cached; the variant's :attr:`physical_model` is the model itself.
-    """
-    mapping = _checks.choice("torque_mapping", torque_mapping, ("physical", "dissertation"))
-    base = model.physical_model
-    if mapping == "physical":
-        return base
-    variant = _VARIANTS.get((id(base), mapping))
-    if variant is not None and variant.physical_model is base:
-        return variant
-    import copy
-
-    variant = copy.copy(base)
-    variant.pin_data = base.pin_model.createData()
-    variant.torque_mapping = mapping
-    variant.physical_model = base
-    cols = np.array(base.cmap.joint_columns, dtype=float)
-    torso = {"hip_rear": "theta" if base.kind == "rigid" else "theta1",
-             "hip_front": "theta" if base.kind == "rigid" else "theta2"}
-    extra = {}
-    for joint, coord in torso.items():
-        e = np.zeros(base.n)
-        e[base.coordinates.index(coord)] = -1.0
-        extra[joint] = e
-        cols[:, base.joints.index(joint)] += e
-    cols.flags.writeable = False
-    variant._stance_joint_columns = cols
-    variant._columns_t = variant._columns_template()
-    variant._buf = tuple(np.empty(base.n + 1) for _ in range(3))
-    variant._bufn = tuple(b[:base.n] for b in variant._buf)
-    variant._torso_extra = extra
-    _VARIANTS[(id(base), mapping)] = variant
-    return variant
-
-
-def model_for(model: QuadrupedModel, formulation) -> QuadrupedModel:
-    """The variant of ``model`` a :class:`~pinospine.formulation.Formulation` evaluates on."""
-    return with_torque_mapping(model, formulation.torque_mapping)
-
-
-_VARIANTS: dict[tuple[int, str], QuadrupedModel] = {}
 
 
 def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") -> QuadrupedModel:
