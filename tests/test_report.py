@@ -116,6 +116,62 @@ def test_gait_figures_build(gaits):
     _check(plots.plot_best_gait_energy({(g.model, g.speed): g for g in gaits}))
 
 
+@pytest.mark.parametrize("model", ["rigid", "articulated"])
+def test_transition_energy_figure(gaits, model):
+    """The kinetic energy through the stride with each transition's jump, and the two largest
+    jumps split per body: the parts drawn sum to the transition's kinetic-energy change."""
+    got = [g for g in gaits if g.model == model]
+    assert len(got) >= 2  # a few stride frequencies at one speed
+    fig = plots.plot_transition_energy(got)
+    assert model in fig._suptitle.get_text()
+    curve = fig.axes[0]
+    legend = [t.get_text() for t in curve.get_legend().get_texts()]
+    for lab in plots.TRANSITION_LABELS:
+        assert f"jump at {plots.TRANSITION_NAMES[lab]}" in legend
+    jumps = sorted(float(seg[1, 1] - seg[0, 1]) for c in curve.collections for seg in c.get_segments())
+    for g in got:
+        for t in g.transitions.values():  # each jump drawn from the energy before it to the energy after it
+            assert min(abs(j - t.kinetic_energy_change) for j in jumps) < 1e-6 * max(1.0, abs(t.kinetic_energy_change))
+    panels = {}
+    for ax in fig.axes:
+        if (ax.get_gid() or "").startswith("transition_bars:"):
+            _, i, lab = ax.get_gid().split(":")
+            panels.setdefault(int(i), {})[lab] = ax
+    assert sorted(panels) == list(range(len(got)))
+    for i, g in enumerate(got):
+        largest = sorted(g.transitions, key=lambda lab: -abs(g.transitions[lab].kinetic_energy_change))[:2]
+        assert list(panels[i]) == largest
+        for lab, ax in panels[i].items():
+            t = g.transitions[lab]
+            parts = sum(tr + rot for tr, rot in t.energy_by_body.values())
+            assert parts == pytest.approx(t.kinetic_energy_change, rel=1e-9, abs=1e-9)
+            heights = [p.get_height() for p in ax.patches]
+            assert len(heights) == 2 * len(t.energy_by_body)  # a translational and a rotational bar per body
+            assert sum(heights) == pytest.approx(t.kinetic_energy_change, rel=1e-9, abs=1e-9)
+            assert f"{t.kinetic_energy_change:+.1f} J" in ax.get_title()
+    _check(fig)
+
+
+def test_energy_figures_give_both_measures_of_work(gaits):
+    g = next(g for g in gaits if g.model == "articulated")
+    ke, act = g.metrics["kinetic_energy_work"], g.metrics["actuator_work"]
+    assert ke > 0 and act > 0 and ke != pytest.approx(act)
+    title = plots.plot_energy(g).axes[0].get_title()
+    assert f"{ke:.1f} J by eq. 3.11" in title and f"{act:.1f} J by the actuators" in title
+    assert f"×{act / ke:.1f}" in title
+
+    def legend_texts(fig):
+        return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+
+    for fig in (plots.plot_energy_through_stride([g]), plots.plot_best_gait_energy({(g.model, g.speed): g}),
+                plots.plot_transition_energy([g])):
+        assert any(f"{ke:.0f} J eq. 3.11" in t and f"{act:.0f} J actuators" in t for t in legend_texts(fig))
+    doc = g.to_dict(trajectories=False)
+    del doc["metrics"]["actuator_work"]
+    assert "actuators" not in plots.work_text(doc) and "eq. 3.11" in plots.work_text(doc)
+    assert plots.work_text({"metrics": {}}) == ""
+
+
 def test_comparison_numbers_follow_the_rows(rows):
     cmp = rf.comparison(rows)
     for (model, speed), r in cmp["best"].items():
@@ -253,6 +309,8 @@ def test_page_labels_the_nonphysical_variant_and_links_playback(page, rows):
     for m, s in best:
         assert f'href="playback/default/{m}_{s:g}ms.html"' in text
     assert (page.parent / "figures" / "default" / "comparison.png").stat().st_size > 10_000
+    for m in ("rigid", "articulated"):  # the transition-energy figure, per model
+        assert (page.parent / "figures" / "default" / f"{m}_transition_energy_7.5ms.png").stat().st_size > 10_000
 
 
 def test_page_loads_headless_without_network(page):
@@ -338,3 +396,96 @@ def test_viewer_script_shared(tmp_path, gaits):
     text = gait_page(gaits[0], tmp_path / "p.html", fps=10, strides=1, viewer_script="meshcat.min.js")
     assert '<script src="meshcat.min.js"></script>' in text and script.is_file()
     assert len(text) < script.stat().st_size  # the viewer is not inlined
+
+
+# ----------------------------------------------------------------------------- derived robots' pairs
+# quick searches of a derived pair at the Froude-scaled 7.5 m/s (sweep.reference): both feasible at rng 0
+DERIVED = (("a1", 6.124, 1.837), ("a1_spine", 6.124, 3.3))
+
+
+@pytest.fixture(scope="module")
+def derived_db(db, tmp_path_factory) -> Path:
+    """The fixture store's default points and a derived pair, a1 and a1_spine."""
+    path = tmp_path_factory.mktemp("derived") / "results.sqlite"
+    with ResultStore(db, readonly=True) as src, ResultStore(path) as dst:
+        for r in src.points(with_gait=True, formulation=DEFAULT):
+            dst.put_point([r])
+        for model, speed, sf in DERIVED:
+            r = ps.search_gait(model, speed, sf, budget="quick", rng=0, progress=False)
+            dst.put_point(search_rows(r, budget="quick", rng=0))
+    return path
+
+
+@pytest.fixture(scope="module")
+def derived_rows(derived_db) -> list[dict]:
+    with ResultStore(derived_db, readonly=True) as store:
+        return store.points(with_gait=True, formulation=DEFAULT)
+
+
+def test_backs_pair_by_name():
+    from pinospine import robots
+
+    assert rf.back_pair("rigid") == rf.back_pair("articulated") == ("rigid", "articulated")
+    for name in robots.model_names():
+        robot, spine = robots.parse_name(name)
+        assert rf.back_pair(name) == (robot, robots.model_name(robot, True))
+        assert rf.has_spine(name) == spine
+    assert rf.models_of([{"model": m, "speed": 1.0, "stride_frequency": 1.0}
+                         for m in ("go1_spine", "a1", "articulated", "go1", "rigid")]) == \
+        ["rigid", "articulated", "a1", "go1", "go1_spine"]
+
+
+def test_derived_pair_is_compared(derived_rows):
+    pair = ("a1", "a1_spine")
+    assert rf.back_pairs(derived_rows) == [rf.MODELS, pair]
+    cmp = rf.comparison(derived_rows, pair)
+    assert {m for m, _ in cmp["best"]} == set(pair)  # both feasible: DERIVED
+    speed = DERIVED[0][1]
+    assert cmp["ratio"][speed] == pytest.approx(cmp["best"]["a1_spine", speed]["cost_of_transport"]
+                                                / cmp["best"]["a1", speed]["cost_of_transport"])
+    assert {m for m, _ in rf.comparison(derived_rows)["best"]} <= set(rf.MODELS)  # the built-in pair apart
+    fig = rf.plot_model_comparison(derived_rows, pair=pair)
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert any(t.startswith("a1, ") for t in labels) and any(t.startswith("a1_spine, ") for t in labels)
+    assert "a1_spine / a1" in fig.axes[1].get_ylabel() and "a1 against a1_spine" in fig._suptitle.get_text()
+    _check(fig)
+    _check(rf.plot_variant_comparison({"default": derived_rows}, pair=pair))
+
+
+def test_report_compares_each_pair(derived_db, derived_rows, tmp_path):
+    path = ps.report(derived_db, tmp_path / "out", progress=False, playback=False)
+    text = path.read_text(encoding="utf-8")
+    assert "Could not draw" not in text and "holds no" not in text
+    figures = path.parent / "figures" / "default"
+    for name in ("comparison", "best_gaits_sticks", "best_gaits_energy"):  # one comparison per pair
+        assert (figures / f"{name}.png").is_file() and (figures / f"{name}_a1.png").is_file()
+    speed = DERIVED[0][1]
+    for m in ("a1", "a1_spine"):
+        for name in ("cot_work", "vertical_impulse", "energy_fractions", f"energy_{speed:g}ms",
+                     f"transition_energy_{speed:g}ms"):
+            assert (figures / f"{m}_{name}.png").is_file(), (m, name)
+    tables = _parse(path).tables
+    builtin, derived = tables["summary-default"], tables["summary-default_a1"]
+    assert [c for c, _ in builtin[0]][1:4] == ["rigid least CoT (SF 1/s)", "articulated least CoT (SF 1/s)",
+                                               "articulated / rigid"]
+    assert [c for c, _ in derived[0]][1:4] == ["a1 least CoT (SF 1/s)", "a1_spine least CoT (SF 1/s)",
+                                               "a1_spine / a1"]
+    cmp = rf.comparison(derived_rows, ("a1", "a1_spine"))
+    (row,) = derived[1:]
+    assert float(row[0][1]["data-value"]) == speed
+    assert float(row[1][1]["data-value"]) == cmp["best"]["a1", speed]["cost_of_transport"]
+    assert float(row[2][1]["data-value"]) == cmp["best"]["a1_spine", speed]["cost_of_transport"]
+    assert float(row[3][1]["data-value"]) == cmp["ratio"][speed]
+
+
+def test_report_of_one_derived_model_says_what_is_missing(derived_db, tmp_path):
+    one = tmp_path / "a1_spine.sqlite"
+    with ResultStore(derived_db, readonly=True) as src, ResultStore(one) as dst:
+        for r in src.points(model="a1_spine", with_gait=True, formulation=DEFAULT):
+            dst.put_point([r])
+    path = ps.report(one, tmp_path / "out", progress=False, playback=False)
+    text = path.read_text(encoding="utf-8")
+    assert "holds no a1 points" in text and "holds no rigid points" not in text
+    assert not (path.parent / "figures" / "default" / "comparison_a1.png").exists()
+    assert (path.parent / "figures" / "default" / "a1_spine_cot_work.png").is_file()
+    assert "Could not draw" not in text

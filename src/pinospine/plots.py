@@ -18,7 +18,8 @@ from .documents import gait_document
 from .models import load_model
 
 
-def _figure(*args, **kwargs):
+def _headless() -> None:
+    """Draw with Agg unless a file backend is active."""
     import matplotlib
 
     if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
@@ -26,6 +27,10 @@ def _figure(*args, **kwargs):
             matplotlib.use("Agg")
         except Exception:  # noqa: BLE001 - keep whatever backend is active
             pass
+
+
+def _figure(*args, **kwargs):
+    _headless()
     import matplotlib.pyplot as plt
 
     return plt.subplots(*args, **kwargs)
@@ -47,6 +52,14 @@ PHASE_NAMES = {"1b": "1b descending extended flight", "2": "2 front stance", "3"
                "4": "4 rear stance", "1a": "1a ascending extended flight"}
 STANCE_FOOT = {"2": "front", "4": "rear"}
 FOOT_COLOURS = {"front": "C0", "rear": "C1"}
+BACK_COLOURS = {"rigid": "tab:blue", "articulated": "tab:red"}  # by the kind of back (CONVENTIONS §1)
+TRANSITION_NAMES = {"1b2": "1b2 front touchdown", "23": "23 front lift-off", "34": "34 rear touchdown",
+                    "41a": "41a rear lift-off", "1a1b": "1a1b mid-flight"}
+TRANSITION_COLOURS = {"1b2": "tab:blue", "23": "tab:orange", "34": "tab:green", "41a": "tab:red",
+                      "1a1b": "tab:purple"}
+# the bodies of both kinds of model, in the order their kinetic-energy parts are drawn
+BODY_ORDER = ("torso", "rear_torso", "front_torso", "rear_upper_leg", "rear_lower_leg", "front_upper_leg",
+              "front_lower_leg")
 
 
 def gait_title(doc: dict) -> str:
@@ -66,6 +79,31 @@ def _physical(doc: dict) -> bool:
     if "physical" in doc:
         return bool(doc["physical"])
     return (doc.get("formulation") or {}).get("torque_mapping", "physical") == "physical"
+
+
+def work_text(doc: dict, short: bool = False) -> str:
+    """Both measures of the stride's work (docs/formulation.md, "The cost of transport's
+    measure"), those the document's ``metrics`` hold: ``kinetic_energy_work`` (eq. 3.11, the
+    absolute kinetic-energy changes) and ``actuator_work`` (every actuator's absolute work),
+    with their ratio; ``""`` when it holds neither. ``short``: the form of a legend entry."""
+    met = doc.get("metrics") or {}
+    ke, act = met.get("kinetic_energy_work"), met.get("actuator_work")
+    ke = float(ke) if ke is not None and math.isfinite(float(ke)) else None
+    act = float(act) if act is not None and math.isfinite(float(act)) else None
+    ratio = act / ke if ke and act is not None else None
+    if short:
+        parts = ([f"{ke:.0f} J eq. 3.11"] if ke is not None else []) + \
+                ([f"{act:.0f} J actuators" + (f" (×{ratio:.1f})" if ratio is not None else "")]
+                 if act is not None else [])
+        return "work " + " / ".join(parts) if parts else ""
+    parts = ([f"{ke:.1f} J by eq. 3.11 (kinetic-energy changes)"] if ke is not None else []) + \
+            ([f"{act:.1f} J by the actuators (absolute work"
+              + (f", ×{ratio:.1f} eq. 3.11's)" if ratio is not None else ")")] if act is not None else [])
+    if not parts:
+        return ""
+    cost = (doc.get("formulation") or {}).get("cost", "kinetic_energy")
+    return "work per stride: " + ", ".join(parts) + ("; the CoT uses the actuators' work"
+                                                      if cost == "actuator_work" else "")
 
 
 def _footer(fig, text: str = PHASE_CODES) -> None:
@@ -171,18 +209,26 @@ def plot_ground_forces(gait):
 
 
 def _model_figure(gait, figsize):
-    """(document, model or None for a non-built-in model, figure, axes)."""
+    """(document, model (None for a model neither built-in nor derived), figure, axes)."""
     doc = gait_document(gait)
-    m = load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") else None
+    m = _named_model(doc)
     fig, ax = _figure(figsize=figsize)
     return doc, m, fig, ax
 
 
+def _named_model(doc: dict):
+    """The model of a document when its name is a built-in or derived model's (else None)."""
+    from .robots import parse_name
+
+    return load_model(doc["model"]) if doc["model"] in ("rigid", "articulated") or parse_name(doc["model"]) else None
+
+
 def plot_energy(gait):
     """Kinetic, potential and total energy (J) through the stride; phases labelled, transitions
-    marked."""
+    marked; both measures of the stride's work (:func:`work_text`) in the title."""
     doc, m, fig, ax = _model_figure(gait, (9, 4.6))
-    ax.set_title(gait_title(doc), fontsize=9)
+    work = work_text(doc)
+    ax.set_title(gait_title(doc) + (f"\n{work}" if work else ""), fontsize=9)
     if m is None:
         return fig
     for label, _kind, t0, tr in _phase_series(doc):
@@ -282,10 +328,14 @@ def energy_curves(gait) -> dict[str, np.ndarray]:
             "transitions": {k: v * sf for k, v in transition_times(doc).items()}}
 
 
-def _gait_label(doc: dict) -> str:
+def _gait_label(doc: dict, work: bool = False) -> str:
+    """``SF strides/s, CoT c`` (and "(infeasible)"); ``work``: both measures of the work on a
+    second line (:func:`work_text`), when the document has them."""
     cot = doc.get("cost_of_transport")
-    return (f"{doc['stride_frequency']:g} strides/s, CoT {cot:.3f}" if cot is not None else
+    text = (f"{doc['stride_frequency']:g} strides/s, CoT {cot:.3f}" if cot is not None else
             f"{doc['stride_frequency']:g} strides/s") + ("" if doc.get("feasible") else " (infeasible)")
+    w = work_text(doc, short=True) if work else ""
+    return f"{text}\n{w}" if w else text
 
 
 _TRANSITION_MARKERS = {"1b2": "o", "23": "s", "34": "^", "41a": "v", "1a1b": "D"}
@@ -294,7 +344,8 @@ _TRANSITION_MARKERS = {"1b2": "o", "23": "s", "34": "^", "41a": "v", "1a1b": "D"
 def plot_energy_through_stride(gaits, title: str = ""):
     """Kinetic (left) and potential (right) energy (J) against the fraction of the stride for
     several gaits (GaitResults or documents with trajectories), one colour per gait, the
-    transitions marked on every curve."""
+    transitions marked on every curve; each gait's legend entry gives both measures of its
+    work (:func:`work_text`)."""
     import matplotlib
     from matplotlib.lines import Line2D
 
@@ -305,7 +356,7 @@ def plot_energy_through_stride(gaits, title: str = ""):
         c = cmap(0.85 * i / max(1, len(docs) - 1))
         e = energy_curves(doc)
         for ax, key in ((a0, "kinetic"), (a1, "potential")):
-            ax.plot(e["fraction"], e[key], color=c, label=_gait_label(doc))
+            ax.plot(e["fraction"], e[key], color=c, label=_gait_label(doc, work=True))
             for lab, x in e["transitions"].items():
                 ax.plot([x], [np.interp(x, e["fraction"], e[key])],
                         _TRANSITION_MARKERS[lab], color=c, ms=5, mfc="white")
@@ -326,6 +377,129 @@ def plot_energy_through_stride(gaits, title: str = ""):
     fig.suptitle(title, fontsize=11)
     _footer(fig)
     fig.tight_layout(rect=(0, 0.07, 1, 1))
+    return fig
+
+
+def transition_energy(gait) -> dict[str, dict]:
+    """The kinetic-energy jump of every transition of a gait (GaitResult or document), in cycle
+    order: ``{label: {"time": s from the apex, "before": J, "after": J, "change": J (the
+    transition's kinetic_energy_change), "bodies": {body: (translational, rotational)} J}}``.
+    ``bodies`` is the document's ``energy_by_body`` (empty when it has none); its parts sum to
+    ``change``."""
+    doc = gait_document(gait)
+    m = load_model(doc["model"])
+    times = transition_times(doc)
+    out = {}
+    for t in doc["transitions"]:
+        parts = t.get("energy_by_body") or {}
+        out[t["label"]] = {"time": times[t["label"]], "before": m.kinetic_energy(t["q"], t["qd_before"]),
+                           "after": m.kinetic_energy(t["q"], t["qd_after"]), "change": t["kinetic_energy_change"],
+                           "bodies": {b: (float(e["translational"]), float(e["rotational"]))
+                                      for b, e in parts.items()}}
+    return out
+
+
+def largest_transitions(gait, n: int = 2) -> list[str]:
+    """The labels of the ``n`` transitions of largest absolute kinetic-energy change, largest
+    first."""
+    doc = gait_document(gait)
+    ts = [t for t in doc["transitions"] if t.get("kinetic_energy_change") is not None]
+    return [t["label"] for t in sorted(ts, key=lambda t: -abs(t["kinetic_energy_change"]))[:n]]
+
+
+def _body_name(body: str) -> str:
+    return body.replace("_", " ")
+
+
+def plot_transition_energy(gaits, title: str = ""):
+    """The kinetic-energy change through the stride, coloured by transition, for several gaits
+    (GaitResults or documents with trajectories; the report draws a few stride frequencies at
+    one speed).
+
+    Left: the kinetic energy (J) against time from the apex, one line style per gait (its
+    legend entry gives both measures of its work, :func:`work_text`), each transition's jump
+    drawn as a vertical segment from the energy before it to the energy after it, one colour
+    per transition (1b2, 23, 34, 41a, 1a1b); each gait's two largest jumps are written beside
+    them. Right: for every gait (one row each), its two transitions of largest
+    |ΔKE| split per body into the translational (solid) and rotational (hatched) parts of the
+    change (``energy_by_body``; the bars of a panel sum to the transition's
+    ``kinetic_energy_change``, written in its title). A bar panel's ``gid`` is
+    ``transition_bars:<index of the gait>:<label>``."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    _headless()
+    docs = [gait_document(g) for g in gaits]
+    n = max(1, len(docs))
+    fig = plt.figure(figsize=(14, 2.3 * n + 2.4))
+    grid = fig.add_gridspec(n, 3, width_ratios=(2.3, 1, 1))
+    ax = fig.add_subplot(grid[:, 0])
+    styles = ["-", "--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1))]
+    greys = ["0.05", "0.3", "0.5", "0.65", "0.2", "0.4"]
+    bodies = [b for b in BODY_ORDER if any(b in t.get("energy_by_body", {}) for d in docs for t in d["transitions"])]
+    bodies += sorted({b for d in docs for t in d["transitions"] for b in t.get("energy_by_body", {})} - set(bodies))
+    handles = []
+    first_bar = None
+    for i, doc in enumerate(docs):
+        ls, c = styles[i % len(styles)], greys[i % len(greys)]
+        m = load_model(doc["model"])
+        for _label, _kind, t0, tr in _phase_series(doc):  # phase by phase: the jumps are the segments
+            ke = [m.kinetic_energy(q, qd) for q, qd in zip(tr["q"], tr["qd"], strict=True)]
+            ax.plot(t0 + np.asarray(tr["t"]), ke, ls=ls, color=c, lw=1.3)
+        handles.append(Line2D([], [], ls=ls, color=c, lw=1.3, label=_gait_label(doc, work=True)))
+        jumps = transition_energy(doc)
+        top = largest_transitions(doc)
+        for lab, j in jumps.items():
+            ax.vlines(j["time"], j["before"], j["after"], color=TRANSITION_COLOURS[lab], lw=4, alpha=0.85, zorder=3)
+            if lab in top:
+                ax.annotate(f"{j['change']:+.1f} J", (j["time"], 0.5 * (j["before"] + j["after"])),
+                            textcoords="offset points", xytext=(5, 8 - 9 * (i % 4)), fontsize=7, va="center",
+                            color=TRANSITION_COLOURS[lab])
+        for k, lab in enumerate(top):
+            bx = fig.add_subplot(grid[i, 1 + k], sharex=first_bar,
+                                 sharey=fig.axes[-1] if k == 1 else None)
+            first_bar = first_bar or bx
+            bx.set_gid(f"transition_bars:{i}:{lab}")
+            j = jumps[lab]
+            x = np.arange(len(bodies))
+            tr_part = [j["bodies"].get(b, (0.0, 0.0))[0] for b in bodies]
+            rot_part = [j["bodies"].get(b, (0.0, 0.0))[1] for b in bodies]
+            colour = TRANSITION_COLOURS[lab]
+            bx.bar(x - 0.2, tr_part, 0.4, color=colour)
+            bx.bar(x + 0.2, rot_part, 0.4, color=colour, alpha=0.45, hatch="///", edgecolor="white")
+            bx.axhline(0.0, color="k", lw=0.5)
+            bx.grid(alpha=0.3, axis="y")
+            bx.set_title(f"{doc['stride_frequency']:g}/s, {TRANSITION_NAMES[lab]}: ΔKE {j['change']:+.1f} J",
+                         fontsize=8)
+            if not j["bodies"]:
+                bx.text(0.5, 0.5, "no per-body split stored", ha="center", va="center", transform=bx.transAxes,
+                        fontsize=8, color="0.3")
+            if k == 0:
+                bx.set_ylabel("ΔKE (J)")
+            bx.set_xticks(x, [_body_name(b) for b in bodies], rotation=30, ha="right", fontsize=7)
+            if i == len(docs) - 1:
+                bx.set_xlabel("body")
+            else:
+                bx.tick_params(labelbottom=False)
+    ax.set_xlabel("time from the apex (s)")
+    ax.set_ylabel("kinetic energy (J)")
+    ax.grid(alpha=0.3)
+    if not docs:
+        ax.text(0.5, 0.5, "no gait", ha="center", va="center", transform=ax.transAxes)
+    handles += [Line2D([], [], color=TRANSITION_COLOURS[lab], lw=4, label=f"jump at {TRANSITION_NAMES[lab]}")
+                for lab in TRANSITION_LABELS]
+    handles += [Patch(color="0.4", label="translational part"),
+                Patch(facecolor="0.4", alpha=0.45, hatch="///", edgecolor="white", label="rotational part")]
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=2, frameon=False)
+    if not title and docs:
+        d = docs[0]
+        title = f"{d['model']}, {d['speed']:g} m/s: kinetic-energy change at each transition"
+    if docs and not _physical(docs[0]) and "NON-PHYSICAL" not in title:
+        title += " - NON-PHYSICAL"
+    fig.suptitle(title or "kinetic-energy change at each transition", fontsize=11)
+    _footer(fig)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     return fig
 
 
@@ -402,19 +576,19 @@ def plot_stick_time_lapse(gaits, frames: int | None = None, title: str = "", lab
 def plot_best_gait_energy(gaits: dict, title: str = ""):
     """Kinetic (top row) and potential (bottom row) energy (J) through the stride of the best
     gait of each model, one column per speed (``{(model, speed): gait}``, gaits with
-    trajectories); colour per model."""
+    trajectories); colour per back (blue rigid, red with a spine joint); each legend entry
+    gives both measures of the gait's work (:func:`work_text`)."""
     speeds = sorted({s for _, s in gaits})
     n = max(1, len(speeds))
-    fig, axes = _figure(2, n, figsize=(3.8 * n + 0.8, 6.2), squeeze=False, sharex=True)
-    colours = {"rigid": "tab:blue", "articulated": "tab:red"}
+    fig, axes = _figure(2, n, figsize=(max(8.0, 3.8 * n + 0.8), 6.6), squeeze=False, sharex=True)
     for j, s in enumerate(speeds):
         for (model, speed), g in sorted(gaits.items()):
             if speed != s:
                 continue
             doc = gait_document(g)
             e = energy_curves(doc)
-            c = colours.get(model, "k")
-            label = f"{model}, {_gait_label(doc)}"
+            c = BACK_COLOURS["articulated" if doc.get("kind") == "articulated" else "rigid"]
+            label = f"{model}, {_gait_label(doc, work=True)}"
             axes[0, j].plot(e["fraction"], e["kinetic"], color=c, label=label)
             axes[1, j].plot(e["fraction"], e["potential"], color=c, label=label)
         axes[0, j].set_title(f"{s:g} m/s", fontsize=10)
@@ -468,6 +642,8 @@ def save_gait_figures(gait, folder: str | Path, prefix: str = "") -> list[Path]:
     return out
 
 
-__all__ = ["PHASE_CODES", "TRANSITION_LABELS", "energy_curves", "gait_title", "plot_best_gait_energy", "plot_cot_map",
-           "plot_energy", "plot_energy_through_stride", "plot_ground_forces", "plot_stick_figures",
-           "plot_stick_time_lapse", "plot_work_shares", "save_gait_figures", "transition_times", "vertical_momentum"]
+__all__ = ["BACK_COLOURS", "BODY_ORDER", "PHASE_CODES", "TRANSITION_COLOURS", "TRANSITION_LABELS", "TRANSITION_NAMES",
+           "energy_curves", "gait_title", "largest_transitions", "plot_best_gait_energy", "plot_cot_map", "plot_energy",
+           "plot_energy_through_stride", "plot_ground_forces", "plot_stick_figures", "plot_stick_time_lapse",
+           "plot_transition_energy", "plot_work_shares", "save_gait_figures", "transition_energy", "transition_times",
+           "vertical_momentum", "work_text"]

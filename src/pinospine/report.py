@@ -13,8 +13,11 @@ one formulation variant or several — and writes into its output folder:
 Each figure is a public function of :mod:`pinospine.report_figures` (store rows) or
 :mod:`pinospine.plots` (gaits with trajectories); the stored documents carry no trajectories,
 so the few gaits drawn through the stride are re-evaluated from their decision vectors
-(:func:`pinospine.gait.reevaluate`). An empty store, a formulation the store does not hold or
-a store with one model only gives a page that says what is missing.
+(:func:`pinospine.gait.reevaluate`). The backs are compared in pairs — each rigid-back model
+with its spine counterpart, ``rigid`` with ``articulated`` and a derived robot ``X`` with
+``X_spine`` (:func:`pinospine.report_figures.back_pair`) — one comparison per pair stored. An
+empty store, a formulation the store does not hold or a store with one model of a pair only
+gives a page that says what is missing.
 """
 
 from __future__ import annotations
@@ -190,19 +193,21 @@ def results_table(rows, table_id: str = "results") -> str:
     return "\n".join(out)
 
 
-def _summary_table(rows, links: dict) -> str:
-    """Per speed: each back's least CoT (its stride frequency; linked to its playback page),
-    the ratio, the impulse-limited CoT and ratio."""
-    cmp = rf.comparison(rows)
-    speeds = sorted({s for _, s in cmp["best"]} | {s for m in rf.MODELS for s in cmp["limited"][m]})
-    head = ["speed m/s", "rigid least CoT (SF 1/s)", "articulated least CoT (SF 1/s)", "articulated / rigid",
-            f"rigid CoT at {IMPULSE_LIMIT:g} N·s (fit)", f"articulated CoT at {IMPULSE_LIMIT:g} N·s (fit)",
-            "articulated / rigid (fit)"]
-    out = ['<table class="summary"><thead><tr>' + "".join(f"<th>{html.escape(h)}</th>" for h in head)
-           + "</tr></thead><tbody>"]
+def _summary_table(rows, links: dict, pair: tuple[str, str] = rf.MODELS, table_id: str = "") -> str:
+    """Per speed: each back of ``pair``'s least CoT (its stride frequency; linked to its
+    playback page), the spine / rigid-back ratio, the impulse-limited CoT and ratio."""
+    cmp = rf.comparison(rows, pair)
+    rigid, spine = cmp["pair"]
+    speeds = sorted({s for _, s in cmp["best"]} | {s for m in cmp["pair"] for s in cmp["limited"][m]})
+    head = ["speed m/s", f"{rigid} least CoT (SF 1/s)", f"{spine} least CoT (SF 1/s)", f"{spine} / {rigid}",
+            f"{rigid} CoT at {IMPULSE_LIMIT:g} N·s (fit)", f"{spine} CoT at {IMPULSE_LIMIT:g} N·s (fit)",
+            f"{spine} / {rigid} (fit)"]
+    ident = f' id="{html.escape(table_id)}"' if table_id else ""
+    out = [f'<table class="summary"{ident} data-pair="{html.escape(rigid)} {html.escape(spine)}"><thead><tr>'
+           + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr></thead><tbody>"]
     for s in speeds:
         cells = [_num(s, "g")]
-        for m in rf.MODELS:
+        for m in cmp["pair"]:
             b = cmp["best"].get((m, s))
             if b is None:
                 cells.append("<td>–</td>")
@@ -213,7 +218,7 @@ def _summary_table(rows, links: dict) -> str:
                 text = f'<a href="{html.escape(link)}" title="browser playback">{text}</a>'
             cells.append(f'<td class="num" data-value="{float(b["cost_of_transport"])!r}">{text}</td>')
         cells.append(_num(cmp["ratio"].get(s), ".2f"))
-        for m in rf.MODELS:
+        for m in cmp["pair"]:
             lim = cmp["limited"][m].get(s)
             cells.append(_num(lim[1] if lim else None, ".4f"))
         cells.append(_num(cmp["ratio_limited"].get(s), ".2f"))
@@ -222,7 +227,7 @@ def _summary_table(rows, links: dict) -> str:
     cross = ", ".join(f"{x:.2f} m/s" for x in cmp["crossings"])
     cross_l = ", ".join(f"{x:.2f} m/s" for x in cmp["crossings_limited"])
     if cmp["ratio"]:
-        out.append("<p>Crossover speed (articulated / rigid least CoT through 1): "
+        out.append(f"<p>Crossover speed ({html.escape(spine)} / {html.escape(rigid)} least CoT through 1): "
                    f"{cross or 'none among the speeds computed'}; with the impulse-limited CoT: "
                    f"{cross_l or 'none among the speeds computed'}.</p>")
     return "\n".join(out)
@@ -264,15 +269,18 @@ def _variant_section(page: _Page, gaits: _Gaits, form: Formulation, rows: list[d
     if not form.physical:
         page.add('<p class="nonphys">NON-PHYSICAL: the dissertation\'s torque mapping (Appendix B, DgsT) puts the '
                  "hip torques on the torso angle too, a moment the ground never supplies.</p>")
-    models = [m for m in rf.MODELS if rf.final_rows(rows, m)]
+    models = rf.models_of(rows)
+    pairs = rf.back_pairs(rows)
     counts = "; ".join(f"{m}: {len(rf.final_rows(rows, m))} points stored, "
                        f"{sum(1 for r in rf.final_rows(rows, m) if r['feasible'])} feasible" for m in models)
     page.add(f"<p>{html.escape(counts)}.</p>")
-    for m in rf.MODELS:
-        if m not in models:
-            page.add(f'<p class="missing">The store holds no {m} points under this formulation: the comparison '
-                     f"of the backs needs both models (fill it with <code>pinospine sweep --model {m} --db "
-                     "…</code>).</p>")
+    for pair in pairs:
+        for m in pair:
+            if m not in models:
+                page.add(f'<p class="missing">The store holds no {html.escape(m)} points under this formulation: '
+                         f"the comparison of the backs ({html.escape(pair[0])} against {html.escape(pair[1])}) "
+                         f"needs both models (fill it with <code>pinospine sweep --model {html.escape(m)} --db "
+                         "…</code>).</p>")
     best = rf.best(rows)
     links: dict[tuple[str, float], str] = {}
     if playback:
@@ -281,25 +289,8 @@ def _variant_section(page: _Page, gaits: _Gaits, form: Formulation, rows: list[d
             links[m, s] = rel
             page.later(rel, _playback_job(page.out, gaits, r, rel))
     title = f" — {name}"
-    if len(models) == 2:
-        page.add("<h3>Rigid against articulated</h3>")
-        page.figure(f"{key}/comparison.png", lambda: rf.plot_model_comparison(
-            rows, title="rigid against articulated: best cost of transport" + title),
-            "Least cost of transport against speed for both backs (solid) and the CoT read where the fitted largest "
-            f"vertical impulse reaches {IMPULSE_LIMIT:g} N·s (dashed); right: articulated / rigid ratio and the "
-            "crossover speeds")
-        page.add(_summary_table(rows, links))
-    elif best:
-        page.add("<h3>Best gaits</h3>" + _summary_table(rows, links))
-    speeds = _comparison_speeds(best)
-    chosen = {(m, s): r for (m, s), r in best.items() if s in speeds}
-    if chosen:
-        order = sorted(chosen, key=lambda k: (k[1], rf.MODELS.index(k[0]) if k[0] in rf.MODELS else 9))
-        page.figure(f"{key}/best_gaits_sticks.png", lambda: _best_sticks(gaits, chosen, order, title),
-                    f"Best gait of each back at {', '.join(f'{s:g}' for s in speeds)} m/s: stick-figure time lapse "
-                    "of the stride (stance foot marked)")
-        page.figure(f"{key}/best_gaits_energy.png", lambda: _best_energy(gaits, chosen, title),
-                    "Kinetic and potential energy through the stride of the same best gaits")
+    for pair in pairs:
+        _pair_section(page, gaits, key, pair, rows, models, best, links, title)
     if links:
         items = "".join(f'<li><a href="{html.escape(rel)}">{html.escape(m)} {s:g} m/s</a> '
                         f"(SF {float(best[m, s]['stride_frequency']):g} 1/s, CoT "
@@ -309,6 +300,40 @@ def _variant_section(page: _Page, gaits: _Gaits, form: Formulation, rows: list[d
         _model_section(page, gaits, key, m, rows, title)
     page.add(f"<h3>All stored points ({len(rf.final_rows(rows))})</h3>")
     page.add(f"<details><summary>results table</summary>{results_table(rows, f'results-{key}')}</details></section>")
+
+
+def _pair_section(page: _Page, gaits: _Gaits, key: str, pair: tuple[str, str], rows, models, best: dict,
+                  links: dict, title: str) -> None:
+    """The comparison of one pair of backs (rigid back, spine): its figure and summary table
+    when both are stored (else the best gaits of the one that is), and its best gaits drawn
+    through the stride."""
+    rigid, spine = pair
+    suffix = rf.pair_suffix(pair)
+    best = {k: r for k, r in best.items() if k[0] in pair}
+    table_id = f"summary-{key}{suffix}"
+    if rigid in models and spine in models:
+        page.add("<h3>Rigid against articulated</h3>" if pair == rf.MODELS else
+                 f"<h3>{html.escape(rigid)} (rigid back) against {html.escape(spine)} (spine)</h3>")
+        page.figure(f"{key}/comparison{suffix}.png", lambda: rf.plot_model_comparison(
+            rows, title=f"{rigid} against {spine}: best cost of transport" + title, pair=pair),
+            f"Least cost of transport against speed for {rigid} and {spine} (solid) and the CoT read where the fitted "
+            f"largest vertical impulse reaches {IMPULSE_LIMIT:g} N·s (dashed); right: {spine} / {rigid} ratio and "
+            "the crossover speeds")
+        page.add(_summary_table(rows, links, pair, table_id))
+    elif best:
+        page.add(f"<h3>Best gaits of {html.escape(rigid if rigid in models else spine)}</h3>"
+                 + _summary_table(rows, links, pair, table_id))
+    speeds = _comparison_speeds(best)
+    chosen = {(m, s): r for (m, s), r in best.items() if s in speeds}
+    if chosen:
+        order = sorted(chosen, key=lambda k: (k[1], rf.has_spine(k[0])))
+        page.figure(f"{key}/best_gaits_sticks{suffix}.png", lambda: _best_sticks(gaits, chosen, order, title),
+                    f"Best gait of {' and '.join(m for m in pair if m in models)} at "
+                    f"{', '.join(f'{s:g}' for s in speeds)} m/s: stick-figure time lapse of the stride (stance foot "
+                    "marked)")
+        page.figure(f"{key}/best_gaits_energy{suffix}.png", lambda: _best_energy(gaits, chosen, title),
+                    "Kinetic and potential energy through the stride of the same best gaits (legend: both measures "
+                    "of each gait's work, eq. 3.11 and the actuators')")
 
 
 def _model_section(page: _Page, gaits: _Gaits, key: str, m: str, rows, title: str) -> None:
@@ -337,7 +362,14 @@ def _model_section(page: _Page, gaits: _Gaits, key: str, m: str, rows, title: st
     page.figure(f"{key}/{m}_energy_{speed:g}ms.png",
                 lambda: _gait_figure(gaits, picked, plots.plot_energy_through_stride,
                                      f"{m}, {speed:g} m/s: energy through the stride{title}"),
-                f"Potential and kinetic energy through the stride at {speed:g} m/s for a few stride frequencies")
+                f"Potential and kinetic energy through the stride at {speed:g} m/s for a few stride frequencies "
+                "(legend: both measures of each gait's work, eq. 3.11 and the actuators')")
+    page.figure(f"{key}/{m}_transition_energy_{speed:g}ms.png",
+                lambda: _gait_figure(gaits, picked, plots.plot_transition_energy,
+                                     f"{m}, {speed:g} m/s: kinetic-energy change at each transition{title}"),
+                f"Kinetic energy through the stride at {speed:g} m/s for the same stride frequencies, each "
+                "transition's jump drawn in its colour; right: each gait's two largest jumps split per body into "
+                "translational and rotational parts")
     page.figure(f"{key}/{m}_time_lapse_{speed:g}ms.png",
                 lambda: _gait_figure(gaits, picked, plots.plot_stick_time_lapse,
                                      f"{m}, {speed:g} m/s: stride time lapse{title}"),
@@ -437,16 +469,23 @@ def report(db, out, *, formulation=..., progress: bool = True, playback: bool = 
     else:
         page.add("<nav><ul>" + "".join(f'<li><a href="#v-{slug(f)}">{html.escape(variant_name(f))}</a></li>'
                                        for f in variants) + "</ul></nav>")
-        for m in rf.MODELS:
-            if not any(rf.final_rows(rows, m) for rows in variants.values()):
-                page.add(f'<p class="missing">The store holds no {m} points: the comparison of the rigid and the '
-                         "articulated back needs both models.</p>")
+        every = [r for rows in variants.values() for r in rows]
+        stored = rf.models_of(every)
+        for pair in rf.back_pairs(every):
+            for m in pair:
+                if m not in stored:
+                    page.add(f'<p class="missing">The store holds no {html.escape(m)} points: the comparison of the '
+                             + ("rigid and the articulated back" if pair == rf.MODELS else
+                                f"{html.escape(pair[0])} (rigid back) and {html.escape(pair[1])} (spine)")
+                             + " needs both models.</p>")
         if len(variants) > 1:
             page.add("<h2>Formulation variants compared</h2>")
             named = {variant_name(f): rows for f, rows in variants.items()}  # a non-physical label says so
-            page.figure("variants.png", lambda: rf.plot_variant_comparison(named),
-                        "Articulated / rigid least cost of transport against speed, and each back's least CoT, one "
-                        "line style per formulation variant")
+            for pair in rf.back_pairs(every):
+                page.figure(f"variants{rf.pair_suffix(pair)}.png",
+                            lambda pair=pair: rf.plot_variant_comparison(named, pair=pair),
+                            f"{pair[1]} / {pair[0]} least cost of transport against speed, and each back's least "
+                            "CoT, one line style per formulation variant")
         for f, rows in variants.items():
             _variant_section(page, gaits, f, rows, playback)
     page.run(progress)

@@ -12,6 +12,10 @@ of one set of rows (:func:`speed_colours`). Rows of a non-physical formulation (
 The numbers behind the figures — the least cost of transport per speed, the CoT read where
 the fitted largest vertical impulse reaches 50 N·s, the articulated/rigid ratio and its
 crossings of 1 — are those of ``docs/study.md`` (:mod:`pinospine.study_report`).
+
+The backs are compared in pairs (:func:`back_pair`): each rigid-back model with its
+spine-jointed counterpart — ``rigid`` with ``articulated``, a derived robot ``X`` with
+``X_spine`` (:mod:`pinospine.robots`) — one comparison per pair the rows hold.
 """
 
 from __future__ import annotations
@@ -22,19 +26,67 @@ import math
 import numpy as np
 
 from .constraints import IMPULSE_LIMIT
-from .plots import _figure
+from .plots import BACK_COLOURS, TRANSITION_NAMES, _figure
+from .robots import SPINE_SUFFIX
 from .store import STAGES
 from .study_report import best_by_speed, crossings, impulse_limited_cot
 
-MODELS = ("rigid", "articulated")
+MODELS = ("rigid", "articulated")  # the built-in pair of backs
 WORK_PARTS = ("41a", "1a1b", "1b2", "2", "23", "34", "4")  # the order of the dissertation's charts
 PART_NAMES = {"41a": "41a rear lift-off", "1a1b": "1a1b mid-flight", "1b2": "1b2 front touchdown",
               "2": "2 front stance", "23": "23 front lift-off", "34": "34 rear touchdown", "4": "4 rear stance"}
 TRANSITION_MARKERS = {"1b2": "o", "23": "s", "34": "^", "41a": "v", "1a1b": "D"}
-TRANSITION_NAMES = {"1b2": "1b2 front touchdown", "23": "23 front lift-off", "34": "34 rear touchdown",
-                    "41a": "41a rear lift-off", "1a1b": "1a1b mid-flight"}
 JOINT_NAMES = {"hip_rear": "haunch (hip_rear)", "hip_front": "shoulder (hip_front)", "spine": "spine"}
-MODEL_COLOURS = {"rigid": "tab:blue", "articulated": "tab:red"}
+MODEL_COLOURS = dict(BACK_COLOURS)  # the built-in models; a derived one takes its back's (model_colour)
+
+
+# ----------------------------------------------------------------------------- pairs of backs
+def has_spine(model: str) -> bool:
+    """Whether a model's name is a spine-jointed back's: ``articulated``, or ``X_spine``."""
+    return model == "articulated" or model.endswith(SPINE_SUFFIX)
+
+
+def back_pair(model: str) -> tuple[str, str]:
+    """``(rigid-back model, its spine counterpart)`` of a model's name: ``rigid`` ↔
+    ``articulated``, ``X`` ↔ ``X_spine`` (the derived robots' names, docs/robots.md; a URDF
+    model named that way pairs the same way)."""
+    if model in MODELS:
+        return MODELS
+    if model.endswith(SPINE_SUFFIX) and len(model) > len(SPINE_SUFFIX):
+        return model[:-len(SPINE_SUFFIX)], model
+    return model, model + SPINE_SUFFIX
+
+
+def _model_key(model: str) -> tuple:
+    pair = back_pair(model)
+    return pair != MODELS, pair[0], has_spine(model)
+
+
+def models_of(rows) -> list[str]:
+    """The models of the final-stage rows: the built-in pair first, then each pair (rigid back
+    before spine) in order of name."""
+    return sorted({r["model"] for r in final_rows(rows)}, key=_model_key)
+
+
+def back_pairs(rows) -> list[tuple[str, str]]:
+    """Every pair of backs (:func:`back_pair`) of which the final-stage rows hold at least one
+    model, in the order of :func:`models_of`."""
+    out: list[tuple[str, str]] = []
+    for m in models_of(rows):
+        if back_pair(m) not in out:
+            out.append(back_pair(m))
+    return out
+
+
+def pair_suffix(pair: tuple[str, str]) -> str:
+    """The file-name suffix of a pair's comparison figures: ``""`` for rigid/articulated,
+    ``"_X"`` for the pair ``X``/``X_spine``."""
+    return "" if tuple(pair) == MODELS else f"_{pair[0]}"
+
+
+def model_colour(model: str) -> str:
+    """Blue for a rigid back, red for a spine."""
+    return MODEL_COLOURS.get(model) or BACK_COLOURS["articulated" if has_spine(model) else "rigid"]
 
 
 # ----------------------------------------------------------------------------- the rows
@@ -97,20 +149,22 @@ def impulse_limited(rows, model: str, limit: float = IMPULSE_LIMIT) -> dict[floa
     return out
 
 
-def comparison(rows) -> dict:
-    """The two backs compared per speed: ``best`` ({(model, speed): row}), ``ratio`` and
-    ``ratio_limited`` ({speed: articulated / rigid}, least CoT and impulse-limited CoT),
+def comparison(rows, pair: tuple[str, str] = MODELS) -> dict:
+    """The two backs of ``pair`` (rigid back, spine: :func:`back_pair`) compared per speed:
+    ``pair``, ``best`` ({(model, speed): row} of the pair's models), ``ratio`` and
+    ``ratio_limited`` ({speed: spine / rigid back}, least CoT and impulse-limited CoT),
     ``limited`` ({model: {speed: (SF, CoT)}}), ``crossings`` and ``crossings_limited`` (speeds
     where the ratio crosses 1, linear between computed speeds)."""
-    b = best(rows)
-    lim = {m: impulse_limited(rows, m) for m in MODELS}
+    rigid, spine = pair = tuple(pair)
+    b = {k: r for k, r in best(rows).items() if k[0] in pair}
+    lim = {m: impulse_limited(rows, m) for m in pair}
     speeds = sorted({s for _, s in b})
-    ratio = {s: b["articulated", s]["cost_of_transport"] / b["rigid", s]["cost_of_transport"]
-             for s in speeds if ("rigid", s) in b and ("articulated", s) in b}
-    ratio_l = {s: lim["articulated"][s][1] / lim["rigid"][s][1] for s in sorted(lim["rigid"])
-               if s in lim["articulated"] and lim["rigid"][s][1] > 0}
-    return {"best": b, "limited": lim, "ratio": ratio, "ratio_limited": ratio_l, "crossings": crossings(ratio),
-            "crossings_limited": crossings(ratio_l)}
+    ratio = {s: b[spine, s]["cost_of_transport"] / b[rigid, s]["cost_of_transport"]
+             for s in speeds if (rigid, s) in b and (spine, s) in b}
+    ratio_l = {s: lim[spine][s][1] / lim[rigid][s][1] for s in sorted(lim[rigid])
+               if s in lim[spine] and lim[rigid][s][1] > 0}
+    return {"pair": pair, "best": b, "limited": lim, "ratio": ratio, "ratio_limited": ratio_l,
+            "crossings": crossings(ratio), "crossings_limited": crossings(ratio_l)}
 
 
 # ----------------------------------------------------------------------------- drawing helpers
@@ -354,7 +408,7 @@ def plot_best_cot(rows, model: str, title: str = ""):
     b = {s: r for (m, s), r in best(rows).items() if m == model}
     lim = impulse_limited(rows, model)
     fig, ax = _figure(figsize=(7.5, 4.5))
-    c = MODEL_COLOURS.get(model, "k")
+    c = model_colour(model)
     if b:
         sp = sorted(b)
         ax.plot(sp, [b[s]["cost_of_transport"] for s in sp], "o-", color=c, label="least CoT (feasible)")
@@ -385,20 +439,22 @@ def _crossing_lines(ax, xs, ls, label):
                     textcoords="offset points", fontsize=7, color="0.3")
 
 
-def plot_model_comparison(rows, title: str = ""):
-    """Both backs: least CoT and impulse-limited CoT against speed (left), the articulated /
-    rigid ratio of each (right), the crossover speeds (ratio through 1) marked."""
-    cmp = comparison(rows)
+def plot_model_comparison(rows, title: str = "", pair: tuple[str, str] = MODELS):
+    """The two backs of ``pair`` (rigid back, spine; default rigid and articulated): least CoT
+    and impulse-limited CoT against speed (left), the spine / rigid-back ratio of each (right),
+    the crossover speeds (ratio through 1) marked."""
+    cmp = comparison(rows, pair)
+    rigid, spine = cmp["pair"]
     fig, (a0, a1) = _figure(1, 2, figsize=(11.5, 4.5))
-    for m in MODELS:
+    for m in cmp["pair"]:
         b = {s: r for (mm, s), r in cmp["best"].items() if mm == m}
         if b:
             sp = sorted(b)
-            a0.plot(sp, [b[s]["cost_of_transport"] for s in sp], "o-", color=MODEL_COLOURS[m], label=f"{m}, least CoT")
+            a0.plot(sp, [b[s]["cost_of_transport"] for s in sp], "o-", color=model_colour(m), label=f"{m}, least CoT")
         lim = cmp["limited"][m]
         if lim:
             sp = sorted(lim)
-            a0.plot(sp, [lim[s][1] for s in sp], "s--", mfc="none", color=MODEL_COLOURS[m],
+            a0.plot(sp, [lim[s][1] for s in sp], "s--", mfc="none", color=model_colour(m),
                     label=f"{m}, CoT at {IMPULSE_LIMIT:g} N·s (fit)")
     a0.set_xlabel("speed (m/s)")
     a0.set_ylabel("cost of transport (-)")
@@ -407,13 +463,13 @@ def plot_model_comparison(rows, title: str = ""):
         if rat:
             sp = sorted(rat)
             a1.plot(sp, [rat[s] for s in sp], ls, marker="o" if ls == "-" else "s", color="k",
-                    mfc="k" if ls == "-" else "none", label=f"articulated / rigid, {name}")
+                    mfc="k" if ls == "-" else "none", label=f"{spine} / {rigid}, {name}")
     a1.axhline(1.0, color="0.5", lw=0.8)
     _crossing_lines(a1, cmp["crossings"], ":", "crossover (least CoT)")
     _crossing_lines(a1, cmp["crossings_limited"], "-.", f"crossover (at {IMPULSE_LIMIT:g} N·s)")
     _auto_log(a1, 4.0)
     a1.set_xlabel("speed (m/s)")
-    a1.set_ylabel("articulated / rigid cost of transport (-)")
+    a1.set_ylabel(f"{spine} / {rigid} cost of transport (-)")
     if not cmp["best"]:
         _empty(a0, "no feasible gait stored")
     if not cmp["ratio"]:
@@ -422,36 +478,39 @@ def plot_model_comparison(rows, title: str = ""):
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
-    _title(fig, title or "rigid against articulated back: best cost of transport", rows)
+    _title(fig, title or (f"{rigid} against {spine}" + (" back" if cmp["pair"] == MODELS else "")
+                          + ": best cost of transport"), rows)
     fig.tight_layout()
     return fig
 
 
-def plot_variant_comparison(variants: dict[str, list[dict]], title: str = ""):
-    """One formulation variant per line style (``{label: rows}``): the articulated / rigid
-    ratio of the least CoT against speed (left) and both backs' least CoT (right); a
-    non-physical variant (rows with ``physical`` 0) says NON-PHYSICAL in the legend."""
+def plot_variant_comparison(variants: dict[str, list[dict]], title: str = "", pair: tuple[str, str] = MODELS):
+    """One formulation variant per line style (``{label: rows}``): the spine / rigid-back
+    ratio of the least CoT of ``pair`` (default articulated / rigid) against speed (left) and
+    both backs' least CoT (right); a non-physical variant (rows with ``physical`` 0) says
+    NON-PHYSICAL in the legend."""
+    rigid, spine = pair = tuple(pair)
     styles = ["-", "--", ":", "-.", (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1))]
     markers = ["o", "s", "^", "v", "D", "P"]
     fig, (a0, a1) = _figure(1, 2, figsize=(12, 4.8))
     for k, (name, rows) in enumerate(variants.items()):
         label = name + (" — NON-PHYSICAL" if nonphysical(rows) and "NON-PHYSICAL" not in name else "")
-        cmp = comparison(rows)
+        cmp = comparison(rows, pair)
         ls, mk = styles[k % len(styles)], markers[k % len(markers)]
         sp = sorted(cmp["ratio"])  # every variant in the legend, said when it has nothing to draw
         a0.plot(sp, [cmp["ratio"][s] for s in sp], ls=ls, marker=mk, color=f"C{k}",
                 label=label if sp else f"{label}: no speed with both backs feasible")
         if not cmp["best"]:
             a1.plot([], [], ls=ls, marker=mk, color="0.5", label=f"{label}: no feasible gait")
-        for m in MODELS:
+        for m in pair:
             b = {s: r for (mm, s), r in cmp["best"].items() if mm == m}
             if b:
                 sp = sorted(b)
-                a1.plot(sp, [b[s]["cost_of_transport"] for s in sp], ls=ls, marker=mk, ms=4, color=MODEL_COLOURS[m],
+                a1.plot(sp, [b[s]["cost_of_transport"] for s in sp], ls=ls, marker=mk, ms=4, color=model_colour(m),
                         label=f"{m}: {label}")
     a0.axhline(1.0, color="0.5", lw=0.8)
     _auto_log(a0, 4.0)
-    a0.set_ylabel("articulated / rigid least cost of transport (-)")
+    a0.set_ylabel(f"{spine} / {rigid} least cost of transport (-)")
     a1.set_ylabel("least cost of transport (-)")
     for ax in (a0, a1):
         ax.set_xlabel("speed (m/s)")
@@ -461,12 +520,14 @@ def plot_variant_comparison(variants: dict[str, list[dict]], title: str = ""):
     for ax, what in ((a0, "no speed with a feasible gait of both backs"), (a1, "no feasible gait stored")):
         if not any(len(line.get_xdata()) for line in ax.lines if not line.get_label().startswith("_")):
             _empty(ax, what)
-    fig.suptitle(title or "the effect of each modelling choice (one line style per formulation variant)", fontsize=11)
+    fig.suptitle(title or ("the effect of each modelling choice (one line style per formulation variant)"
+                           + ("" if pair == MODELS else f": {rigid} against {spine}")), fontsize=11)
     fig.tight_layout()
     return fig
 
 
-__all__ = ["MODELS", "WORK_PARTS", "best", "by_speed", "comparison", "document", "drawable", "final_rows",
-           "impulse_limited", "least_cot", "nonphysical", "plot_best_cot", "plot_cot_and_work",
-           "plot_energy_fractions", "plot_impulsive_torque", "plot_joint_impulses", "plot_model_comparison",
-           "plot_variant_comparison", "plot_vertical_impulse", "speed_colours"]
+__all__ = ["MODELS", "WORK_PARTS", "back_pair", "back_pairs", "best", "by_speed", "comparison", "document",
+           "drawable", "final_rows", "has_spine", "impulse_limited", "least_cot", "model_colour", "models_of",
+           "nonphysical", "pair_suffix", "plot_best_cot", "plot_cot_and_work", "plot_energy_fractions",
+           "plot_impulsive_torque", "plot_joint_impulses", "plot_model_comparison", "plot_variant_comparison",
+           "plot_vertical_impulse", "speed_colours"]
