@@ -16,17 +16,20 @@ repeats (``time.perf_counter``, after a warm-up):
     model API dynamics with a forward-difference Newton) on the same problems; speedup ratio
     = baseline time / our time.
 ``floor``
-    Our kernel against a C++ floor binary in ``benchmarks/cpp/`` (skipped with a reason when
-    there is none).
+    Our kernel against the C++ floor binary built from ``benchmarks/cpp/`` (skipped with a reason
+    when it is not built).
 ``search``
-    One ``search_gait`` point per model and kernel: evaluations per second (skipped while
-    ``pinospine.search_gait`` does not exist).
+    One ``search_gait`` point per model and kernel: evaluations per second and the share of its
+    time in compiled code.
 ``sweep``
-    Sweep throughput with 1 and 2 local workers (skipped with a reason while
-    ``pinospine.sweep`` does not exist).
+    ``sweep`` throughput with 1 and 2 local workers.
 ``native``
-    A py-spy ``--native`` sampling breakdown of where the Python kernel's time goes (full runs,
-    when py-spy is installed).
+    A py-spy ``--native`` sampling breakdown of where the time goes (full runs, when py-spy is
+    installed).
+
+``python -m benchmarks.api_ab --against REV`` times the ``api`` rows of this checkout against
+another revision's model API in one process. Diagnostics that are not rows live in ``tools/``
+(``tools/kernel_mallocs.py``: heap allocations per compiled-kernel call).
 
 See ``docs/performance.md`` for the method and the figures measured here.
 """

@@ -43,7 +43,7 @@ def main(argv=None) -> int:
           f"{machine['cores']} cores, load {machine['load_average_at_start']}, Python {machine['python']}, "
           f"pin {machine['pin']}, numpy {machine['numpy']}", flush=True)
 
-    from . import api, baseline, floor, hotpath, native, problems, search_hook, sweep_hook
+    from . import api, baseline, floor, hotpath, native, problems, search, sweep
 
     rows: list[Row] = []
     refs = []
@@ -84,9 +84,9 @@ def main(argv=None) -> int:
     if "floor" in families:
         rows += section("floor", lambda: floor.run(refs, ours, kernel_names, settings, log))
     if "search" in families:
-        rows += section("search", lambda: search_hook.run(refs, kernel_names, settings, log))
+        rows += section("search", lambda: search.run(refs, kernel_names, settings, log))
     if "sweep" in families:
-        rows += section("sweep", lambda: sweep_hook.run(settings, log))
+        rows += section("sweep", lambda: sweep.run(settings, log))
     if "native" in families:
         rows += section("native", lambda: native.run(settings, kernel_names, log))
     wall = time.perf_counter() - t_start

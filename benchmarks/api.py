@@ -23,12 +23,13 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from pinospine.model_fast_paths import debug_lapack_solve
+
 from .common import Row, Settings, errored, measure
 
-try:  # the LAPACK gufunc np.linalg.solve calls (its wrapper costs ~3 us of a 7x7 solve)
-    from numpy.linalg._umath_linalg import solve1 as _solve1
-except ImportError:  # pragma: no cover
-    _solve1 = None
+# the LAPACK gufunc np.linalg.solve calls (its wrapper costs ~3 us of a 7x7 solve), as the API's own
+# impulse solves call it (None where numpy no longer has it: then both fall back to np.linalg.solve)
+_solve1 = debug_lapack_solve()
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]
@@ -39,7 +40,7 @@ def _solve(a, b):
     return _solve1(a, b, signature="dd->d") if _solve1 is not None else np.linalg.solve(a, b)
 
 
-def _cases(ref):
+def cases(ref):
     """``[(name, variant, api_fn, raw_fn, core_fn, raw_desc, mapped_fn)]`` for one model."""
     m = ref.model
     md, dd = m.pin_model, m.pin_data
@@ -181,11 +182,11 @@ def run(refs, settings: Settings, log=print) -> list[Row]:
     for ref in refs:
         mname = ref.model.name
         try:
-            cases = _cases(ref)
+            model_cases = cases(ref)
         except Exception as exc:
             rows.append(errored("api", "setup", exc, model=mname))
             continue
-        for name, variant, api_fn, raw_fn, core_fn, desc, mapped_fn in cases:
+        for name, variant, api_fn, raw_fn, core_fn, desc, mapped_fn in model_cases:
             try:
                 t_api = measure(api_fn, settings.repeats, settings.sample_time)
                 t_raw = measure(raw_fn, settings.repeats, settings.sample_time)

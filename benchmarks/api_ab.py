@@ -48,7 +48,7 @@ def main(argv=None) -> int:
     for name in ("rigid", "articulated"):
         ref = problems.reference(name)
         ref_other = dataclasses.replace(ref, model=other.load_model(name))
-        for case, case_other in zip(api._cases(ref), api._cases(ref_other), strict=True):
+        for case, case_other in zip(api.cases(ref), api.cases(ref_other), strict=True):
             label, variant, after, raw, _core, _desc, mapped = case
             before = case_other[2]
             t = {k: [] for k in ("after", "raw", "before", "mapped")}

@@ -129,7 +129,7 @@ class Row:
     Attributes
     ----------
     family : str
-        ``api``, ``hotpath``, ``baseline``, ``floor``, ``sweep`` or ``native``.
+        ``api``, ``hotpath``, ``baseline``, ``floor``, ``search``, ``sweep`` or ``native``.
     name : str
         What was measured, e.g. ``fp_cold`` or ``mass_matrix``.
     model, phase, kernel : str or None

@@ -1,10 +1,9 @@
 """Family ``floor``: our kernel against a plain C++ program doing the same shots.
 
-Hook, not a build: the suite never compiles anything. It looks for a built floor binary, in
-order: ``$PINOSPINE_FLOOR``; an executable regular file whose name contains ``floor`` under
-``benchmarks/cpp/`` (at most four folders down, ``CMakeFiles`` skipped); ``build/floor/floor``
-(the build folder ``benchmarks/cpp/CMakeLists.txt`` suggests). Without one the family is one
-``skipped`` row saying why (and how to build it when the sources are there).
+The suite never compiles anything: it runs a floor binary built from ``benchmarks/cpp/``
+(docs/performance.md, "Building the C++ floor"), in order ``$PINOSPINE_FLOOR``, then
+``build/floor/floor`` (the build folder ``benchmarks/cpp/CMakeLists.txt`` names). Without one
+the family is one ``skipped`` row saying why and how to build it.
 
 Protocol: the command line of ``benchmarks/cpp/floor.cpp``::
 
@@ -24,7 +23,9 @@ as the hotpath ``shoot_sens`` / ``shoot`` rows (the reference stride's phase at 
 step count). Our shot is re-timed right after each floor run (same statistic: median over
 samples), in 1 round with ``--quick`` and 3 alternating rounds otherwise; ``ratio`` = the
 smaller of our round medians / the smaller of the floor's (the least disturbed round of each,
-which matters on a shared machine). ``max_dq1`` compares the floor's end configuration with ours.
+which matters on a shared machine). ``max_dq1`` compares the floor's end configuration with the
+Python kernel's, ``max_dq1_this_kernel`` with the row's kernel's (0 for the compiled kernel: the
+same code).
 """
 
 from __future__ import annotations
@@ -41,10 +42,7 @@ from pinospine.phases import engine
 from .common import REPO, Row, Settings, errored, measure, skipped
 from .problems import PHASE_ORDER, kernel_for, systems_of
 
-CPP = REPO / "benchmarks" / "cpp"
 DEFAULT_BUILD = REPO / "build" / "floor" / "floor"
-_SOURCE_SUFFIXES = {".cpp", ".cc", ".cxx", ".c", ".h", ".hpp", ".hxx", ".txt", ".md", ".cmake", ".json", ".py",
-                    ".o", ".a", ".so", ".d", ".make", ".rst", ".ninja"}
 _TYPES = {"JointModelPX": "PX", "JointModelPY": "PY", "JointModelPZ": "PZ", "JointModelRX": "RX",
           "JointModelRY": "RY", "JointModelRZ": "RZ"}
 _UNALIGNED = {"JointModelRevoluteUnaligned": "RU", "JointModelPrismaticUnaligned": "PU"}
@@ -58,27 +56,12 @@ def find_binary() -> tuple[Path | None, str]:
         if p.is_file() and os.access(p, os.X_OK):
             return p, ""
         return None, f"$PINOSPINE_FLOOR={env} is not an executable file"
-    found = []
-    if CPP.is_dir():
-        for path in sorted(CPP.rglob("*")):
-            rel = path.relative_to(CPP)
-            if len(rel.parts) > 4 or "CMakeFiles" in rel.parts:
-                continue
-            if (path.is_file() and os.access(path, os.X_OK) and "floor" in path.name.lower()
-                    and path.suffix.lower() not in _SOURCE_SUFFIXES):
-                found.append(path)
     if DEFAULT_BUILD.is_file() and os.access(DEFAULT_BUILD, os.X_OK):
-        found.append(DEFAULT_BUILD)
-    if found:
-        return found[0], ""
-    if not CPP.is_dir():
-        return None, "benchmarks/cpp/ does not exist (the C++ floor has not landed yet)"
-    if (CPP / "CMakeLists.txt").is_file():
-        return None, ("benchmarks/cpp/ holds the floor's sources but no built binary (build it with "
-                      "`pip install '.[bench]'` (cmeel-eigen, cmeel-urdfdom-headers: pinocchio's CMake config "
-                      "needs them) then `cmake -S benchmarks/cpp -B build/floor -DPython_EXECUTABLE=$(which python) "
-                      "&& cmake --build build/floor -j1`; the suite does not compile)")
-    return None, "benchmarks/cpp/ holds no built floor binary (an executable named *floor*)"
+        return DEFAULT_BUILD, ""
+    return None, ("no built floor binary at build/floor/floor (build it from benchmarks/cpp/ with "
+                  "`pip install '.[bench]'` (cmeel-eigen, cmeel-urdfdom-headers: pinocchio's CMake config "
+                  "needs them) then `cmake -S benchmarks/cpp -B build/floor -DPython_EXECUTABLE=$(which python) "
+                  "&& cmake --build build/floor -j1`, or point $PINOSPINE_FLOOR at one; the suite does not compile)")
 
 
 def _r(x) -> str:
@@ -175,6 +158,9 @@ def run(refs, ours: dict, kernel_names: dict, settings: Settings, log=print) -> 
                         shot1 = kernel_for(m, "python").shoot(kind, p.sys_q0, p.sys_v0, p.tau, p.duration,
                                                               p.n_steps, False)
                         dq = float(np.max(np.abs(info["q1"] - shot1.q1))) if info["q1"] is not None else None
+                        dq_own = {kname: float(np.max(np.abs(info["q1"] - kern.shoot(
+                            kind, p.sys_q0, p.sys_v0, p.tau, p.duration, p.n_steps, sens).q1)))
+                            if info["q1"] is not None else None for kname, kern in kernels.items()}
                     except Exception as exc:
                         rows.append(errored("floor", name, exc, model=m.name, phase=kind))
                         continue
@@ -187,7 +173,8 @@ def run(refs, ours: dict, kernel_names: dict, settings: Settings, log=print) -> 
                                         extra={"ours_s": our, "floor_s": t_floor, "floor_rounds_s": floor_t,
                                                "ours_rounds_s": our_t[kname],
                                                "ours_hotpath_s": ours.get((m.name, name, kind, kname)),
-                                               "max_dq1": dq, "n_steps": p.n_steps,
+                                               "max_dq1": dq, "max_dq1_this_kernel": dq_own[kname],
+                                               "n_steps": p.n_steps,
                                                "floor_min_s": info["floor_min_s"],
                                                "floor_mallocs_per_shoot": info["mallocs_per_shoot"]}))
                     log(f"  floor {m.name:11s} {name:10s} {kind:12s} {t_floor * 1e6:9.1f} us  |dq1| {dq}")

@@ -125,11 +125,10 @@ class _KernelProxy:
         object.__setattr__(self, "_st", state)
         object.__setattr__(self, "entry_calls", Counter())
         for meth in ("shoot", "trajectory", "newton", "samples", "jumps"):
-            if hasattr(kernel, meth):
-                f = getattr(kernel, meth)
-                if timed:
-                    f = _wrap(f, f"kernel.{meth}", state)
-                object.__setattr__(self, meth, _count(f, meth, self.entry_calls))
+            f = getattr(kernel, meth)
+            if timed:
+                f = _wrap(f, f"kernel.{meth}", state)
+            object.__setattr__(self, meth, _count(f, meth, self.entry_calls))
 
     def __getattr__(self, name):
         return getattr(object.__getattribute__(self, "_k"), name)
@@ -139,7 +138,7 @@ class _KernelProxy:
 
 
 def is_compiled_kernel(kernel) -> bool:
-    return type(kernel).__name__ != "PythonKernel"
+    return kernel.name != "python"
 
 
 def time_in_compiled(fn, m, kernel, inner: int = 1) -> dict:

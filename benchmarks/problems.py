@@ -156,14 +156,11 @@ def available_kernels(m) -> tuple[list[str], dict[str, str]]:
     names = ["python"]
     why: dict[str, str] = {}
     try:
-        k = kernel_for(m, "compiled")
+        kernel_for(m, "compiled")
     except Exception as exc:  # ImportError wrapped in PinospineError, or a failing build
         why["compiled"] = f"{type(exc).__name__}: {exc}"
     else:
-        if getattr(k, "name", None) == "python" or type(k).__name__ == "PythonKernel":
-            why["compiled"] = "make_kernel(..., 'compiled') returned the Python kernel"
-        else:
-            names.append("compiled")
+        names.append("compiled")
     return names, why
 
 

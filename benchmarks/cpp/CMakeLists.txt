@@ -2,7 +2,7 @@
 #   cmake -S benchmarks/cpp -B build/floor -DPython_EXECUTABLE=$(which python) && cmake --build build/floor -j1
 # Needs (besides pin) cmeel-eigen and cmeel-urdfdom-headers (the pinocchio CMake config wants
 # them) in that Python's environment
-# (pip install 'pinospine[bench]'). benchmarks/kernel_floor.py does all of this by itself.
+# (pip install 'pinospine[bench]'). The suite's `floor` family (benchmarks/floor.py) runs build/floor/floor.
 cmake_minimum_required(VERSION 3.22...3.31)
 project(pinospine_floor LANGUAGES CXX)
 if(NOT CMAKE_BUILD_TYPE)

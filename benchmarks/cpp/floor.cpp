@@ -3,19 +3,17 @@
 // libpinocchio (the pin wheel's libpinocchio_default.so), with no Python anywhere.
 //
 //   floor MODEL TABLEAU STATE N_STEPS DURATION SENS [BATCHES CALLS [OUT]]
-//     MODEL    text model (written by benchmarks/kernel_floor.py from the same kernel spec the
-//              extension gets, i.e. with composite joints expanded): gravity (6), nv, armature
-//              (nv), njoints-1, then per joint: parent, type (PX PY PZ RX RY RZ, or RU / PU
-//              followed by an axis), rotation (9, row-major), translation (3), mass, lever (3),
-//              rotational inertia (9)
+//     MODEL    text model (written by benchmarks/floor.py, the suite's `floor` family, from the
+//              pinocchio.Model the kernel integrates: 1-DoF joints only): gravity (6), nv,
+//              armature (nv), njoints-1, then per joint: parent, type (PX PY PZ RX RY RZ, or
+//              RU / PU followed by an axis), rotation (9, row-major), translation (3), mass,
+//              lever (3), rotational inertia (9)
 //     TABLEAU  text: s, then A (s*s, row-major), b (s), c (s)
 //     STATE    text: n, then q0 (n), v0 (n), tau (n)
 //     SENS     0 or 1
 //     BATCHES x CALLS shoots are timed; the median over batches of (batch time / CALLS) is
 //     printed as "median_us" (wall clock) and "median_cpu_us" (thread CPU time).
 //     OUT (optional) receives q1, v1, dq1/dv0, dv1/dv0 (%.17g).
-//     BATCHES = 0: serve mode for interleaved timing -- each line "b" on stdin runs one batch of
-//     CALLS shoots and answers "<wall us per call> <cpu us per call>"; "q" (or EOF) ends.
 //
 // It interposes malloc/calloc/realloc (glibc) and reports how many heap allocations the timed
 // shoots made ("mallocs_per_shoot", expected 0); -DPINOSPINE_FLOOR_NO_MALLOC_COUNT disables that.
@@ -289,35 +287,25 @@ int main(int argc, char ** argv)
     const double c1 = thread_cpu_us();
     return std::make_pair(std::chrono::duration<double, std::micro>(t1 - t0).count() / calls, (c1 - c0) / calls);
   };
-  if (batches == 0)
+  if (batches < 1)
   {
-    std::string cmd;
-    std::printf("ready\n");
-    std::fflush(stdout);
-    while (std::getline(std::cin, cmd) && cmd != "q")
-    {
-      const auto [w, c] = batch();
-      std::printf("%.4f %.4f\n", w, c);
-      std::fflush(stdout);
-    }
+    std::cerr << "BATCHES must be at least 1, got " << batches << "\n";
+    return 2;
   }
-  else
-  {
-    std::vector<double> wall(static_cast<size_t>(batches)), cpu(static_cast<size_t>(batches));
+  std::vector<double> wall(static_cast<size_t>(batches)), cpu(static_cast<size_t>(batches));
 #ifdef PINOSPINE_FLOOR_COUNT_MALLOC
-    const long m0 = g_mallocs;
+  const long m0 = g_mallocs;
 #endif
-    for (int k = 0; k < batches; ++k)
-      std::tie(wall[size_t(k)], cpu[size_t(k)]) = batch();
+  for (int k = 0; k < batches; ++k)
+    std::tie(wall[size_t(k)], cpu[size_t(k)]) = batch();
 #ifdef PINOSPINE_FLOOR_COUNT_MALLOC
-    const long m1 = g_mallocs;
-    std::printf("mallocs_per_shoot %.3f\n", double(m1 - m0) / double(batches * calls));
+  const long m1 = g_mallocs;
+  std::printf("mallocs_per_shoot %.3f\n", double(m1 - m0) / double(batches * calls));
 #endif
-    std::sort(wall.begin(), wall.end());
-    std::sort(cpu.begin(), cpu.end());
-    std::printf("median_us %.4f\nmin_us %.4f\nmedian_cpu_us %.4f\n", wall[wall.size() / 2],
-                wall.front(), cpu[cpu.size() / 2]);
-  }
+  std::sort(wall.begin(), wall.end());
+  std::sort(cpu.begin(), cpu.end());
+  std::printf("median_us %.4f\nmin_us %.4f\nmedian_cpu_us %.4f\n", wall[wall.size() / 2],
+              wall.front(), cpu[cpu.size() / 2]);
 
   if (argc > 9)
   {

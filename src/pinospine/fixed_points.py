@@ -168,6 +168,12 @@ def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: floa
     return np.concatenate(parts)
 
 
+def debug_table_features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray,
+                         n_steps: int) -> np.ndarray:
+    """For benchmarks only: the fixed-point table's key of a solve (system torque ``tau``, ``n_steps`` steps)."""
+    return _features(phase, q_start, q_end, duration, tau, n_steps)
+
+
 def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=None, torques=None, *,
                       table: FixedPointTable | None | bool = None, tol: float = TOLERANCE,
                       max_iter: int = MAX_ITER, max_step: float | None = None, continuation: bool = True,

@@ -45,6 +45,11 @@ def _solve(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, list[float]]:
     return x, x.tolist()
 
 
+def debug_lapack_solve():
+    """For benchmarks only: the bare LAPACK gufunc :func:`_solve` calls (``solve1``, signature ``dd->d``), or None."""
+    return _gufunc_solve1
+
+
 def _to_pin(Pe: np.ndarray, value, out: np.ndarray, name: str, n: int) -> None:
     """Write ``P @ value`` (Pinocchio coordinates) to ``out[:n]``, checking ``value`` as
     :func:`pinospine._checks.vector` does (the same errors), at the cost of the map alone.

@@ -122,3 +122,10 @@ class CompiledKernel(Kernel):
 def nearest_rows(F: np.ndarray, norms: np.ndarray, x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`CompiledKernel.nearest_rows` without a kernel instance."""
     return _MODULE.nearest_rows(F, norms, np.ascontiguousarray(x, dtype=float), k)
+
+
+# ------------------------------------------------------------------ debug (benchmarks and tools only)
+def debug_system(spec: dict, method: Tableau):
+    """For benchmarks and tools only: the bare extension ``System`` of a model spec (no wrapper, no call counting)."""
+    return _MODULE.System(spec, np.ascontiguousarray(method.A, dtype=float),
+                          np.ascontiguousarray(method.b, dtype=float), np.ascontiguousarray(method.c, dtype=float))

@@ -1,5 +1,5 @@
 /* LD_PRELOAD shim counting malloc/calloc/realloc calls (glibc). Used by
-   benchmarks/kernel_mallocs.py to show that the kernel's step loop does not allocate. */
+   tools/kernel_mallocs.py to show that the kernel's step loop does not allocate. */
 #include <stddef.h>
 extern void *__libc_malloc(size_t);
 extern void *__libc_calloc(size_t, size_t);
