@@ -317,6 +317,8 @@ def refinement_section(root: str | Path = ".") -> str:
     gait it made cheaper, and the median and range of the after/before CoT ratio."""
     table = []
     for name in VARIANTS:
+        if VARIANTS[name].source is not None:  # its starts were another variant's gaits, under another measure
+            continue
         rows = refinement_rows(root, name)
         for m in MODELS:
             rs = [r for r in rows if r["model"] == m]
@@ -385,7 +387,9 @@ def render(root: str | Path = ".") -> str:
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
-              "one it started from (feasible before and after).", "", refinement_section(root), ""]
+              "one it started from (feasible before and after). Variants computed from another variant's gaits "
+              "(`actuator_work`) are left out: their starts were measured under the other variant's cost.", "",
+              refinement_section(root), ""]
     lines += ["## Convergence in search effort (`default`)", "",
               "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
               "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
