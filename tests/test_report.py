@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import pinospine as ps
-from pinospine import plots
+from pinospine import plots, stride_figures
 from pinospine import report_figures as rf
 from pinospine.errors import PinospineError
 from pinospine.formulation import DEFAULT, formulation
@@ -108,12 +108,12 @@ def test_nonphysical_rows_say_so_in_titles(db):
 def test_gait_figures_build(gaits):
     assert {g.model for g in gaits} == {"rigid", "articulated"}
     rigid = [g for g in gaits if g.model == "rigid"]
-    _check(plots.plot_energy_through_stride(rigid))
-    fig = plots.plot_stick_time_lapse(gaits)
+    _check(stride_figures.plot_energy_through_stride(rigid))
+    fig = stride_figures.plot_stick_time_lapse(gaits)
     _check(fig)
     stance_marks = [ln for ax in fig.axes for ln in ax.lines if ln.get_marker() == "^"]
     assert stance_marks  # the stance foot is marked
-    _check(plots.plot_best_gait_energy({(g.model, g.speed): g for g in gaits}))
+    _check(stride_figures.plot_best_gait_energy({(g.model, g.speed): g for g in gaits}))
 
 
 @pytest.mark.parametrize("model", ["rigid", "articulated"])
@@ -122,7 +122,7 @@ def test_transition_energy_figure(gaits, model):
     jumps split per body: the parts drawn sum to the transition's kinetic-energy change."""
     got = [g for g in gaits if g.model == model]
     assert len(got) >= 2  # a few stride frequencies at one speed
-    fig = plots.plot_transition_energy(got)
+    fig = stride_figures.plot_transition_energy(got)
     assert model in fig._suptitle.get_text()
     curve = fig.axes[0]
     legend = [t.get_text() for t in curve.get_legend().get_texts()]
@@ -163,8 +163,9 @@ def test_energy_figures_give_both_measures_of_work(gaits):
     def legend_texts(fig):
         return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
 
-    for fig in (plots.plot_energy_through_stride([g]), plots.plot_best_gait_energy({(g.model, g.speed): g}),
-                plots.plot_transition_energy([g])):
+    for fig in (stride_figures.plot_energy_through_stride([g]),
+                stride_figures.plot_best_gait_energy({(g.model, g.speed): g}),
+                stride_figures.plot_transition_energy([g])):
         assert any(f"{ke:.0f} J eq. 3.11" in t and f"{act:.0f} J actuators" in t for t in legend_texts(fig))
     doc = g.to_dict(trajectories=False)
     del doc["metrics"]["actuator_work"]

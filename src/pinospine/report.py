@@ -34,7 +34,7 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from . import plots
+from . import plots, stride_figures
 from . import report_figures as rf
 from .constraints import IMPULSE_LIMIT
 from .cycle import PHASE_LABELS
@@ -360,18 +360,18 @@ def _model_section(page: _Page, gaits: _Gaits, key: str, m: str, rows, title: st
     if speed is None:
         return
     page.figure(f"{key}/{m}_energy_{speed:g}ms.png",
-                lambda: _gait_figure(gaits, picked, plots.plot_energy_through_stride,
+                lambda: _gait_figure(gaits, picked, stride_figures.plot_energy_through_stride,
                                      f"{m}, {speed:g} m/s: energy through the stride{title}"),
                 f"Potential and kinetic energy through the stride at {speed:g} m/s for a few stride frequencies "
                 "(legend: both measures of each gait's work, eq. 3.11 and the actuators')")
     page.figure(f"{key}/{m}_transition_energy_{speed:g}ms.png",
-                lambda: _gait_figure(gaits, picked, plots.plot_transition_energy,
+                lambda: _gait_figure(gaits, picked, stride_figures.plot_transition_energy,
                                      f"{m}, {speed:g} m/s: kinetic-energy change at each transition{title}"),
                 f"Kinetic energy through the stride at {speed:g} m/s for the same stride frequencies, each "
                 "transition's jump drawn in its colour; right: each gait's two largest jumps split per body into "
                 "translational and rotational parts")
     page.figure(f"{key}/{m}_time_lapse_{speed:g}ms.png",
-                lambda: _gait_figure(gaits, picked, plots.plot_stick_time_lapse,
+                lambda: _gait_figure(gaits, picked, stride_figures.plot_stick_time_lapse,
                                      f"{m}, {speed:g} m/s: stride time lapse{title}"),
                 f"Stick-figure time lapse of the stride at {speed:g} m/s for the same stride frequencies (stance foot "
                 "marked)")
@@ -388,15 +388,16 @@ def _best_sticks(gaits: _Gaits, chosen: dict, order, title: str):
     if not pairs:
         return None
     labels = [plots.gait_title(g.to_dict(trajectories=False)) for _, g in pairs]
-    return plots.plot_stick_time_lapse([g for _, g in pairs], labels=labels,
+    return stride_figures.plot_stick_time_lapse([g for _, g in pairs], labels=labels,
                                        title=f"best gait of each back, stride time lapse{title}")
 
 
 def _best_energy(gaits: _Gaits, chosen: dict, title: str):
     got = {k: gaits(r) for k, r in chosen.items()}
     got = {k: g for k, g in got.items() if g is not None}
-    return plots.plot_best_gait_energy(got, title=f"energy through the stride of each back's best gait{title}") \
-        if got else None
+    if not got:
+        return None
+    return stride_figures.plot_best_gait_energy(got, title=f"energy through the stride of each back's best gait{title}")
 
 
 def _playback_job(out: Path, gaits: _Gaits, row: dict, rel: str) -> Callable[[], str]:
