@@ -28,8 +28,6 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-import numpy as np
-
 from . import _checks
 from .continuation import (
     NEIGHBOUR_RADIUS,
@@ -44,50 +42,23 @@ from .errors import PinospineError
 from .formulation import DEFAULT, Formulation
 from .formulation import formulation as make_formulation
 from .models import BUILTIN_MODELS
-from .robots import froude_scale, model_names, parse_name, scaled
-from .store import STAGES, ResultStore, claim_owner, key, search_rows
+from .robots import model_names
+from .store import STAGES, ResultStore, claim_owner, search_rows
 
-REFERENCE = {"rigid": (7.5, 1.5), "articulated": (7.5, 3.0)}
-MAX_POINTS = 1000  # a larger grid needs allow_large=True
-PAPER_SPEEDS = tuple(np.round(np.arange(6.0, 9.0 + 1e-9, 0.5), 6))
-PAPER_FREQUENCIES = {"rigid": tuple(np.round(np.arange(0.9, 3.0 + 1e-9, 0.3), 6)),
-                     "articulated": tuple(np.round(np.arange(2.2, 4.5 + 1e-9, 0.23), 6))}
-# budgets: the per-point ladder (docs/search.md, "Coverage"); fallback: a constructive seed on
-# the last rung of a point with no feasible neighbour
-PRESETS = {
-    "quick": {"speeds": (7.5,), "frequencies": {"rigid": (1.5, 2.1), "articulated": (3.0, 3.6)},
-              "budgets": ("quick",)},
-    "standard": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("quick", "standard"),
-                 "fallback": True},
-    "paper": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("standard", "paper"),
-              "fallback": True},
-}
-
-
-def parse_grid(text: str, name: str) -> tuple[float, ...]:
-    """``"6:9:0.5"`` (start:stop:step, inclusive) or ``"7.0,7.5"`` -> tuple of positive floats."""
-    text = str(text).strip()
-    try:
-        if ":" in text:
-            parts = [float(p) for p in text.split(":")]
-            if len(parts) != 3 or parts[2] <= 0 or parts[1] < parts[0]:
-                raise ValueError
-            values = np.arange(parts[0], parts[1] + parts[2] * 1e-6, parts[2])
-        else:
-            values = [float(p) for p in text.split(",") if p.strip()]
-    except ValueError as exc:
-        raise PinospineError(f"{name} must be 'start:stop:step' or a comma list of numbers, got {text!r}") from exc
-    values = tuple(round(float(v), 6) for v in values)
-    if not values or any(not math.isfinite(v) or v <= 0 for v in values):
-        raise PinospineError(f"{name} must be positive finite numbers, got {text!r}")
-    return values
-
-
-@dataclass(frozen=True)
-class SweepPoint:
-    model: str
-    speed: float
-    stride_frequency: float
+# the grid (re-exported: pinospine.sweep.grid, PRESETS, ... keep working)
+from .sweep_grid import (  # noqa: F401
+    MAX_POINTS,
+    PAPER_FREQUENCIES,
+    PAPER_SPEEDS,
+    PRESETS,
+    REFERENCE,
+    SweepPoint,
+    _kind,
+    _scale,
+    grid,
+    parse_grid,
+    reference,
+)
 
 
 @dataclass
@@ -104,47 +75,6 @@ class SweepReport:
     formulation: Formulation = DEFAULT
     retried: list[SweepPoint] = field(default_factory=list)
     pending: list[SweepPoint] = field(default_factory=list)
-
-
-def grid(models, speeds=None, stride_frequencies=None, preset: str = "quick") -> list[SweepPoint]:
-    """The sweep's points, per model nearest-first from its reference point."""
-    if preset not in PRESETS:
-        raise PinospineError(f"preset must be one of {', '.join(PRESETS)}; got {preset!r}")
-    p = PRESETS[preset]
-    points = []
-    for mname in models:
-        scale = _scale(mname)  # 1.0 for the built-in models
-        sp = tuple(speeds) if speeds is not None else scaled(p["speeds"], scale)
-        if isinstance(stride_frequencies, dict):  # per model
-            fr = tuple(stride_frequencies[mname])
-        else:
-            fr = (tuple(stride_frequencies) if stride_frequencies is not None
-                  else scaled(p["frequencies"][_kind(mname)], 1.0 / scale))
-        ref = reference(mname)
-        pts = [SweepPoint(mname, key(s), key(f)) for s in sp for f in fr]
-        pts.sort(key=lambda q: (abs(q.speed - ref[0]) / 0.5) ** 2 + (abs(q.stride_frequency - ref[1]) / 0.3) ** 2)
-        points += pts
-    return points
-
-
-def _kind(name: str) -> str:
-    if name in BUILTIN_MODELS:
-        return name
-    derived = parse_name(name)
-    return "articulated" if derived is not None and derived[1] else "rigid"
-
-
-def _scale(name: str) -> float:
-    """The Froude scale of a derived robot model's grid (docs/robots.md); 1.0 for the built-in models."""
-    return 1.0 if name in BUILTIN_MODELS else froude_scale(name)
-
-
-def reference(name: str) -> tuple[float, float]:
-    """A model's reference point: :data:`REFERENCE`, scaled by Froude number for a model derived
-    from a real quadruped (:func:`pinospine.robots.froude_scale`)."""
-    ref = REFERENCE.get(_kind(name), (7.5, 2.0))
-    s = _scale(name)
-    return ref if s == 1.0 else (scaled(ref[:1], s)[0], scaled(ref[1:], 1.0 / s)[0])
 
 
 def run_point(model: str, speed: float, stride_frequency: float, budget, rng: int, seeds: list,
