@@ -193,3 +193,25 @@ def test_two_sweeps_on_one_database_share_the_points(tmp_path):
     computed = [int(o.split(" points computed")[0].split()[-1]) for o in (out_a, out_b)]
     assert sum(computed) == 4, (out_a, out_b)  # nothing computed twice
     assert len(rows(db)) == len(set(rows(db))) == 8
+
+
+def test_a_point_stored_by_another_sweep_after_the_start_is_not_computed_again(tmp_path):
+    """The race the two-sweep test can hit: sweep B listed a point as to-do when it started,
+    sweep A stored it (and released its claim) before B reached it. B, claiming it, must see
+    the stored gait and skip it, not compute it a second time."""
+    from pinospine.formulation import Formulation
+    from pinospine.store import ResultStore
+    from pinospine.sweep import PointPolicy, SweepPoint, SweepReport, _frontiers, _Runner
+
+    db = tmp_path / "race.sqlite"
+    form = Formulation(timing="mean_speed", joint_limits=False)
+    ps.sweep(["rigid"], db=db, speeds=[7.5], stride_frequencies=[1.5], budget=20, workers=1,
+             progress=False, timing="mean_speed", joint_limits=False)  # "sweep A" stored the point
+    points = [SweepPoint("rigid", 7.5, 1.5)]
+    with ResultStore(db) as store:
+        report = SweepReport(str(db), formulation=form)
+        frontiers = _frontiers(store, points, points, form)  # "sweep B" listed it before A stored it
+        run = _Runner(store, frontiers, PointPolicy(budgets=(20,)), form, False, report, None)
+        assert run.next(1) is None  # nothing to compute
+        assert report.skipped == points and not report.done
+        assert frontiers["rigid"].done[(7.5, 1.5)] == store.get("rigid", 7.5, 1.5, formulation=form).feasible

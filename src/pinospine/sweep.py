@@ -241,10 +241,13 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     report = SweepReport(str(db), formulation=form)
     t0 = time.perf_counter()
     todo = []
+    stored_infeasible = set()  # the points re-searched because their stored gait is infeasible
     for pt in points:
         row = store.get(pt.model, pt.speed, pt.stride_frequency, formulation=form)
         again = row is not None and retry_infeasible and not row.feasible
         (todo if row is None or again else report.skipped).append(pt)
+        if again:
+            stored_infeasible.add(pt)
     frontiers = _frontiers(store, points, todo, form)
     nworkers = min(workers or os.cpu_count() or 1, max(len(todo), 1))
     pool = None
@@ -259,6 +262,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
 
             bar = tqdm(total=len(todo), desc="sweep", unit="point")
         run = _Runner(store, frontiers, policy, form, optimise_torques, report, bar)
+        run.stored_at_start = stored_infeasible
         if time_limit is not None:
             run.deadline = t0 + _checks.positive("time_limit", time_limit)
         if scheduler:
@@ -301,6 +305,7 @@ class _Runner:
         self.seeded: dict[SweepPoint, set] = {}  # point -> the feasible points its seeds came from
         self.owner = claim_owner()  # this sweep, in the store's claims
         self.deferred: set[SweepPoint] = set()  # points another sweep on the store is computing
+        self.stored_at_start: set[SweepPoint] = set()  # todo points already stored (infeasible) at the start
         self._renewed = time.perf_counter()
 
     def next(self, workers: int) -> SweepPoint | None:
@@ -321,12 +326,29 @@ class _Runner:
         return self._claimed(SweepPoint(mname, p[0], p[1]), workers)
 
     def _claimed(self, pt: SweepPoint, workers: int) -> SweepPoint | None:
-        """``pt`` if this sweep could claim it, else (another sweep computes it) the next point."""
-        if self.store.claim(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner):
-            return pt
-        self.frontiers[pt.model].running.discard((pt.speed, pt.stride_frequency))
-        self.deferred.add(pt)
-        return self.next(workers)
+        """``pt`` if this sweep could claim it and nobody stored it meanwhile, else the next
+        point (another sweep computes it: deferred; another sweep finished it: skipped)."""
+        p = (pt.speed, pt.stride_frequency)
+        fr = self.frontiers[pt.model]
+        if not self.store.claim(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner):
+            fr.running.discard(p)
+            self.deferred.add(pt)
+            return self.next(workers)
+        if fr.retries.get(p, 0) == 0:
+            # The claim is held now, so what the store holds is final: a point another sweep
+            # stored after this one started (its claim released on storing) is not computed
+            # twice. A point re-searched on purpose (retry_infeasible) is skipped only if it
+            # became feasible meanwhile; a retry after a new neighbour is always computed.
+            row = self.store.get(pt.model, pt.speed, pt.stride_frequency, formulation=self.form)
+            if row is not None and (pt not in self.stored_at_start or row.feasible):
+                self.store.release(pt.model, pt.speed, pt.stride_frequency, self.form, self.owner)
+                fr.running.discard(p)
+                fr.done[p] = bool(row.feasible) or fr.done.get(p, False)
+                self.report.skipped.append(pt)
+                if self.bar is not None:
+                    self.bar.update(1)
+                return self.next(workers)
+        return pt
 
     def keep_claims(self) -> None:
         """Renew this sweep's claims every 30 s."""
