@@ -187,3 +187,25 @@ def test_a_variant_from_another_formulations_gaits(annealed, tmp_path):
                            models=("rigid",))["tried"] == 0
     with pytest.raises(PinospineError, match="timing"):
         ps.refine_store(db, formulation=act, from_formulation=Formulation(timing="mean_speed"))
+
+
+def test_a_neighbour_pass_resumes_without_repeating_its_neighbours(annealed, tmp_path):
+    """With neighbours and again, a point is refined from a cheaper neighbour's gait once: a
+    second pass (a killed pass started again) finds every neighbour already tried in the point's
+    attempts and skips the point."""
+    db = tmp_path / "n.sqlite"
+    rows = search_rows(annealed, budget="quick", rng=0)
+    # a neighbour half a metre per second faster whose stored gait claims to cost less: a
+    # start for POINT (its decision is converted by the continuation's timing rule)
+    near = [dict(r, speed=8.0, cost_of_transport=r["cost_of_transport"] / 2) for r in rows]
+    with ResultStore(db) as store:
+        store.put_point(rows)
+        store.put_point(near)
+    first = ps.refine_store(db, budget=40, workers=1, progress=False, models=("rigid",), neighbours=True, again=True)
+    assert first["tried"] == 2
+    with ResultStore(db, readonly=True) as store:
+        attempts = json.loads(store.get(*POINT).row["attempts"])
+    assert {a["start"] for a in attempts if a["budget"] == "refine"} >= {"own", "neighbour@8,1.5"}
+    second = ps.refine_store(db, budget=40, workers=1, progress=False, models=("rigid",), neighbours=True,
+                             again=True)
+    assert second["tried"] == 0 and second["skipped"] == 2

@@ -32,6 +32,12 @@ def _torques(x: np.ndarray, reference: np.ndarray, base: int) -> np.ndarray:
     return x if len(x) == base + 2 else np.concatenate([x[:base], reference[-2:]])
 
 
+def _refined_from(row: dict) -> set[str]:
+    """The starts (``"own"``, ``"neighbour@SPEED,SF"``) a pass already refined a stored row from."""
+    attempts = json.loads(row["attempts"]) if row.get("attempts") else []
+    return {a["start"] for a in attempts if a.get("budget") == "refine" and "start" in a}
+
+
 def refine_point(model: str, speed: float, stride_frequency: float, starts: list[tuple[str, list, tuple | None]],
                  formulation, budget: int = BUDGET) -> dict:
     """Refine one point from each start ``(origin, decision, found_at)`` (runs in a worker
@@ -87,8 +93,9 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     neighbours : bool
         Also start from the stored gait of every feasible neighbour that costs less than the
         point's own (any feasible neighbour when the point is infeasible; timing carried over
-        as the sweep's continuation does); with ``again``, a refined point without such a
-        neighbour is skipped.
+        as the sweep's continuation does), each neighbour once (a neighbour the point's attempts
+        show it was refined from is not tried again); with ``again``, a refined point without
+        such a neighbour left is skipped.
     again : bool
         Refine points already refined (a second pass, e.g. with ``neighbours`` after the first).
     workers : int, optional
@@ -140,11 +147,14 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                 starts = [("own", decided[p]["decision"], None)]
                 if neighbours:
                     # a feasible neighbour whose gait costs less than this point's (any, when this
-                    # point is infeasible) may lie in a cheaper basin: refine from it too
+                    # point is infeasible) may lie in a cheaper basin: refine from it too -- once:
+                    # a neighbour this point was already refined from (its attempts say so) is not
+                    # tried again, so that a killed neighbour pass resumes where it stopped
+                    tried = _refined_from(r)
                     for origin, x in neighbour_seeds(decided, p):
                         at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
-                        if decided[at]["feasible"] and (not r["feasible"]
-                                                        or finals[at]["cost_of_transport"] < r["cost_of_transport"]):
+                        if origin not in tried and decided[at]["feasible"] and (
+                                not r["feasible"] or finals[at]["cost_of_transport"] < r["cost_of_transport"]):
                             starts.append((origin, x, at))
                     if len(starts) == 1 and REFINED in str(r["budget"]):
                         skipped += 1  # refined already, and no cheaper neighbour to start from
