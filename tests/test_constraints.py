@@ -27,6 +27,7 @@ def test_docs_tables_are_generated_from_the_package():
 def test_excess_grows_past_the_bound_on_the_declared_side(name):
     c = CONSTRAINTS[name]
     bound = 1.0 if c.bound is None else c.bound
+    scale = c.scale_at(bound)  # a relative scale (None) is the bound's
     outward = -1.0 if c.side == "lower" else 1.0
     if name == "fixed_point":  # a log measure: a failed solve ranks behind every converged one
         assert excess(name, 1e-6, bound) > 10.0
@@ -37,10 +38,10 @@ def test_excess_grows_past_the_bound_on_the_declared_side(name):
         assert excess(name, bound - 2 * c.scale, bound) == pytest.approx(2.0)
         assert excess(name, math.nan, bound) == 30.0
         return
-    assert excess(name, bound - outward * c.scale, bound) == 0.0
-    assert excess(name, bound + outward * c.scale, bound) == pytest.approx(1.0)
+    assert excess(name, bound - outward * scale, bound) == 0.0
+    assert excess(name, bound + outward * scale, bound) == pytest.approx(1.0)
     assert excess(name, math.nan, bound) == 30.0
-    assert c.violated(bound + outward * (c.tolerance + 1e-3 * c.scale), bound)
+    assert c.violated(bound + outward * (c.tolerance + 1e-3 * scale), bound)
     assert not c.violated(bound + outward * 0.5 * c.tolerance, bound)
     assert c.violated(math.nan, bound)
 
@@ -134,3 +135,34 @@ def test_selection_objective_steps_at_the_declared_bounds():
     iz = 10.0
     jump = sm(iz * FRICTION * (1 + 1e-9), iz) - sm(iz * FRICTION * (1 - 1e-9), iz)
     assert jump == pytest.approx((500.0 - 0.1) * FRICTION, rel=1e-3)  # c2: 0.1 -> 500
+
+
+def test_physical_limits_scale_by_dynamic_similarity():
+    """The size-dependent bounds: the dissertation's for the built-in models; for a body mu
+    times as heavy and lambda times as long, torque ~ M g L, linear impulse ~ M sqrt(g L),
+    angular impulse ~ M L sqrt(g L), speed ~ sqrt(g L) -- checked here against the dimensions
+    (a scaled copy of the dissertation's dog at equal Froude number), and the relative scale
+    of the checks against them follows the bound."""
+    from pinospine.constraints import physical_limits, scaled_limits
+    from pinospine.decision import TORQUE_LIMIT
+
+    d = physical_limits(ps.load_model("rigid"))
+    assert (d.torque, d.ankle_impulse, d.touchdown_foot_speed, d.impulse) == (TORQUE_LIMIT, 2.0, 0.5, 50.0)
+    assert physical_limits(ps.load_model("articulated")) == d
+    mu, lam = 0.25, 0.5
+    s = scaled_limits(mu, lam)
+    g = 9.81
+    # each bound over its dimensional unit at the model's scale is the same number as the dog's
+    m0, l0 = 24.0, 0.6
+    for big, small, unit0, unit in (
+            (d.torque, s.torque, m0 * g * l0, mu * m0 * g * lam * l0),
+            (d.impulse, s.impulse, m0 * math.sqrt(g * l0), mu * m0 * math.sqrt(g * lam * l0)),
+            (d.ankle_impulse, s.ankle_impulse, m0 * l0 * math.sqrt(g * l0),
+             mu * m0 * lam * l0 * math.sqrt(g * lam * l0)),
+            (d.touchdown_foot_speed, s.touchdown_foot_speed, math.sqrt(g * l0), math.sqrt(g * lam * l0))):
+        assert small / unit == pytest.approx(big / unit0, rel=1e-12)
+    assert scaled_limits(1.0, 1.0) == d
+    ankle = CONSTRAINTS["ankle_impulse"]
+    assert excess("ankle_impulse", 2 * s.ankle_impulse, s.ankle_impulse) == pytest.approx(1.0)
+    assert ankle.violated(1.01 * s.ankle_impulse, s.ankle_impulse) and not ankle.violated(s.ankle_impulse,
+                                                                                          s.ankle_impulse)

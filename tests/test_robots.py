@@ -194,15 +194,23 @@ def test_flight_and_scaled_default_seed_end_to_end(robot, spine):
     assert g.stride_length == pytest.approx(speed / sf)
     torques = decision.default_torques(m)
     k = m.total_mass * robots.leg_length(m) / (24.0 * 0.6)
-    assert torques == {j: pytest.approx(max(-60.0, v * k)) for j, v in decision.DEFAULT_TORQUES.items()}
+    # scaled by M g L, as the torque bound is (dynamic similarity): never clipped
+    assert torques == {j: pytest.approx(v * k) for j, v in decision.DEFAULT_TORQUES.items()}
+    limits = ps.physical_limits(m)
+    assert limits.torque == pytest.approx(60.0 * k) and decision.torque_limit(m) == limits.torque
+    assert limits.touchdown_foot_speed == pytest.approx(0.5 * s)  # s = sqrt(L / 0.6 m)
+    ankle = {c.bound for c in g.constraint_values if c.name == "ankle_impulse"}
+    assert ankle == {limits.ankle_impulse}  # the checks are made against the robot's own bounds
     assert g.active_torques == torques
     doc = json.loads(g.to_json())
     assert ps.reevaluate(doc).cost_of_transport == pytest.approx(g.cost_of_transport, rel=1e-8)
 
 
 def test_quick_search_on_a_derived_robot_finds_a_feasible_gait(tmp_path):
+    # (under A1's own bounds at dynamic similarity the annealing alone ends a little infeasible at
+    # this budget; its local refinement reaches a feasible gait)
     speed, sf = sweep_module.reference("a1")
-    r = ps.search_gait("a1", speed, sf, budget="quick", rng=0, progress=False)
+    r = ps.search_gait("a1", speed, sf, budget="quick", rng=0, progress=False, refine=True)
     assert r.best.feasible and r.best.model == "a1"
     assert 0.0 < r.best.cost_of_transport < 1.0
     r.best.to_json(tmp_path / "a1.json")

@@ -150,14 +150,20 @@ def scaling() -> str:
         t = robots.torque_scale(m)
         from pinospine.decision import default_torques
 
+        from pinospine.constraints import physical_limits
+
         tq = default_torques(m)
+        lim = physical_limits(m)
         rows.append([label, f"{robots.leg_length(m):.3f}", f"{robots.froude_scale(m):.4f}",
                      f"{sweep.reference(rigid)[0]:g}", f"{sweep.reference(rigid)[1]:g} / {sweep.reference(art)[1]:g}",
                      f"{speeds[0]:g}–{speeds[-1]:g}", f"{fr[rigid][0]:g}–{fr[rigid][-1]:g}",
-                     f"{fr[art][0]:g}–{fr[art][-1]:g}", f"{t:.3g}", f"{tq['hip_rear']:.3g} / {tq['hip_front']:.3g}"])
+                     f"{fr[art][0]:g}–{fr[art][-1]:g}", f"{t:.3g}", f"{tq['hip_rear']:.3g} / {tq['hip_front']:.3g}",
+                     f"±{lim.torque:.3g}", f"{lim.ankle_impulse:.3g}", f"{lim.touchdown_foot_speed:.3g}",
+                     f"{lim.impulse:.3g}"])
     return _table(["model", "leg length L m", "Froude scale s", "reference speed m/s", "reference SF rigid / spine 1/s",
                    "paper grid speeds m/s", "SF rigid 1/s", "SF spine 1/s", "torque scale",
-                   "default stance torques N·m"], rows)
+                   "default stance torques N·m", "torque bound N·m", "ankle impulse bound N·m·s",
+                   "touchdown foot speed bound m/s", "reference foot impulse N·s"], rows)
 
 
 def quick() -> str:

@@ -5,6 +5,7 @@ The public API speaks the thesis coordinates of CONVENTIONS §1 (SI units, radia
 counter-clockwise positive); the conventions are ``docs/conventions.md`` in the repository.
 """
 
+from .constraints import PhysicalLimits, physical_limits
 from .coordinates import COORDINATES, FEET, JOINTS
 from .decision import decision_bounds, decision_names, default_seed
 from .errors import ImpulseError, ModelError, PinospineError
@@ -42,6 +43,8 @@ __all__ = [
     "refine_store",
     "report",
     "derive_model",
+    "PhysicalLimits",
+    "physical_limits",
     "GaitResult",
     "Violation",
     "decision_bounds",

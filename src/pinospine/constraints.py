@@ -34,6 +34,75 @@ GROUND_TOLERANCE = 1e-6  # m, how far below the ground a swing foot may dip (int
 FOOT_DIRECTION_TOLERANCE = 1e-9  # m/s, vertical foot velocity counted as zero at touchdown / lift-off
 
 
+@dataclass(frozen=True)
+class PhysicalLimits:
+    """A model's size-dependent physical bounds (docs/formulation.md, "Physical bounds of a
+    derived robot").
+
+    The dissertation's values (``torque`` ±60 N*m §3.1.9, ``ankle_impulse`` 2 N*m*s §3.1.7.3,
+    ``touchdown_foot_speed`` 0.5 m/s §3.2.3, ``impulse`` 50 N*s §3.1.8.1) are those of its 24 kg
+    dog with 0.6 m legs. A model derived from a real quadruped gets them at *dynamic
+    similarity* (Alexander & Jayes 1983, J. Zool. 201: animals at equal Froude number move as
+    scaled copies): with ``mass_scale`` = M / 24 kg and ``length_scale`` = L / 0.6 m (L the leg
+    length l1 + l2), speeds and times scale by ``length_scale ** 0.5``, forces by ``mass_scale``,
+    so torques by ``mass_scale * length_scale``, linear impulses by ``mass_scale *
+    length_scale ** 0.5`` and angular impulses by ``mass_scale * length_scale ** 1.5``. A
+    scaled robot then faces the same bounds, relative to its weight and size, as the
+    dissertation's dog: the comparison isolates proportions, not actuator strength. Friction
+    (dimensionless), joint ranges (angles), the closure's relative tolerance and the numerical
+    tolerances are the same for every model.
+
+    ``impulse`` is the reference of the reported impulse metrics; the search enforces a foot
+    impulse bound only through ``force_limit``, given in N*s by the user, never scaled.
+    """
+
+    torque: float  # N*m: stance hip torques and their search bounds
+    ankle_impulse: float  # N*m*s
+    touchdown_foot_speed: float  # m/s
+    impulse: float  # N*s
+    mass_scale: float = 1.0
+    length_scale: float = 1.0
+
+
+def _dissertation_limits() -> PhysicalLimits:
+    from .decision import TORQUE_LIMIT
+
+    return PhysicalLimits(TORQUE_LIMIT, ANKLE_IMPULSE_LIMIT, TOUCHDOWN_FOOT_SPEED, IMPULSE_LIMIT)
+
+
+def scaled_limits(mass_scale: float, length_scale: float) -> PhysicalLimits:
+    """The dissertation's bounds at dynamic similarity for a body ``mass_scale`` times as heavy
+    and ``length_scale`` times as long (see :class:`PhysicalLimits`)."""
+    d = _dissertation_limits()
+    if mass_scale == 1.0 and length_scale == 1.0:
+        return d
+    v = math.sqrt(length_scale)
+    return PhysicalLimits(torque=d.torque * mass_scale * length_scale,
+                          ankle_impulse=d.ankle_impulse * mass_scale * length_scale * v,
+                          touchdown_foot_speed=d.touchdown_foot_speed * v, impulse=d.impulse * mass_scale * v,
+                          mass_scale=mass_scale, length_scale=length_scale)
+
+
+def physical_limits(model) -> PhysicalLimits:
+    """``model``'s physical bounds: the dissertation's for the built-in models and any model not
+    derived from a real quadruped; at dynamic similarity for a derived one (docs/robots.md).
+    Computed once per model object."""
+    cached = getattr(model, "_physical_limits", None)
+    if cached is not None:
+        return cached
+    from .robots import REFERENCE_LEG_LENGTH, REFERENCE_MASS, derived_name, leg_length
+
+    if derived_name(model) is None:
+        out = _dissertation_limits()
+    else:
+        out = scaled_limits(model.total_mass / REFERENCE_MASS, leg_length(model) / REFERENCE_LEG_LENGTH)
+    try:
+        model._physical_limits = out
+    except AttributeError:  # pragma: no cover - a model type without a writable dict
+        pass
+    return out
+
+
 @quick_init
 @dataclass(frozen=True)
 class Constraint:
@@ -47,9 +116,12 @@ class Constraint:
         ``value >= bound`` (lower), ``value <= bound`` (upper), or inside a range of
         :data:`JOINT_RANGES` (range; reported against the limit passed).
     bound : float or None
-        The bound (in ``unit``); None when the evaluation's options set it.
-    scale : float
-        The natural scale (same unit) the excess is divided by in the violation measure.
+        The bound (in ``unit``) of the dissertation's model; None when the evaluation's options
+        set it. A size-dependent bound (:class:`PhysicalLimits`) is passed by the check.
+    scale : float or None
+        The natural scale (same unit) the excess is divided by in the violation measure; None:
+        the bound the check was made against (the size-dependent bounds, so that a scaled
+        robot's margins are measured relative to its own bound).
     where : str
         Where in the stride it is checked (phase / transition labels).
     source : str
@@ -64,7 +136,7 @@ class Constraint:
     name: str
     side: str
     bound: float | None
-    scale: float
+    scale: float | None
     where: str
     source: str
     unit: str
@@ -88,7 +160,12 @@ class Constraint:
             d = abs(value - bound)
         else:
             d = (bound - value) if self.side == "lower" else (value - bound)
-        return max(d, 0.0) / self.scale if math.isfinite(d) else 30.0
+        return max(d, 0.0) / self.scale_at(bound) if math.isfinite(d) else 30.0
+
+    def scale_at(self, bound: float) -> float:
+        """The natural scale of a check against ``bound``: :attr:`scale`, or ``|bound|`` when the
+        scale is relative (None)."""
+        return self.scale if self.scale is not None else abs(bound)
 
 
 def _rows() -> tuple[Constraint, ...]:
@@ -109,13 +186,13 @@ def _rows() -> tuple[Constraint, ...]:
           "vertical foot impulse >= 0"),
         c("impulse_friction", "upper", FRICTION, FRICTION, "1b2, 23, 34, 41a", "§3.1.7.2", "",
           "|I_x| / I_z <= 0.65 (compressive impulses)"),
-        c("ankle_impulse", "upper", ANKLE_IMPULSE_LIMIT, ANKLE_IMPULSE_LIMIT, "1b2, 23, 34, 41a", "§3.1.7.3",
-          "N*m*s", "|I_ankle| <= 2 N*m*s"),
+        c("ankle_impulse", "upper", ANKLE_IMPULSE_LIMIT, None, "1b2, 23, 34, 41a", "§3.1.7.3",
+          "N*m*s", "|I_ankle| <= 2 N*m*s (a derived robot: at dynamic similarity, PhysicalLimits)"),
         c("impulse_magnitude", "upper", None, IMPULSE_LIMIT, "1b2, 23, 34, 41a", "§3.1.8.1", "N*s",
           "|I_F| <= force_limit, only when force_limit is given (always reported in the metrics)"),
-        c("touchdown_foot_velocity", "upper", TOUCHDOWN_FOOT_SPEED, TOUCHDOWN_FOOT_SPEED, "1b2", "§3.2.3", "m/s",
-          "|vx| of the front foot before touchdown <= 0.5 m/s (the 10 % rule of §3.1.7.4 is reported as the "
-          "metric touchdown_ten_percent_rule)"),
+        c("touchdown_foot_velocity", "upper", TOUCHDOWN_FOOT_SPEED, None, "1b2", "§3.2.3", "m/s",
+          "|vx| of the front foot before touchdown <= 0.5 m/s (a derived robot: at dynamic similarity, "
+          "PhysicalLimits; the 10 % rule of §3.1.7.4 is reported as the metric touchdown_ten_percent_rule)"),
         c("midflight_closure", "upper", CLOSURE_TOLERANCE, CLOSURE_TOLERANCE, "1a1b", "§3.2.4", "",
           "|dL| / (m v a) <= 1e-4: angular momentum about the centre of mass equal across mid-flight"),
         c("swing_foot_clearance", "lower", 0.0, 0.05, "phase:foot", "added", "m",
@@ -199,7 +276,7 @@ def margin(check: Check) -> float:
     row = CONSTRAINTS[check.name]
     v, b = check.value, check.bound
     d = (v - (b - row.tolerance)) if check.side == "lower" else ((b + row.tolerance) - v)
-    return d / row.scale if math.isfinite(d) else -30.0
+    return d / row.scale_at(b) if math.isfinite(d) else -30.0
 
 
 def excess(name: str, value: float, bound: float) -> float:
@@ -224,7 +301,8 @@ def markdown_table() -> str:
             bound = "JOINT_RANGES"
         side = {"lower": "≥", "upper": "≤", "range": "in"}[c.side]
         tol = f" (± {c.tolerance:g})" if c.tolerance else ""
-        lines.append(f"| `{c.name}` | {side} | {bound}{tol} | {c.scale:g} | {c.where} | {c.source} | "
+        scale = "the bound" if c.scale is None else f"{c.scale:g}"
+        lines.append(f"| `{c.name}` | {side} | {bound}{tol} | {scale} | {c.where} | {c.source} | "
                      f"{c.description.replace('|', chr(92) + '|')} |")
     return "\n".join(lines)
 
@@ -285,6 +363,7 @@ def joint_range_violations(coordinates: tuple[str, ...], label: str, Q, checks: 
 
 
 __all__ = ["ANKLE_IMPULSE_LIMIT", "CLOSURE_TOLERANCE", "CONSTRAINTS", "Check", "Constraint", "FRICTION",
-           "IMPULSE_LIMIT", "JOINT_RANGES", "JointRange", "MIN_DURATION", "TOUCHDOWN_FOOT_SPEED", "excess",
+           "IMPULSE_LIMIT", "JOINT_RANGES", "JointRange", "MIN_DURATION", "PhysicalLimits", "TOUCHDOWN_FOOT_SPEED",
+           "excess", "physical_limits", "scaled_limits",
            "joint_quantities",
            "joint_range_checks", "joint_range_table", "joint_range_violations", "margin", "markdown_table"]

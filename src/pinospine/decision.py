@@ -33,7 +33,7 @@ from .errors import PinospineError
 
 TORQUE_NAMES = ("torque.hip_rear", "torque.hip_front")
 TIMING_NAMES = ("timing.T2", "timing.T4", "timing.v_extended")
-TORQUE_LIMIT = 60.0  # N*m (§3.1.9)
+TORQUE_LIMIT = 60.0  # N*m (§3.1.9); a derived robot's at dynamic similarity (constraints.physical_limits)
 # §3.1.9: haunch 60 N*m in rear stance, shoulder 45 N*m in front stance, "propulsive": the leg
 # sweeps backwards relative to the torso in stance (alpha2, alpha3 decrease), so a torque that
 # does positive work on it is negative in the counter-clockwise thesis convention.
@@ -224,22 +224,32 @@ def default_seed(model, speed: float | None = None, stride_frequency: float | No
 def default_torques(model) -> dict[str, float]:
     """:data:`DEFAULT_TORQUES` for ``model``: unchanged for the built-in models; for a model
     derived from a real quadruped scaled by ``M g L`` (:func:`pinospine.robots.torque_scale`)
-    within the +-:data:`TORQUE_LIMIT` bound."""
+    within the model's torque bound (:func:`pinospine.constraints.physical_limits`)."""
     from .robots import torque_scale
 
     k = torque_scale(model)
     if k == 1.0:
         return dict(DEFAULT_TORQUES)
-    return {j: float(min(max(v * k, -TORQUE_LIMIT), TORQUE_LIMIT)) for j, v in DEFAULT_TORQUES.items()}
+    limit = torque_limit(model)
+    return {j: float(min(max(v * k, -limit), limit)) for j, v in DEFAULT_TORQUES.items()}
+
+
+def torque_limit(model) -> float:
+    """The bound on ``model``'s stance hip torques (N*m): :data:`TORQUE_LIMIT`, or a derived
+    robot's at dynamic similarity (:func:`pinospine.constraints.physical_limits`)."""
+    from .constraints import physical_limits
+
+    return physical_limits(model).torque
 
 
 def decision_bounds(model, seed, angle_range_deg: float = 40.0, foot_range: float | None = None,
                     stride_length: float | None = None, timing_range: float = 0.5) -> list[tuple[float, float]]:
     """Box bounds around ``seed``: +-``angle_range_deg`` on every angle, the front foot plant
     within +-``foot_range`` m (default 0.5 m) and inside ``(0, stride_length)`` when given,
-    torques within +-60 N*m. A free-timing seed (its layout is told by its length) also
-    bounds its stance durations within a factor ``1 + timing_range`` of the seed's and the
-    extended flight's speed within +-``timing_range / 2`` of it (relative)."""
+    torques within the model's bound (+-60 N*m; :func:`torque_limit`). A free-timing seed (its
+    layout is told by its length) also bounds its stance durations within a factor
+    ``1 + timing_range`` of the seed's and the extended flight's speed within
+    +-``timing_range / 2`` of it (relative)."""
     seed = np.asarray(seed, dtype=float)
     legacy = decision_size(model)
     if len(seed) in (legacy, legacy + 2):
@@ -261,8 +271,9 @@ def decision_bounds(model, seed, angle_range_deg: float = 40.0, foot_range: floa
         t2, t4, ve = seed[legacy:legacy + 3]
         bounds += [(float(t2 / (1 + tr)), float(t2 * (1 + tr))), (float(t4 / (1 + tr)), float(t4 * (1 + tr))),
                    (float(max(ve * (1 - 0.5 * tr), 0.1 * ve)), float(ve * (1 + 0.5 * tr)))]
+    limit = torque_limit(model)
     for v in seed[base:]:
-        bounds.append((-TORQUE_LIMIT, TORQUE_LIMIT) if abs(v) <= TORQUE_LIMIT else (float(v), float(v)))
+        bounds.append((-limit, limit) if abs(v) <= limit else (float(v), float(v)))
     return bounds
 
 
@@ -314,7 +325,7 @@ def _froude_scaled(model, entry: dict) -> dict:
     x[legacy - 1] *= s * s
     if len(x) == legacy + 5:  # free timing: T2, T4 (s) and v_extended (m/s)
         x[legacy:legacy + 3] *= s
-    x[-2:] = np.clip(x[-2:] * k, -TORQUE_LIMIT, TORQUE_LIMIT)
+    x[-2:] = np.clip(x[-2:] * k, -torque_limit(model), torque_limit(model))
     return dict(entry, decision=x, speed=round(entry["speed"] * s, 6),
                 stride_frequency=round(entry["stride_frequency"] / s, 6))
 

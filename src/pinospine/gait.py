@@ -26,7 +26,7 @@ import numpy as np
 
 from . import _checks
 from .cycle import PHASE_KIND, PHASE_LABELS, TRANSITION_FOOT, TRANSITION_LABELS
-from .decision import TORQUE_LIMIT, default_torques, split
+from .decision import default_torques, split, torque_limit
 from .documents import LoadedGait, gait_document, load_gait
 from .energetics import selection_objective
 from .errors import PinospineError
@@ -97,9 +97,10 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         torques = x_torques
     elif active_torques is not None:
         torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
+    limit = torque_limit(m)
     for j, gval in torques.items():
-        if abs(gval) > TORQUE_LIMIT + 1e-12:
-            raise PinospineError(f"active torque {j} = {gval} N*m is outside the +-{TORQUE_LIMIT:g} N*m bound")
+        if abs(gval) > limit + 1e-12:
+            raise PinospineError(f"active torque {j} = {gval} N*m is outside the +-{limit:g} N*m bound")
     decision = np.asarray(x, dtype=float).copy()
     if table is None:
         table = default_table()

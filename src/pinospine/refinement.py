@@ -35,7 +35,7 @@ from scipy.optimize import minimize
 
 from . import _checks
 from .constraints import margin
-from .decision import TORQUE_LIMIT, decision_bounds, decision_names, decision_size
+from .decision import decision_bounds, decision_names, decision_size, torque_limit
 from .errors import PinospineError
 from .fixed_point_table import FixedPointTable
 from .formulation import formulation as make_formulation
@@ -198,7 +198,7 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         Density of the trajectories the checks are made on during the refinement (the result
         is re-checked with 4).
     optimise_torques : bool
-        Also vary the two stance torques (within +-60 N*m).
+        Also vary the two stance torques (within +-60 N*m; a derived robot: its own bound).
 
     Returns
     -------
@@ -223,7 +223,7 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
     bounds = decision_bounds(m, x0, BOX["angle_range_deg"], foot_range=BOX["foot_range"],
                              stride_length=speed / sf, timing_range=BOX["timing_range"])
     if optimise_torques:
-        bounds[base] = bounds[base + 1] = (-TORQUE_LIMIT, TORQUE_LIMIT)
+        bounds[base] = bounds[base + 1] = (-torque_limit(m), torque_limit(m))
     else:
         bounds[base] = (x0[base], x0[base])
         bounds[base + 1] = (x0[base + 1], x0[base + 1])

@@ -28,13 +28,13 @@ from scipy.optimize import dual_annealing
 
 from . import _checks
 from .decision import (
-    DEFAULT_TORQUES,
-    TORQUE_LIMIT,
     decision_bounds,
     decision_size,
     default_seed,
+    default_torques,
     library_entries,
     timed_candidates,
+    torque_limit,
     with_timing,
 )
 from .errors import PinospineError
@@ -209,13 +209,15 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     rng : int
         Seed of the annealer's random generator.
     optimise_torques : bool
-        Stage 2 also varies the two stance torques within +-60 N*m.
+        Stage 2 also varies the two stance torques within +-60 N*m (a derived robot: its
+        bound at dynamic similarity, :func:`pinospine.physical_limits`).
     progress : bool
         Show a progress bar (tqdm) on stderr.
     table : FixedPointTable, optional
         Shared fixed-point table (default: a private in-memory one, for reproducibility).
     active_torques : dict, optional
-        Starting stance torques ``{"hip_rear", "hip_front"}`` (default -60, -45 N*m).
+        Starting stance torques ``{"hip_rear", "hip_front"}`` (default -60, -45 N*m; a derived
+        robot's scaled by ``M g L``).
     constructive : bool
         Also build a seed stance-first with :func:`pinospine.seeding.constructive_seed`
         (about 1-3 minutes; finds feasible gaits where the other seeds are far from it).
@@ -252,7 +254,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             cost=cost,
                             force_limit=... if force_limit is None else force_limit)
-    torques = dict(DEFAULT_TORQUES)
+    torques = default_torques(m)  # DEFAULT_TORQUES; a derived robot's scaled by M g L (docs/robots.md)
     if active_torques:
         torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))
     base = decision_size(m, timing=form.timing)
@@ -301,8 +303,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
             b25[base] = (x1[base], x1[base])
             b25[base + 1] = (x1[base + 1], x1[base + 1])
         else:
-            b25[base] = (-TORQUE_LIMIT, TORQUE_LIMIT)
-            b25[base + 1] = (-TORQUE_LIMIT, TORQUE_LIMIT)
+            b25[base] = b25[base + 1] = (-torque_limit(m), torque_limit(m))
         opt(x1)  # stage 2 starts from the stage-1 best
         _anneal(opt, b25, x1, gen, n2)
     finally:

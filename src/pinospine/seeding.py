@@ -33,7 +33,7 @@ from scipy.optimize import dual_annealing, minimize
 
 from . import _checks
 from .constraints import joint_range_violations
-from .decision import TORQUE_LIMIT, decision_size
+from .decision import decision_size, torque_limit
 from .errors import PinospineError
 from .fixed_points import FixedPointTable, solve_fixed_point
 from .formulation import LEGACY
@@ -165,7 +165,8 @@ def stance_angles(model, foot: str, z) -> tuple[np.ndarray, np.ndarray, float]:
     start, end : ndarray
         Waypoint angles (rad), thesis layout.
     torque : float
-        Hip torque (N*m): ``-sign(mean bend) * min(|G|, 60)``.
+        Hip torque (N*m): ``-sign(mean bend) * min(|G|, limit)`` (60 N*m; a derived robot's:
+        :func:`pinospine.decision.torque_limit`).
     """
     lower, upper, swing, torso, nt = _stance_layout(model, foot)
     z = np.asarray(z, dtype=float)
@@ -180,7 +181,7 @@ def stance_angles(model, foot: str, z) -> tuple[np.ndarray, np.ndarray, float]:
         w[upper] = d(low + bend) - w[torso]
     a[swing[0]], a[swing[1]], b[swing[0]], b[swing[1]] = d(z[i:i + 4])
     bend = 0.5 * (bend_a + bend_b)
-    torque = -math.copysign(min(abs(float(z[i + 4])), TORQUE_LIMIT), bend if bend != 0 else -1.0)
+    torque = -math.copysign(min(abs(float(z[i + 4])), torque_limit(model)), bend if bend != 0 else -1.0)
     return a, b, float(torque)
 
 
@@ -447,7 +448,7 @@ class _Search(BudgetedObjective):
 
     def full(self, y) -> np.ndarray:
         x = super().full(y)
-        x[-2:] = np.clip(x[-2:], -TORQUE_LIMIT, TORQUE_LIMIT)
+        x[-2:] = np.clip(x[-2:], -torque_limit(self.m), torque_limit(self.m))
         return x
 
     def _evaluate(self, x: np.ndarray):

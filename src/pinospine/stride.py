@@ -22,7 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .closure import closure_features, closure_tangents, rotate_apex
-from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations
+from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
 from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .energetics import actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
@@ -90,6 +90,7 @@ class StrideProblem:
         self.closure, self.table, self.samples_per_step = closure, table, samples_per_step
         self.formulation, self.timing = formulation, timing
         self.force_limit = formulation.force_limit
+        self.limits = physical_limits(model)  # the dissertation's bounds, or a derived robot's at dynamic similarity
         self.stance_torque = {"2": {"hip_front": torques["hip_front"]}, "4": {"hip_rear": torques["hip_rear"]}}
         # largest RK step per phase (None: the phase kind's default)
         self.steps: dict[str, float | None] = {
@@ -367,6 +368,7 @@ class StrideProblem:
                  "41a": ("4", "1a", cfg["1a"]), "1a1b": ("1a", "1b", cfg["1b"] + self.shift)}
         c = CONSTRAINTS
         force_limit = self.force_limit
+        ankle_limit = self.limits.ankle_impulse
         transitions: dict[str, TransitionResult] = {}
         jumps = stride_jumps(m, [(q, phases[before].qd1, phases[after].qd0, TRANSITION_FOOT[label])
                                  for label, (before, after, q) in links.items()])
@@ -387,7 +389,7 @@ class StrideProblem:
             ck = self.checks
             ck += [Check("impulse_compressive", label, "lower", iz, c["impulse_compressive"].bound),
                    Check("impulse_friction", label, "upper", min(cone, 1e3), c["impulse_friction"].bound),
-                   Check("ankle_impulse", label, "upper", abs(float(imp.ankle)), c["ankle_impulse"].bound)]
+                   Check("ankle_impulse", label, "upper", abs(float(imp.ankle)), ankle_limit)]
             if force_limit is not None:
                 ck.append(Check("impulse_magnitude", label, "upper", mag, force_limit))
             if label in TOUCHDOWNS:
@@ -400,8 +402,8 @@ class StrideProblem:
             if abs(ix) > c["impulse_friction"].bound * max(iz, 0.0) and iz >= 0.0:
                 viol.append(Violation("impulse_friction", label, abs(ix) / max(iz, 1e-12),
                                       c["impulse_friction"].bound))
-            if c["ankle_impulse"].violated(abs(imp.ankle)):
-                viol.append(Violation("ankle_impulse", label, abs(imp.ankle), c["ankle_impulse"].bound))
+            if c["ankle_impulse"].violated(abs(imp.ankle), ankle_limit):
+                viol.append(Violation("ankle_impulse", label, abs(imp.ankle), ankle_limit))
             if force_limit is not None and c["impulse_magnitude"].violated(mag, force_limit):
                 viol.append(Violation("impulse_magnitude", label, mag, force_limit))
             if label in TOUCHDOWNS:
@@ -412,10 +414,10 @@ class StrideProblem:
                 viol.append(Violation("liftoff_direction", label, float(vf_a[1]), c["liftoff_direction"].bound))
             if label == "1b2":
                 vx_td = float(vf_b[0])
-        self.checks.append(Check("touchdown_foot_velocity", "1b2", "upper", abs(vx_td),
-                                 c["touchdown_foot_velocity"].bound))
-        if c["touchdown_foot_velocity"].violated(abs(vx_td)):
-            viol.append(Violation("touchdown_foot_velocity", "1b2", abs(vx_td), c["touchdown_foot_velocity"].bound))
+        td_limit = self.limits.touchdown_foot_speed
+        self.checks.append(Check("touchdown_foot_velocity", "1b2", "upper", abs(vx_td), td_limit))
+        if c["touchdown_foot_velocity"].violated(abs(vx_td), td_limit):
+            viol.append(Violation("touchdown_foot_velocity", "1b2", abs(vx_td), td_limit))
         return transitions, vx_td
 
     def assemble(self, cfg: dict, fps: dict[str, FixedPoint], decision: np.ndarray, dl: float) -> GaitResult:
