@@ -148,9 +148,8 @@ def scaling() -> str:
         speeds = sorted({p.speed for p in grid})
         fr = {name: sorted({p.stride_frequency for p in grid if p.model == name}) for name in (rigid, art)}
         t = robots.torque_scale(m)
-        from pinospine.decision import default_torques
-
         from pinospine.constraints import physical_limits
+        from pinospine.decision import default_torques
 
         tq = default_torques(m)
         lim = physical_limits(m)
