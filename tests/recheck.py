@@ -43,6 +43,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         ref = _dissertation(ref, doc)
     n = len(doc["coordinates"])
     actuator = 0.0  # every actuator's absolute work, from the reference equations alone
+    joint_work = 0.0  # the joint impulses' absolute work alone (cost "joint_work" adds the stances')
     for p in doc["phases"]:
         q0, qd0 = np.array(p["q0"]), np.array(p["qd0"])
         tq = p["torques"]
@@ -62,6 +63,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             ts = np.linspace(0.0, p["duration"], 4001)
             power = np.abs(g * (col @ sol.sol(ts)[n:]))
             actuator += float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(ts)))
+            joint_work += float(np.sum(0.5 * (power[1:] + power[:-1]) * np.diff(ts)))
         np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=atol_q, err_msg=p["label"])
         np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=atol_qd, err_msg=p["label"])
     total = 0.0
@@ -79,22 +81,33 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             gen = gen + col * t["impulses"]["ankle"]
         np.testing.assert_allclose(gen, ref.mass_matrix(q) @ dqd, atol=1e-7, err_msg=t["label"])
         mean_rate = 0.5 * (np.array(t["qd_before"]) + np.array(t["qd_after"]))
+        joint_signed = 0.0
         for joint, imp in t["impulses"]["joints"].items():  # each joint impulse's work, |.|
             col = (ref if t["foot"] is not None else physical).generalized_torques({joint: 1.0})
-            actuator += abs(imp * float(col @ mean_rate))
+            w = imp * float(col @ mean_rate)
+            actuator += abs(w)
+            joint_work += abs(w)
+            joint_signed += w
         dke = ref.kinetic_energy(q, np.array(t["qd_after"])) - ref.kinetic_energy(q, np.array(t["qd_before"]))
         np.testing.assert_allclose(dke, t["kinetic_energy_change"], atol=1e-8)
+        if t["foot"] is not None:  # the ground's work (what the joints' leave of the energy change),
+            actuator += max(dke - joint_signed, 0.0)  # charged to the actuators when positive
         total += abs(dke)
     for p in doc["phases"]:
         if p["kind"] != "flight":
             total += abs(ref.kinetic_energy(np.array(p["q1"]), np.array(p["qd1"]))
                          - ref.kinetic_energy(np.array(p["q0"]), np.array(p["qd0"])))
     metrics = doc.get("metrics") or {}
-    if "actuator_work" in metrics:  # (the samples' total variation against the fine quadrature: the samples miss a
-        # reversal of the hip between two of them, ~1e-4 at one sample per step)
+    cost = (doc.get("formulation") or {}).get("cost")
+    # (the samples' total variation against the fine quadrature: the samples miss a reversal of
+    # the hip between two of them, ~1e-4 at one sample per step)
+    if "joint_work" in metrics:
         np.testing.assert_allclose(metrics["actuator_work"], actuator, rtol=1e-3)
-    if (doc.get("formulation") or {}).get("cost") == "actuator_work":
-        total = actuator
+        np.testing.assert_allclose(metrics["joint_work"], joint_work, rtol=1e-3)
+    elif "actuator_work" in metrics:  # a document from before the ground's positive work was charged
+        np.testing.assert_allclose(metrics["actuator_work"], joint_work, rtol=1e-3)
+    if cost in ("actuator_work", "joint_work"):
+        total = actuator if cost == "actuator_work" else joint_work
         np.testing.assert_allclose(total, doc["total_work"], rtol=1e-3)
         cot = total / (24.0 * 9.81 * doc["stride_length"])
         np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-3)

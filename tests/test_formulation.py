@@ -17,18 +17,24 @@ from pinospine.store import ResultStore
 
 
 def test_defaults_and_keys():
-    assert DEFAULT == Formulation("free", "physical", True, None)
-    assert LEGACY == Formulation("mean_speed", "physical", False, None)
-    # the cost option is written only when not the dissertation's (the four-key documents and
-    # store keys of every other variant stay as they were)
-    assert tuple(DEFAULT.to_dict()) == KEYS[:4] == ("timing", "torque_mapping", "joint_limits", "force_limit")
-    assert KEYS[4] == "cost" and DEFAULT.cost == "kinetic_energy"
-    assert DEFAULT.key() == '{"force_limit":null,"joint_limits":true,"timing":"free","torque_mapping":"physical"}'
-    act = Formulation(cost="actuator_work")
-    assert act.to_dict()["cost"] == "actuator_work" and formulation(act.key()) == act != DEFAULT
-    assert "actuator-work" in act.label()
+    assert DEFAULT == Formulation("free", "physical", True, None, "actuator_work")
+    assert LEGACY == Formulation("mean_speed", "physical", False, None, "kinetic_energy")
+    # cost is written unless it is eq. 3.11's: a formulation object without it (every document
+    # and stored point made before the option, and the eq. 3.11 variants' since) means eq. 3.11
+    assert tuple(DEFAULT.to_dict()) == KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit", "cost")
+    assert DEFAULT.cost == "actuator_work"
+    assert DEFAULT.key() == ('{"cost":"actuator_work","force_limit":null,"joint_limits":true,"timing":"free",'
+                             '"torque_mapping":"physical"}')
+    ke = Formulation(cost="kinetic_energy")
+    assert tuple(ke.to_dict()) == KEYS[:4]
+    assert ke.key() == '{"force_limit":null,"joint_limits":true,"timing":"free","torque_mapping":"physical"}'
+    assert formulation(ke.key()) == ke != DEFAULT and formulation(ke.to_dict()) == ke
+    assert "eq. 3.11" in ke.label() and "eq. 3.11" in LEGACY.label() and "3.11" not in DEFAULT.label()
     assert formulation(DEFAULT.key()) == DEFAULT and formulation(LEGACY.to_dict()) == LEGACY
     assert formulation(None, force_limit=50) == Formulation(force_limit=50.0)
+    # options given as keywords keep the other choices, the cost included
+    assert formulation(ke, timing="mean_speed") == Formulation("mean_speed", cost="kinetic_energy")
+    assert formulation(LEGACY, joint_limits=True).cost == "kinetic_energy"
 
 
 @pytest.mark.parametrize(("kw", "names"), [
@@ -36,7 +42,7 @@ def test_defaults_and_keys():
     ({"torque_mapping": "cheetah"}, "'physical', 'dissertation'"),
     ({"joint_limits": "yes"}, "True or False"),
     ({"force_limit": -5.0}, "positive number"),
-    ({"cost": "metabolic"}, "'kinetic_energy', 'actuator_work'"),
+    ({"cost": "metabolic"}, "'actuator_work', 'kinetic_energy'"),
 ])
 def test_unknown_values_are_refused_naming_the_choices(kw, names):
     with pytest.raises(ValueError, match=names):
@@ -55,7 +61,7 @@ def test_gait_documents_record_their_formulation():
     d = json.loads(g.to_json(trajectories=False))
     assert d["schema"] == "pinospine.gait/1"
     assert d["formulation"] == {"timing": "free", "torque_mapping": "physical", "joint_limits": True,
-                                "force_limit": 50.0}
+                                "force_limit": 50.0, "cost": "actuator_work"}
     assert d["physical"] is True and "notice" not in d
     assert ps.load_gait(d).formulation == d["formulation"]
     assert len(d["decision"]) == len(ps.decision_names(m, timing="free"))
@@ -255,9 +261,9 @@ def test_the_cost_option_changes_the_cost_of_transport_and_nothing_else():
 
     r = ps.search_gait("rigid", 7.5, 1.5, budget=60, rng=0, progress=False)
     x = r.x
-    a = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4)
-    b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, formulation=Formulation(
-        cost="actuator_work"))
+    a = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, cost="kinetic_energy")
+    b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4)  # the default: actuator work
+    assert b.formulation == Formulation(cost="actuator_work")
     assert a.complete and b.complete
     assert [(v.name, v.where, v.value) for v in a.violations] == [(v.name, v.where, v.value) for v in b.violations]
     for lab in a.phases:

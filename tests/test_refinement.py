@@ -75,7 +75,8 @@ def test_refinement_lowers_the_cost_keeps_feasibility_and_passes_the_independent
                                                                                rel=1e-9)
     assert ref.gait.feasible
     assert ref.improved, ref.status
-    # measured: 0.19 -> ~0.1 within 400 evaluations at this point (a slope annealing never walks)
+    # measured: 0.412 -> 0.351 within 400 evaluations at this point under the actuator-work cost
+    # (0.193 -> 0.103 under eq. 3.11's; a slope annealing never walks)
     assert ref.gait.cost_of_transport < 0.9 * ref.start.cost_of_transport
     assert ref.evaluations <= 400
     assert all(margin(c) >= 0 for c in ref.gait.constraint_values)
@@ -160,11 +161,11 @@ def test_margin_constant_is_small_against_every_scale():
 
 
 def test_a_variant_from_another_formulations_gaits(annealed, tmp_path):
-    """refine_store(from_formulation=...): the stored default gaits refined under the
-    actuator-work cost and stored under that formulation, beside the source rows."""
+    """refine_store(from_formulation=...): the stored default gaits (actuator work) refined
+    under eq. 3.11's cost and stored under that formulation, beside the source rows."""
     from pinospine.formulation import Formulation
 
-    act = Formulation(cost="actuator_work")
+    act = Formulation(cost="kinetic_energy")
     db = tmp_path / "v.sqlite"
     with ResultStore(db) as store:
         store.put_point(search_rows(annealed, budget="quick", rng=0))
@@ -209,3 +210,23 @@ def test_a_neighbour_pass_resumes_without_repeating_its_neighbours(annealed, tmp
     second = ps.refine_store(db, budget=40, workers=1, progress=False, models=("rigid",), neighbours=True,
                              again=True)
     assert second["tried"] == 0 and second["skipped"] == 2
+
+
+@pytest.mark.parametrize("cost", ["actuator_work", "kinetic_energy", "joint_work"])
+def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
+    """The refinement's epigraph form (a slack per absolute value): smooth part plus the sum of
+    the terms' absolute values is the gait's CoT; under the actuator work the terms are the joint
+    impulses' works and half the ground's work at each stance transition (max(c, 0) = c/2 +
+    |c/2|)."""
+    from pinospine.refinement import cost_terms
+
+    m = ps.load_model("rigid")
+    g = ps.evaluate_gait(m, 7.5, 1.5, annealed.x, table=False, cost=cost)
+    smooth, terms = cost_terms(m, g)
+    assert smooth + np.abs(terms).sum() == pytest.approx(g.cost_of_transport, rel=1e-12)
+    # joint works (and, under the actuator work, each stance transition's ground work, halved)
+    n = {"actuator_work": len(g.transitions) * len(m.joints) + 4, "joint_work": len(g.transitions) * len(m.joints),
+         "kinetic_energy": len(g.transitions) + 2}[cost]
+    assert len(terms) == n and np.any(terms < 0) and np.any(terms > 0)
+    with pytest.raises(PinospineError, match="absolute"):
+        ps.refine_gait(*POINT, annealed.x, budget=5, absolute="smooth")

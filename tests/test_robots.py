@@ -203,7 +203,8 @@ def test_flight_and_scaled_default_seed_end_to_end(robot, spine):
     assert ankle == {limits.ankle_impulse}  # the checks are made against the robot's own bounds
     assert g.active_torques == torques
     doc = json.loads(g.to_json())
-    assert ps.reevaluate(doc).cost_of_transport == pytest.approx(g.cost_of_transport, rel=1e-8)
+    # (at the same trajectory density: the stance torques' work is a total variation over samples)
+    assert ps.reevaluate(doc, samples_per_step=1).cost_of_transport == pytest.approx(g.cost_of_transport, rel=1e-8)
 
 
 def test_quick_search_on_a_derived_robot_finds_a_feasible_gait(tmp_path):

@@ -204,15 +204,15 @@ def quick() -> str:
 GENERATORS = {"parameters": parameters, "spine": spine, "scaling": scaling, "quick": quick}
 
 
-def compute() -> None:
-    """Run the quick preset for both backs of every model into a fresh store; write the CSV and
-    the export."""
+def compute(workers: int = 1) -> None:
+    """Run the quick preset for both backs of every model into a fresh store (each search ending
+    with the local refinement); write the CSV and the export."""
     import pinospine as ps
 
     names = [n for _, rigid, art in _models() for n in (rigid, art)]
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "robots.sqlite"
-        rep = ps.sweep(names, preset="quick", db=db, workers=1, rng=0, progress=True)
+        rep = ps.sweep(names, preset="quick", db=db, workers=workers, rng=0, progress=True, refine=True)
         if rep.failed:
             raise SystemExit(f"failed points: {rep.failed}")
         with ps.ResultStore(db) as store:
@@ -243,9 +243,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--compute", action="store_true", help="run the quick-budget searches again first (minutes)")
     ap.add_argument("--check", action="store_true", help="exit 1 if docs/robots.md is out of date")
+    ap.add_argument("--workers", type=int, default=1, help="--compute: worker processes (default 1)")
     args = ap.parse_args(argv)
     if args.compute:
-        compute()
+        compute(args.workers)
     text = DOC.read_text()
     new = render(text)
     if args.check:

@@ -25,28 +25,37 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
     ``None`` (default): the foot impulse magnitude is reported only; a number (N*s, e.g. the
     50 of §3.1.8.1) makes it a constraint.
 ``cost``
-    What the cost of transport divides by ``m g SL``. ``"kinetic_energy"`` (default, eq.
-    3.11): the sum of the absolute kinetic-energy changes of the five transitions and the two
-    stances. ``"actuator_work"``: the absolute work of every actuator — each joint's impulse at
-    each transition and each stance hip torque over its stance — summed joint by joint, so that
-    opposite works of two joints within one transition no longer cancel (an actuator spends
-    energy on negative work too). Both are always reported (metrics ``kinetic_energy_work``,
-    ``actuator_work``). Written in the JSON ``formulation`` object and the store key only when
-    not the default, so the four-key documents and stored points of the other options keep
-    their keys.
+    What the cost of transport divides by ``m g SL``. ``"actuator_work"`` (default): the
+    absolute work of every actuator — each joint's impulse at each transition and each stance
+    hip torque over its stance — summed joint by joint, so that opposite works of two joints
+    within one transition do not cancel (an actuator spends energy on negative work too, and
+    the model has no spring or regenerative drive that could return it), plus, at a
+    transition whose ground impulses do positive work (a lift-off's push), that work: the
+    ground is passive, so the energy is the actuators' (:func:`pinospine.energetics.actuator_work`).
+    ``"joint_work"``: the same without the ground's share, which an optimiser games (it moves
+    the push-off's energy into the ground's impulses; docs/study.md). ``"kinetic_energy"``
+    (the dissertation's eq. 3.11): the sum of the absolute kinetic-energy changes of the five
+    transitions and the two stances; a gait optimised under it can make two joints do large
+    equal and opposite works within one transition that eq. 3.11 does not see (docs/study.md,
+    "The two cost measures"), which is why it is not the default. All three are always
+    reported (metrics ``actuator_work``, ``kinetic_energy_work``, ``joint_work``). The JSON
+    ``formulation`` object and the store key write ``cost`` unless it is ``"kinetic_energy"``: a formulation object
+    without ``cost`` (every document and stored point made before the option existed) means
+    eq. 3.11.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 from .errors import PinospineError
 
 TIMINGS = ("free", "mean_speed")
 TORQUE_MAPPINGS = ("physical", "dissertation")
-COSTS = ("kinetic_energy", "actuator_work")
+COSTS = ("actuator_work", "kinetic_energy", "joint_work")
+KINETIC_ENERGY = "kinetic_energy"  # eq. 3.11; what a formulation dict without "cost" means
 KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost")
 
 
@@ -59,7 +68,7 @@ class Formulation:
     torque_mapping: str = "physical"
     joint_limits: bool = True
     force_limit: float | None = None
-    cost: str = "kinetic_energy"
+    cost: str = "actuator_work"
 
     def __post_init__(self):
         if self.timing not in TIMINGS:
@@ -83,9 +92,10 @@ class Formulation:
         return self.torque_mapping == "physical"
 
     def to_dict(self) -> dict:
-        """The choices as a dict (``cost`` only when not the default, eq. 3.11)."""
+        """The choices as a dict (``cost`` only when not eq. 3.11's ``"kinetic_energy"``, which a
+        dict without it means)."""
         d = asdict(self)
-        if d["cost"] == COSTS[0]:
+        if d["cost"] == KINETIC_ENERGY:
             del d["cost"]
         return d
 
@@ -101,15 +111,18 @@ class Formulation:
             parts.append("dissertation torque mapping (NON-PHYSICAL)")
         if self.force_limit is not None:
             parts.append(f"force limit {self.force_limit:g} N*s")
-        if self.cost != COSTS[0]:
-            parts.append("actuator-work CoT")
+        if self.cost == KINETIC_ENERGY:
+            parts.append("eq. 3.11 CoT")
+        elif self.cost == "joint_work":
+            parts.append("joint-work CoT")
         return ", ".join(parts)
 
 
 DEFAULT = Formulation()
 # What the project computed before the options existed (and what a gait document without a
 # ``formulation`` object was evaluated under).
-LEGACY = Formulation(timing="mean_speed", torque_mapping="physical", joint_limits=False, force_limit=None)
+LEGACY = Formulation(timing="mean_speed", torque_mapping="physical", joint_limits=False, force_limit=None,
+                     cost=KINETIC_ENERGY)
 
 
 def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=None, force_limit=...,
@@ -133,14 +146,16 @@ def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=No
         unknown = set(value) - set(KEYS)
         if unknown:
             raise PinospineError(f"formulation: unknown keys {sorted(unknown)}; expected {', '.join(KEYS)}")
-        base = Formulation(**{k: value[k] for k in KEYS if k in value})
+        # (a dict without "cost" was written under eq. 3.11: before the option, or by to_dict)
+        base = Formulation(**{"cost": KINETIC_ENERGY, **{k: value[k] for k in KEYS if k in value}})
     changes = {k: v for k, v in (("timing", timing), ("torque_mapping", torque_mapping),
                                  ("joint_limits", joint_limits), ("cost", cost)) if v is not None}
     if force_limit is not ...:
         changes["force_limit"] = force_limit
     if not changes:
         return base
-    return Formulation(**{**base.to_dict(), **changes})
+    return replace(base, **changes)
 
 
-__all__ = ["COSTS", "DEFAULT", "Formulation", "KEYS", "LEGACY", "TIMINGS", "TORQUE_MAPPINGS", "formulation"]
+__all__ = ["COSTS", "DEFAULT", "KINETIC_ENERGY", "Formulation", "KEYS", "LEGACY", "TIMINGS", "TORQUE_MAPPINGS",
+           "formulation"]

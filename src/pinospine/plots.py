@@ -103,8 +103,10 @@ def work_text(doc: dict, short: bool = False) -> str:
     if not parts:
         return ""
     cost = (doc.get("formulation") or {}).get("cost", "kinetic_energy")
-    return "work per stride: " + ", ".join(parts) + ("; the CoT uses the actuators' work"
-                                                      if cost == "actuator_work" else "")
+    uses = {"actuator_work": "the actuators' work" if act is not None else "",
+            "kinetic_energy": "eq. 3.11's" if ke is not None else "",
+            "joint_work": "the joints' work alone"}.get(cost, "")
+    return "work per stride: " + ", ".join(parts) + (f"; the CoT uses {uses}" if uses else "")
 
 
 def _footer(fig, text: str = PHASE_CODES) -> None:

@@ -11,11 +11,16 @@ Gradients: forward differences of the whole evaluation, one evaluation per free 
 check's derivative from the same evaluations (the step :data:`STEP` times each variable's scale
 :data:`SCALES`; the evaluation is smooth to about 1e-9 — the fixed points' tolerance, the
 accuracy check and the closure's stopping test — so the derivatives are good to about 1e-4 of
-their size). Where the functions are not smooth (a path check is the least value over a
-phase's samples, so the sample that attains it can switch; the work sums absolute values)
-SLSQP sees the active piece only, and a kink can stall it; it then stops with its best point
-and the record says why. Strides that do not complete count as violating every check by 1
-(scaled), which sends the line search back. Exact gradients (implicit differentiation of the
+their size). The cost sums absolute values (each joint impulse's work, or eq. 3.11's
+kinetic-energy changes), which have a kink where a term crosses zero; by default the
+refinement takes them in epigraph form (:data:`ABSOLUTE`, :func:`cost_terms`): one slack
+variable per term, minimised, with ``slack >= term`` and ``slack >= -term`` as two smooth
+inequalities, so a term crossing zero is no kink. What stays non-smooth (a path check is the
+least value over a phase's samples, so the sample that attains it can switch; a stance
+torque's work is the total variation of its angle over the samples) SLSQP sees piece by
+piece, and a kink can stall it; it then stops with its best point and the record says why.
+Strides that do not complete count as violating every check by 1 (scaled), which sends the
+line search back. Exact gradients (implicit differentiation of the
 fixed points) would replace the differences without changing anything else here.
 
 Deterministic: no random numbers; the same start and options give the same result (with a
@@ -40,7 +45,7 @@ from .errors import PinospineError
 from .fixed_point_table import FixedPointTable
 from .formulation import formulation as make_formulation
 from .gait import evaluate_gait
-from .models import load_model
+from .models import GRAVITY, load_model
 from .objective import Stop
 from .records import GaitResult
 
@@ -54,6 +59,8 @@ INCOMPLETE_MARGIN = -1.0  # the margin of every check of a stride that does not 
 BUDGET = 1500  # evaluations (difference points included)
 MAX_ITERATIONS = 60  # SLSQP iterations
 FTOL = 1e-7  # SLSQP's stopping test on the cost of transport
+ABSOLUTE_FORMS = ("epigraph", "direct", "chained")
+ABSOLUTE = "epigraph"  # how the cost's absolute values are treated (refine_gait's ``absolute``; docs/search.md)
 
 
 @dataclass(frozen=True)
@@ -104,32 +111,67 @@ def variable_scales(model, n: int, timing: str) -> np.ndarray:
     return np.array(out[:n], dtype=float)
 
 
-class _Problem:
-    """The stride as SLSQP sees it: ``x -> (CoT, margins)`` memoised, forward-difference
-    derivatives, the evaluation budget and the best feasible stride seen."""
+def cost_terms(m, g: GaitResult) -> tuple[float, np.ndarray]:
+    """The cost of transport of a complete gait as ``smooth + sum(|terms|)`` (both in CoT units,
+    J / (m g SL)): the refinement's epigraph form. ``actuator_work`` / ``joint_work``: the terms
+    are every joint's signed impulse work at every transition, the smooth part the stance
+    torques' work, and (``actuator_work``) each stance transition's ground work ``c`` charged
+    when positive, ``max(c, 0) = c/2 + |c/2|``: ``c/2`` smooth and ``c/2`` a term;
+    ``kinetic_energy`` (eq. 3.11): the terms are the signed kinetic-energy changes of the five
+    transitions and the two stances, nothing smooth."""
+    from .energetics import contact_work
 
-    def __init__(self, m, speed, sf, x0, free, scale, form, table, samples_per_step, budget, t0):
+    weight_sl = m.total_mass * GRAVITY * g.stride_length
+    if g.formulation.cost in ("actuator_work", "joint_work"):
+        terms = [t.work_by_joint[j] for t in g.transitions.values() for j in m.joints]
+        parts = g.metrics["actuator_work_parts"]
+        smooth = sum(parts[lab] for lab in ("2", "4") if lab in parts)
+        if g.formulation.cost == "actuator_work":
+            half = [0.5 * contact_work(m, t) for t in g.transitions.values() if t.foot is not None]
+            smooth += sum(half)
+            terms += half
+    else:
+        terms = [t.kinetic_energy_change for t in g.transitions.values()]
+        terms += [m.kinetic_energy(p.q1, p.qd1) - m.kinetic_energy(p.q0, p.qd0)
+                  for lab, p in g.phases.items() if lab in ("2", "4")]
+        smooth = 0.0
+    return smooth / weight_sl, np.asarray(terms, dtype=float) / weight_sl
+
+
+class _Problem:
+    """The stride as SLSQP sees it, in epigraph form: variables ``y = (z, s)`` (``z`` the free
+    decision variables in units of :data:`SCALES`, ``s`` one slack per absolute value the cost
+    sums, :func:`cost_terms`); objective ``smooth(z) + sum(s)``; constraints every check's
+    margin and ``s >= |term(z)|`` as two smooth inequalities (so a term crossing zero is no
+    kink). Evaluations memoised, forward-difference derivatives in ``z`` (those in ``s`` are
+    exact), the evaluation budget and the best feasible stride seen."""
+
+    def __init__(self, m, speed, sf, x0, free, scale, form, table, samples_per_step, budget, t0, epigraph=True):
         self.m, self.speed, self.sf, self.form, self.table = m, speed, sf, form, table
+        self.epigraph = epigraph
         self.x0, self.free, self.scale = x0, free, scale
         self.samples, self.budget, self.t0 = samples_per_step, budget, t0
         self.count = 0
+        self.nz = int(free.sum())
+        self.nt = 0  # cost terms (set from the start's evaluation)
         self.keys: list[tuple[str, str, str]] | None = None
-        self.memo: dict[bytes, tuple[float, np.ndarray, GaitResult]] = {}
+        self.memo: dict[bytes, tuple[float, np.ndarray, np.ndarray, GaitResult]] = {}
         self.best: GaitResult | None = None
         self.history: list[dict] = []
-        self.last_f = math.nan
+        self.last = (math.nan, None)
 
     def full(self, z: np.ndarray) -> np.ndarray:
         x = self.x0.copy()
         x[self.free] = self.x0[self.free] + np.asarray(z, dtype=float) * self.scale[self.free]
         return x
 
-    def values(self, z: np.ndarray) -> tuple[float, np.ndarray]:
+    def stride(self, z: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, GaitResult]:
+        """``(smooth, terms, margins, gait)`` at ``z`` (memoised; counts against the budget)."""
         x = self.full(z)
         key = x.tobytes()
         hit = self.memo.get(key)
         if hit is not None:
-            return hit[0], hit[1]
+            return hit
         if self.count >= self.budget:
             raise Stop
         self.count += 1
@@ -139,45 +181,62 @@ class _Problem:
         if self.keys is None:
             self.keys = sorted(by_key)
         if g.complete:
-            f = float(g.cost_of_transport)
+            # (the direct form: the cost of transport itself, its absolute values seen as kinks)
+            smooth, terms = cost_terms(self.m, g) if self.epigraph else (float(g.cost_of_transport), np.zeros(0))
             c = np.array([by_key.get(k, INCOMPLETE_MARGIN) for k in self.keys]) - MARGIN
-            self.last_f = f
+            self.last = (smooth, terms)
         else:  # the line search is sent back: every check counts as violated
-            f = self.last_f if math.isfinite(self.last_f) else 1e3
+            smooth = self.last[0] if math.isfinite(self.last[0]) else 1e3
+            terms = self.last[1] if self.last[1] is not None else np.zeros(self.nt)
             c = np.full(len(self.keys), INCOMPLETE_MARGIN - MARGIN)
+        if self.nt and len(terms) != self.nt:  # (a layout cannot change within one refinement)
+            terms = np.resize(terms, self.nt)
         if g.feasible and (self.best is None or g.cost_of_transport < self.best.cost_of_transport):
             self.best = g
             self.history.append({"evaluation": self.count, "cost_of_transport": g.cost_of_transport,
                                  "wall_time": time.perf_counter() - self.t0})
-        self.memo[key] = (f, c, g)
-        return f, c
+        out = (smooth, terms, c, g)
+        self.memo[key] = out
+        return out
 
-    def derivatives(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        f0, c0 = self.values(z)
-        n = len(z)
-        df = np.zeros(n)
-        dc = np.zeros((len(c0), n))
-        for i in range(n):
-            zi = np.array(z, dtype=float)
+    def values(self, y: np.ndarray) -> tuple[float, np.ndarray]:
+        y = np.asarray(y, dtype=float)
+        z, s = y[:self.nz], y[self.nz:]
+        smooth, terms, c, _ = self.stride(z)
+        return smooth + float(s.sum()), np.concatenate([c, s - terms, s + terms])
+
+    def derivatives(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        y = np.asarray(y, dtype=float)
+        z = y[:self.nz]
+        f0, t0, c0, _ = self.stride(z)
+        nz, nt, nc = self.nz, self.nt, len(c0)
+        df = np.zeros(nz + nt)
+        dc = np.zeros((nc + 2 * nt, nz + nt))
+        df[nz:] = 1.0
+        eye = np.eye(nt)
+        dc[nc:nc + nt, nz:] = eye
+        dc[nc + nt:, nz:] = eye
+        for i in range(nz):
+            zi = z.copy()
             zi[i] += STEP
+            sign = 1.0
             if zi[i] > self.zhi[i]:  # at the upper bound: the backward difference
-                zi[i] = z[i] - STEP
-                fi, ci = self.values(zi)
-                df[i], dc[:, i] = (f0 - fi) / STEP, (c0 - ci) / STEP
-                continue
-            fi, ci = self.values(zi)
-            if not self.memo[self.full(zi).tobytes()][2].complete and z[i] - STEP >= self.zlo[i]:  # step back
-                zi[i] = z[i] - STEP
-                fi, ci = self.values(zi)
-                df[i], dc[:, i] = (f0 - fi) / STEP, (c0 - ci) / STEP
-            else:
-                df[i], dc[:, i] = (fi - f0) / STEP, (ci - c0) / STEP
+                zi[i], sign = z[i] - STEP, -1.0
+            fi, ti, ci, gi = self.stride(zi)
+            if sign > 0 and not gi.complete and z[i] - STEP >= self.zlo[i]:  # step back
+                zi[i], sign = z[i] - STEP, -1.0
+                fi, ti, ci, gi = self.stride(zi)
+            df[i] = sign * (fi - f0) / STEP
+            dc[:nc, i] = sign * (ci - c0) / STEP
+            dt = sign * (ti - t0) / STEP
+            dc[nc:nc + nt, i] = -dt
+            dc[nc + nt:, i] = dt
         return df, dc
 
 
 def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=None, budget: int = BUDGET,
                 table: FixedPointTable | None = None, samples_per_step: int = 1,
-                optimise_torques: bool = True) -> Refinement:
+                optimise_torques: bool = True, absolute: str | None = None) -> Refinement:
     """Refine a gait locally: minimise its cost of transport subject to every feasibility check.
 
     Parameters
@@ -199,12 +258,22 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         is re-checked with 4).
     optimise_torques : bool
         Also vary the two stance torques (within +-60 N*m; a derived robot: its own bound).
+    absolute : {"epigraph", "direct"}, optional
+        How the absolute values the cost of transport sums are treated (default
+        :data:`ABSOLUTE`): ``"epigraph"``, one slack per term and two smooth inequalities
+        (:func:`cost_terms`); ``"direct"``, the cost itself, each absolute value a kink.
 
     Returns
     -------
     Refinement
     """
     m = load_model(model)
+    absolute = ABSOLUTE if absolute is None else absolute
+    if absolute not in ABSOLUTE_FORMS:
+        raise PinospineError(f"absolute must be one of {', '.join(map(repr, ABSOLUTE_FORMS))}; got {absolute!r}")
+    if absolute == "chained":
+        return _chained(m, speed_stride=(speed, stride_frequency), x=x, formulation=formulation, budget=budget,
+                        table=table, samples_per_step=samples_per_step, optimise_torques=optimise_torques)
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 1:
@@ -235,10 +304,25 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         free[0] = False  # the apex pitch is solved by the closure: the decision's is only a guess
     if not free.any():
         return Refinement(start, start, False, 0, 0, "no free variables", time.perf_counter() - t0)
-    prob = _Problem(m, speed, sf, x0, free, scale, form, table, samples_per_step, int(budget), t0)
+    prob = _Problem(m, speed, sf, x0, free, scale, form, table, samples_per_step, int(budget), t0,
+                    epigraph=absolute == "epigraph")
     prob.zlo, prob.zhi = (lo[free] - x0[free]) / scale[free], (hi[free] - x0[free]) / scale[free]
-    zb = list(zip(prob.zlo, prob.zhi, strict=True))
     z0 = np.zeros(int(free.sum()))
+    try:
+        _, terms0, _, g0 = prob.stride(z0)
+    except Stop:  # pragma: no cover - a budget of one evaluation
+        return Refinement(start, start, False, prob.count, 0, "budget", time.perf_counter() - t0)
+    if g0.complete:
+        prob.nt = len(terms0)
+        prob.last = (prob.last[0], terms0)
+        # one unit of a slack: its term's size at the start (a floor for terms near zero)
+        s0 = np.abs(terms0)
+    else:  # a start that does not complete: the terms of the first complete stride are unknown
+        prob.nt, s0 = 0, np.zeros(0)
+    prob.memo.clear()  # (re-made with the terms' length known)
+    prob.count -= 1
+    zb = list(zip(prob.zlo, prob.zhi, strict=True)) + [(0.0, None)] * prob.nt
+    z0 = np.concatenate([z0, s0])
     cache: dict = {}
 
     def grads(z):
@@ -272,4 +356,26 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
                       tuple(prob.history))
 
 
-__all__ = ["BOX", "BUDGET", "MARGIN", "Refinement", "refine_gait", "variable_scales"]
+def _chained(m, speed_stride, x, formulation, budget, table, samples_per_step, optimise_torques) -> Refinement:
+    """Half the budget in the direct form, the rest in epigraph form from where it ended."""
+    speed, sf = speed_stride
+    if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 2:
+        raise PinospineError(f"budget must be an integer number of evaluations >= 2 (chained), got {budget!r}")
+    kw = {"formulation": formulation, "table": table, "samples_per_step": samples_per_step,
+          "optimise_torques": optimise_torques}
+    first = refine_gait(m, speed, sf, x, budget=int(budget) // 2, absolute="direct", **kw)
+    rest = max(int(budget) - first.evaluations, 1)
+    second = refine_gait(m, speed, sf, first.gait.decision, budget=rest, absolute="epigraph", **kw)
+    gait = first.gait
+    if second.gait.feasible and (not gait.feasible or second.gait.cost_of_transport < gait.cost_of_transport):
+        gait = second.gait
+    start = first.start
+    improved = gait.feasible and (not start.feasible or gait.cost_of_transport < start.cost_of_transport)
+    history = tuple(first.history) + tuple(dict(h, evaluation=h["evaluation"] + first.evaluations)
+                                           for h in second.history)
+    return Refinement(gait, start, bool(improved), first.evaluations + second.evaluations,
+                      first.iterations + second.iterations, f"direct: {first.status}; epigraph: {second.status}",
+                      first.wall_time + second.wall_time, history)
+
+
+__all__ = ["BOX", "BUDGET", "MARGIN", "Refinement", "cost_terms", "refine_gait", "variable_scales"]

@@ -441,9 +441,12 @@ class StrideProblem:
         parts.update({lab: abs(v) for lab, v in stance_dke.items()})
         ke_work = float(sum(parts.values()))
         act_work, act_parts = actuator_work(m, phases, transitions, self.stance_torque)
-        # the CoT's measure (formulation.cost): eq. 3.11's kinetic-energy changes, or every
-        # actuator's absolute work; both are reported
-        total_work = act_work if self.formulation.cost == "actuator_work" else ke_work
+        joint_work, _ = actuator_work(m, phases, transitions, self.stance_torque, contact=False)
+        # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
+        # positive work charged to them), eq. 3.11's kinetic-energy changes, or the joints' and
+        # stance torques' work alone; all three are reported
+        total_work = {"actuator_work": act_work, "kinetic_energy": ke_work,
+                      "joint_work": joint_work}[self.formulation.cost]
         weight = m.total_mass * GRAVITY
         cot = total_work / (weight * self.sl)
         sm = selection_objective(transitions, self.stance_torque, geo.durations)
@@ -454,6 +457,7 @@ class StrideProblem:
         metrics["kinetic_energy_work"] = ke_work
         metrics["actuator_work"] = act_work
         metrics["actuator_work_parts"] = act_parts
+        metrics["joint_work"] = joint_work
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

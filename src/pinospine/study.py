@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import PinospineError
-from .formulation import DEFAULT, LEGACY, Formulation
+from .formulation import DEFAULT, KINETIC_ENERGY, LEGACY, Formulation
 from .store import STAGES, ResultStore
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS, sweep
 
@@ -39,6 +39,8 @@ class Variant:
     purpose: str
     # computed from this other variant's stored gaits by the refinement pass (no annealing)
     source: str | None = None
+    # every search of its sweep ends with the local refinement (search_gait(refine=True))
+    refine: bool = False
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
@@ -49,25 +51,37 @@ class Variant:
 
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
-    Variant("default", DEFAULT, False, "the default formulation: free timing, physical torque mapping, joint ranges"),
-    Variant("legacy", LEGACY, True, "the formulation before the options: mean-speed timing, no joint ranges"),
-    Variant("dissertation_mapping", Formulation("mean_speed", "dissertation", False, None), True,
+    Variant("default", DEFAULT, False,
+            "the default formulation: free timing, physical torque mapping, joint ranges, the cost of transport "
+            "from every actuator's absolute work (computed from the `kinetic_energy` variant's gaits by the "
+            "refinement pass)", source="kinetic_energy"),
+    Variant("joint_work", Formulation(cost="joint_work"), False,
+            "the default without the ground's positive work charged to the actuators: the joint impulses' and "
+            "stance torques' absolute work only (computed from the `kinetic_energy` variant's gaits by the "
+            "refinement pass, then from its neighbours')", source="kinetic_energy"),
+    Variant("kinetic_energy", Formulation(cost=KINETIC_ENERGY), False,
+            "the default with the dissertation's cost of transport, eq. 3.11's kinetic-energy changes (the "
+            "project's default before the actuator-work cost)"),
+    Variant("legacy", LEGACY, True, "the formulation before the options: mean-speed timing, no joint ranges, "
+            "eq. 3.11's cost"),
+    Variant("dissertation_mapping", Formulation("mean_speed", "dissertation", False, None, KINETIC_ENERGY), True,
             "the dissertation's formulation as written: mean-speed timing, Appendix B's NON-PHYSICAL torque "
-            "mapping, no joint ranges"),
+            "mapping, no joint ranges, eq. 3.11's cost"),
     Variant("mean_speed", Formulation("mean_speed", "physical", True, None), True,
             "the default with mean-speed timing: isolates what free timing changes"),
-    Variant("force_limit", Formulation("free", "physical", True, 50.0), True,
-            "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
-    Variant("actuator_work", Formulation(cost="actuator_work"), False,
-            "the default with the cost of transport from every actuator's absolute work instead of eq. 3.11's "
-            "kinetic-energy changes (computed from the default's gaits by the refinement pass)", source="default"),
+    Variant("force_limit", Formulation("free", "physical", True, 50.0, KINETIC_ENERGY), True,
+            "the `kinetic_energy` variant with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
+    Variant("default_annealed", DEFAULT, True,
+            "the default formulation searched from scratch (annealing, each search ending with the local "
+            "refinement) instead of from the eq. 3.11 gaits: whether the default's answer depends on where its "
+            "searches started", refine=True),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
            "violation_measure", "max_impulse_force", "max_vertical_impulse", "max_impulsive_torque",
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
            "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
-           "budget", "rng", "restarts",
+           "joint_work", "ground_positive_work", "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
 
@@ -113,7 +127,7 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     # both models in one sweep: the coordinator alternates between their frontiers
     rep = sweep(list(models), v.speeds(), {m: v.frequencies(m) for m in models}, preset=preset, db=p["db"],
                 workers=workers, rng=rng, progress=progress, formulation=v.formulation, time_limit=minutes * 60.0,
-                retry_infeasible=retry_infeasible)
+                retry_infeasible=retry_infeasible, refine=v.refine)
     out.update({"done": len(rep.done), "feasible": sum(d["feasible"] for d in rep.done), "skipped": len(rep.skipped),
                 "pending": len(rep.pending), "failed": len(rep.failed), "retried": len(rep.retried),
                 "wall_time": rep.wall_time})
@@ -171,16 +185,17 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
             continue
         g = json.loads(r["gait"])
         met = g.get("metrics") or {}
-        if r["complete"] and "actuator_work" not in met:
-            # stored before the actuator work was reported: measured on the re-evaluated gait
+        if r["complete"] and "joint_work" not in met:
+            # stored before the three measures were reported as they are now (the actuator work
+            # charged with the ground's positive work): measured on the re-evaluated gait
             from .gait import reevaluate
 
             met = dict(met)
             again = reevaluate(g).metrics
-            for k in ("kinetic_energy_work", "actuator_work", "actuator_work_parts"):
+            for k in ("kinetic_energy_work", "actuator_work", "actuator_work_parts", "joint_work"):
                 met[k] = again.get(k)
         shares = met.get("work_shares") or {}
-        if (g.get("formulation") or {}).get("cost") == "actuator_work" and met.get("actuator_work"):
+        if (g.get("formulation") or {}).get("cost") in ("actuator_work", "joint_work") and met.get("actuator_work"):
             shares = {k: v / met["actuator_work"] for k, v in (met.get("actuator_work_parts") or {}).items()}
         dom = max(shares.items(), key=lambda kv: kv[1] if kv[1] is not None else -1.0, default=(None, None))
         mid, stance = math.nan, math.nan
@@ -195,7 +210,10 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
         row = {k: r.get(k) for k in SUMMARY if k in r}
         row.update({"stance_fraction": met.get("stance_fraction"), "dominant_part": dom[0], "dominant_share": dom[1],
                     "kinetic_energy_work": met.get("kinetic_energy_work", r.get("total_work")),
-                    "actuator_work": met.get("actuator_work"),
+                    "actuator_work": met.get("actuator_work"), "joint_work": met.get("joint_work"),
+                    "ground_positive_work": (met["actuator_work"] - met["joint_work"]
+                                             if met.get("actuator_work") is not None
+                                             and met.get("joint_work") is not None else None),
                     "midflight_joint_impulse": mid, "stance_joint_impulse": stance,
                     "feasible": int(bool(r["feasible"])), "complete": int(bool(r["complete"]))})
         out.append(row)

@@ -78,8 +78,9 @@ def impulse_limited_cot(rows: list[dict], model: str, speed: float, limit: float
 
 
 def other_cot(row: dict, measure: str) -> float:
-    """The cost of transport of a stored gait under ``measure`` (``"actuator_work"`` or
-    ``"kinetic_energy_work"``, both in the summary): that work over m g SL (the models' 24 kg)."""
+    """The cost of transport of a stored gait under ``measure`` (``"actuator_work"``,
+    ``"kinetic_energy_work"`` or ``"joint_work"``, all in the summary): that work over m g SL (the
+    models' 24 kg)."""
     w = row.get(measure)
     if w is None or not math.isfinite(w):
         return math.nan
@@ -99,27 +100,28 @@ def variant_section(name: str, rows: list[dict]) -> str:
                                           for m in MODELS) + ".")
     lines.append("")
     best = best_by_speed(rows)
-    other = "kinetic_energy_work" if f.cost == "actuator_work" else "actuator_work"
-    other_label = ("that gait's eq. 3.11 CoT" if other == "kinetic_energy_work"
-                   else "that gait's actuator-work CoT")
+    measures = {"actuator_work": ("actuator_work", "that gait's actuator-work CoT"),
+                "kinetic_energy": ("kinetic_energy_work", "that gait's eq. 3.11 CoT"),
+                "joint_work": ("joint_work", "that gait's joint-work CoT")}
+    others = [mv for c, mv in measures.items() if c != f.cost]
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
-              "largest work share", other_label]
+              "largest work share"] + [label for _, label in others]
     table = []
     for m in MODELS:
         for s in v.speeds():
             k, n = coverage(rows, m, s)
             b = best.get((m, s))
             if b is None:
-                table.append([m, _f(s, "g"), f"{k} / {n}"] + ["–"] * 8)
+                table.append([m, _f(s, "g"), f"{k} / {n}"] + ["–"] * (len(header) - 3))
                 continue
             table.append([m, _f(s, "g"), f"{k} / {n}", _f(b["cost_of_transport"], ".4f"),
                           _f(b["stride_frequency"], "g"), _f(abs(b["max_vertical_impulse"]), ".1f"),
                           f"{_f(b['max_impulsive_torque'], '.2f')} ({b['max_impulsive_torque_joint']}@"
                           f"{b['max_impulsive_torque_where']})", _f(b["midflight_joint_impulse"], ".2f"),
                           _f(b["stance_fraction"], ".2f"),
-                          f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %",
-                          _f(other_cot(b, other), ".4f")])
+                          f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %"]
+                         + [_f(other_cot(b, metric), ".4f") for metric, _ in others])
     lines.append(_table(header, table))
     lines.append("")
     lines.append(ratio_table(rows, v.speeds()))
@@ -223,15 +225,19 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
             ratio = [b.get("actuator_work", math.nan) / b["kinetic_energy_work"] for b in bs
                      if b.get("kinetic_energy_work") and math.isfinite(b.get("actuator_work", math.nan))]
             cancel = float(np.mean(ratio)) if ratio else math.nan
+            ground = [b["ground_positive_work"] / b["joint_work"] for b in bs
+                      if b.get("joint_work") and math.isfinite(b.get("ground_positive_work", math.nan))]
+            ground_share = float(np.mean(ground)) if ground else math.nan
             parts = defaultdict(int)
             for b in bs:
                 parts[b["dominant_part"]] += 1
             dom = ", ".join(f"{k} ×{n}" for k, n in sorted(parts.items(), key=lambda kv: -kv[1]))
             table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(imp, ".1f"), _f(mid, ".2f"),
-                          dom, _f(cancel, ".1f")])
+                          dom, _f(cancel, ".1f"), _f(ground_share, ".1f")])
     return _table(["variant", "model", "speeds with a gait", "mean best CoT", "mean stance fraction",
                    "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
-                   "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work"], table)
+                   "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work",
+                   "mean ground's positive work / joints' work"], table)
 
 
 def convergence_section(root: str | Path, variant_name: str = "default") -> str:
@@ -388,17 +394,21 @@ def render(root: str | Path = ".") -> str:
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
               "one it started from (feasible before and after). Variants computed from another variant's gaits "
-              "(`actuator_work`) are left out: their starts were measured under the other variant's cost.", "",
+              "(`" + "`, `".join(n for n, v in VARIANTS.items() if v.source) + "`) are left out: their starts were "
+              "measured under the other variant's cost.", "",
               refinement_section(root), ""]
-    lines += ["## Convergence in search effort (`default`)", "",
-              "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
-              "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
-              "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the least "
-              "feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
-              "(max - min, relative to the least), how many seeds came within 1 % of the least CoT any search "
-              "found at the point, and the median evaluations and wall time per search (2 workers on 2 cores, "
-              "other work running beside them: times are indicative).", "",
-              convergence_section(root), ""]
+    conv = [n for n in VARIANTS if (Path(root) / "docs" / "study" / f"convergence-{n}.csv").exists()]
+    conv = conv or ["default"]
+    for name in conv:
+        lines += [f"## Convergence in search effort (`{name}`)", "",
+                  "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
+                  "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
+                  "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the "
+                  "least feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
+                  "(max - min, relative to the least), how many seeds came within 1 % of the least CoT any search "
+                  "found at the point, and the median evaluations and wall time per search (2 workers on 2 cores, "
+                  "other work running beside them: times are indicative).", "",
+                  convergence_section(root, name), ""]
     return "\n".join(lines) + "\n"
 
 
