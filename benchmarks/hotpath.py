@@ -43,7 +43,7 @@ import math
 
 import pinospine as ps
 from pinospine.fixed_point_table import FixedPointTable
-from pinospine.fixed_points import debug_table_features as table_features
+from pinospine.fixed_points import table_features
 from pinospine.phases import engine, n_steps_for
 
 from .common import Row, Settings, errored, measure, skipped

@@ -156,8 +156,11 @@ def _result(out: tuple, max_iter: int) -> NewtonResult:
 
 
 # ---------------------------------------------------------------------------- solve
-def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray,
-              n_steps: int) -> np.ndarray:
+def table_features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray,
+                   n_steps: int) -> np.ndarray:
+    """The fixed-point table's key of a solve (:class:`FixedPointTable`): the start and end
+    configurations (their x-z shift for a flight), the duration and step (s), the system torque
+    ``tau`` (scaled 1e-3), for ``n_steps`` steps."""
     parts = [q_start[2:], q_end[2:]]
     if phase == "flight":
         parts.append(q_end[:2] - q_start[:2])
@@ -166,12 +169,6 @@ def _features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: floa
     parts.append([duration, duration / n_steps])
     parts.append(tau * 1e-3)  # N*m scaled so 1 rad ~ 1000 N*m in the distance
     return np.concatenate(parts)
-
-
-def debug_table_features(phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: float, tau: np.ndarray,
-                         n_steps: int) -> np.ndarray:
-    """For benchmarks only: the fixed-point table's key of a solve (system torque ``tau``, ``n_steps`` steps)."""
-    return _features(phase, q_start, q_end, duration, tau, n_steps)
 
 
 def solve_fixed_point(model, phase: str, q_start, q_end, duration: float, guess=None, torques=None, *,
@@ -278,7 +275,7 @@ def _solve(model, phase: str, q_start: np.ndarray, q_end: np.ndarray, duration: 
     def straight_line():
         return system.straight_line(q_start, q_end, duration)
 
-    feats = _features(phase, q_start, q_end, duration, tau, n_steps)
+    feats = table_features(phase, q_start, q_end, duration, tau, n_steps)
     # (source, guess or None: the straight line, probably exact, where a neighbour's working
     # Jacobian is: (bank, entry) or None); guesses and Jacobians are made only when tried
     candidates: list[tuple[str, np.ndarray | None, bool, tuple | None]] = []

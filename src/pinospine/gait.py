@@ -126,7 +126,7 @@ def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
     document, it does not copy it. ``document``: a path, JSON text, dict or LoadedGait.
     """
     from .fixed_point_table import FixedPointTable
-    from .fixed_points import _features
+    from .fixed_points import table_features
     from .phases import MAX_STEP, engine, n_steps_for
     from .stride import GAIT_FLIGHT_STEP, GAIT_STANCE_STEP
 
@@ -147,7 +147,7 @@ def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
             steps.add(float(refined[p["label"]]))
         for h in steps:
             n = n_steps_for(p["duration"], h, kind)
-            table.add(m.name, kind, _features(kind, q0, q1, p["duration"], tau, n), qd0)
+            table.add(m.name, kind, table_features(kind, q0, q1, p["duration"], tau, n), qd0)
     return evaluate_gait(m, doc["speed"], doc["stride_frequency"], doc["decision"], table=table,
                          samples_per_step=samples_per_step, formulation=form)
 
