@@ -189,7 +189,7 @@ CASES = {
         (["info", "--model", "hexapod"], "model", "'rigid', 'articulated' or the path of a URDF file"),
         (["info", "--model", "rigid", "hexapod"], "model", "'rigid', 'articulated' or the path of a URDF file"),
         (["info", "--model", f"{D}/missing.urdf"], "model", "does not exist"),
-        (["info", "--model", f"{D}/adir"], "model", "URDF file"),
+        (["info", "--model", f"{D}/adir"], "model", "is a directory, not a URDF file"),
         (["info", "--model", f"{D}/bad.urdf"], "model", "malformed URDF"),
         (["info", "--model", f"{D}/gait.json"], "model", "malformed URDF"),
         (["info", "--model"], "--model", "expected at least one argument"),

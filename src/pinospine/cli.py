@@ -61,7 +61,10 @@ def build_parser() -> argparse.ArgumentParser:
     i.set_defaults(func=cmd_info)
 
     s = _sub(sub, "search", "search a gait at one speed and stride frequency")
-    s.add_argument("--model", default="rigid", choices=["rigid", "articulated"], help="the back (default: %(default)s)")
+    from .robots import model_names  # search and sweep --model also take the derived robots' model names
+
+    s.add_argument("--model", default="rigid", choices=["rigid", "articulated", *model_names()],
+                   help="the back, or a derived robot's model (docs/robots.md) (default: %(default)s)")
     s.add_argument("--speed", required=True, help="m/s")
     s.add_argument("--stride-frequency", required=True, help="strides per second")
     s.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
@@ -77,8 +80,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_search)
 
     w = _sub(sub, "sweep", "speed x stride-frequency sweep into a results database")
-    w.add_argument("--model", default="both", choices=["rigid", "articulated", "both"],
-                   help="which backs (default: %(default)s)")
+    w.add_argument("--model", default="both", choices=["rigid", "articulated", "both", *model_names()],
+                   help="which backs, or a derived robot's model (default: %(default)s)")
     w.add_argument("--speeds", help="start:stop:step or a comma list (default: the preset's)")
     w.add_argument("--stride-frequencies", help="start:stop:step or a comma list (default: the preset's)")
     w.add_argument("--preset", default="quick", choices=["quick", "standard", "paper"],
@@ -114,11 +117,6 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("-o", "--out", metavar="NAME.urdf",
                     help="derive: the URDF to write (default: the user cache, ~/.cache/pinospine/robots)")
     mo.set_defaults(func=cmd_models)
-    from .robots import model_names
-
-    for action in (*s._actions, *w._actions):  # search and sweep --model also take the derived models' names
-        if action.dest == "model":
-            action.choices = [*action.choices, *model_names()]
 
     sh = _sub(sub, "show", "the stored points as a table (or JSON)")
     sh.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")

@@ -579,6 +579,8 @@ def load_model(model: str | Path = "rigid", torque_mapping: str = "physical") ->
     if isinstance(model, str | Path):
         path = Path(model)
         if path.suffix.lower() == ".urdf" or path.exists():
+            if path.is_dir():
+                raise ModelError(f"model: {str(path)!r} is a directory, not a URDF file")
             if not path.is_file():
                 raise ModelError(f"model: URDF file {str(path)!r} does not exist")
             return _load_urdf(path, path.stem)
