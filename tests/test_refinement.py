@@ -230,3 +230,28 @@ def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
     assert len(terms) == n and np.any(terms < 0) and np.any(terms > 0)
     with pytest.raises(PinospineError, match="absolute"):
         ps.refine_gait(*POINT, annealed.x, budget=5, absolute="smooth")
+
+
+def test_a_start_that_does_not_complete_is_refined_in_the_direct_form(annealed, monkeypatch):
+    """From a stride that does not complete the epigraph's terms are unknown: the refinement
+    runs in the direct form instead (it used to fail on the terms' length once a later stride
+    completed). The refinement's first evaluation is made incomplete here (its fixed points
+    fail); every later one is real."""
+    import pinospine.refinement as refinement
+
+    real = refinement.evaluate_gait
+    calls = []
+
+    def first_incomplete(*args, **kwargs):
+        calls.append(1)
+        g = real(*args, **kwargs)
+        if len(calls) == 2:  # (the first is the start's dense evaluation, kept for the record)
+            from dataclasses import replace as _replace
+
+            g = _replace(g, complete=False)
+        return g
+
+    monkeypatch.setattr(refinement, "evaluate_gait", first_incomplete)
+    ref = ps.refine_gait(*POINT, annealed.x, budget=40)
+    assert ref.evaluations <= 40 and len(calls) > 3
+    assert ref.gait.feasible

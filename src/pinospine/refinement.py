@@ -317,8 +317,8 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         prob.last = (prob.last[0], terms0)
         # one unit of a slack: its term's size at the start (a floor for terms near zero)
         s0 = np.abs(terms0)
-    else:  # a start that does not complete: the terms of the first complete stride are unknown
-        prob.nt, s0 = 0, np.zeros(0)
+    else:  # a start that does not complete: its terms are unknown, so this refinement is direct
+        prob.nt, s0, prob.epigraph = 0, np.zeros(0), False
     prob.memo.clear()  # (re-made with the terms' length known)
     prob.count -= 1
     zb = list(zip(prob.zlo, prob.zhi, strict=True)) + [(0.0, None)] * prob.nt

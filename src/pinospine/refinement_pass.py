@@ -112,7 +112,8 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     Returns
     -------
     dict
-        ``refined`` (points stored better), ``tried``, ``skipped``, ``pending``, ``wall_time``.
+        ``refined`` (points stored better), ``tried``, ``skipped``, ``pending``, ``wall_time``, and
+        ``failed`` (one line per point whose refinement raised) when any did.
     """
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
@@ -180,7 +181,13 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
             done, _ = wait(running, return_when=FIRST_COMPLETED)
             for fut in done:
                 model, p, final, first = running.pop(fut)
-                res = fut.result()
+                try:
+                    res = fut.result()
+                except Exception as exc:  # a point that crashes is reported, the pass goes on
+                    out.setdefault("failed", []).append(f"{model} {p[0]:g} m/s {p[1]:g}/s: {type(exc).__name__}: {exc}")
+                    if bar is not None:
+                        bar.update(1)
+                    continue
                 out["tried"] += 1
                 if bar is not None:
                     bar.update(1)
