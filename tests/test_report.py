@@ -400,20 +400,28 @@ def test_viewer_script_shared(tmp_path, gaits):
 
 
 # ----------------------------------------------------------------------------- derived robots' pairs
-# quick searches of a derived pair at the Froude-scaled 7.5 m/s (sweep.reference): both feasible at rng 0
-DERIVED = (("a1", 6.124, 1.837), ("a1_spine", 6.124, 3.3))
+# a derived pair whose two backs both have a feasible gait at the Froude-scaled 7.5 m/s in the
+# committed robots results (docs/robots/quick.jsonl.gz, tools/robots_table.py --compute: quick
+# searches with the refinement, each robot's own bounds), imported rather than searched again
+DERIVED = (("laikago", 6.847, 2.3), ("laikago_spine", 6.847, 3.286))
+ROBOTS_EXPORT = Path(__file__).resolve().parents[1] / "docs" / "robots" / "quick.jsonl.gz"
 
 
 @pytest.fixture(scope="module")
 def derived_db(db, tmp_path_factory) -> Path:
-    """The fixture store's default points and a derived pair, a1 and a1_spine."""
-    path = tmp_path_factory.mktemp("derived") / "results.sqlite"
+    """The fixture store's default points and a derived pair, laikago and laikago_spine."""
+    import gzip
+
+    folder = tmp_path_factory.mktemp("derived")
+    path, pair = folder / "results.sqlite", folder / "pair.jsonl.gz"
+    with gzip.open(ROBOTS_EXPORT, "rt") as f, gzip.open(pair, "wt") as out:
+        for line in f:
+            if json.loads(line)["model"] in ("laikago", "laikago_spine"):
+                out.write(line)
     with ResultStore(db, readonly=True) as src, ResultStore(path) as dst:
         for r in src.points(with_gait=True, formulation=DEFAULT):
             dst.put_point([r])
-        for model, speed, sf in DERIVED:
-            r = ps.search_gait(model, speed, sf, budget="quick", rng=0, progress=False)
-            dst.put_point(search_rows(r, budget="quick", rng=0))
+        assert dst.import_rows(pair) > 0
     return path
 
 
@@ -437,18 +445,19 @@ def test_backs_pair_by_name():
 
 
 def test_derived_pair_is_compared(derived_rows):
-    pair = ("a1", "a1_spine")
+    pair = ("laikago", "laikago_spine")
     assert rf.back_pairs(derived_rows) == [rf.MODELS, pair]
     cmp = rf.comparison(derived_rows, pair)
     assert {m for m, _ in cmp["best"]} == set(pair)  # both feasible: DERIVED
     speed = DERIVED[0][1]
-    assert cmp["ratio"][speed] == pytest.approx(cmp["best"]["a1_spine", speed]["cost_of_transport"]
-                                                / cmp["best"]["a1", speed]["cost_of_transport"])
+    assert cmp["ratio"][speed] == pytest.approx(cmp["best"]["laikago_spine", speed]["cost_of_transport"]
+                                                / cmp["best"]["laikago", speed]["cost_of_transport"])
     assert {m for m, _ in rf.comparison(derived_rows)["best"]} <= set(rf.MODELS)  # the built-in pair apart
     fig = rf.plot_model_comparison(derived_rows, pair=pair)
     labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
-    assert any(t.startswith("a1, ") for t in labels) and any(t.startswith("a1_spine, ") for t in labels)
-    assert "a1_spine / a1" in fig.axes[1].get_ylabel() and "a1 against a1_spine" in fig._suptitle.get_text()
+    assert any(t.startswith("laikago, ") for t in labels) and any(t.startswith("laikago_spine, ") for t in labels)
+    assert "laikago_spine / laikago" in fig.axes[1].get_ylabel()
+    assert "laikago against laikago_spine" in fig._suptitle.get_text()
     _check(fig)
     _check(rf.plot_variant_comparison({"default": derived_rows}, pair=pair))
 
@@ -459,34 +468,34 @@ def test_report_compares_each_pair(derived_db, derived_rows, tmp_path):
     assert "Could not draw" not in text and "holds no" not in text
     figures = path.parent / "figures" / "default"
     for name in ("comparison", "best_gaits_sticks", "best_gaits_energy"):  # one comparison per pair
-        assert (figures / f"{name}.png").is_file() and (figures / f"{name}_a1.png").is_file()
+        assert (figures / f"{name}.png").is_file() and (figures / f"{name}_laikago.png").is_file()
     speed = DERIVED[0][1]
-    for m in ("a1", "a1_spine"):
+    for m in ("laikago", "laikago_spine"):
         for name in ("cot_work", "vertical_impulse", "energy_fractions", f"energy_{speed:g}ms",
                      f"transition_energy_{speed:g}ms"):
             assert (figures / f"{m}_{name}.png").is_file(), (m, name)
     tables = _parse(path).tables
-    builtin, derived = tables["summary-default"], tables["summary-default_a1"]
+    builtin, derived = tables["summary-default"], tables["summary-default_laikago"]
     assert [c for c, _ in builtin[0]][1:4] == ["rigid least CoT (SF 1/s)", "articulated least CoT (SF 1/s)",
                                                "articulated / rigid"]
-    assert [c for c, _ in derived[0]][1:4] == ["a1 least CoT (SF 1/s)", "a1_spine least CoT (SF 1/s)",
-                                               "a1_spine / a1"]
-    cmp = rf.comparison(derived_rows, ("a1", "a1_spine"))
+    assert [c for c, _ in derived[0]][1:4] == ["laikago least CoT (SF 1/s)", "laikago_spine least CoT (SF 1/s)",
+                                               "laikago_spine / laikago"]
+    cmp = rf.comparison(derived_rows, ("laikago", "laikago_spine"))
     (row,) = derived[1:]
     assert float(row[0][1]["data-value"]) == speed
-    assert float(row[1][1]["data-value"]) == cmp["best"]["a1", speed]["cost_of_transport"]
-    assert float(row[2][1]["data-value"]) == cmp["best"]["a1_spine", speed]["cost_of_transport"]
+    assert float(row[1][1]["data-value"]) == cmp["best"]["laikago", speed]["cost_of_transport"]
+    assert float(row[2][1]["data-value"]) == cmp["best"]["laikago_spine", speed]["cost_of_transport"]
     assert float(row[3][1]["data-value"]) == cmp["ratio"][speed]
 
 
 def test_report_of_one_derived_model_says_what_is_missing(derived_db, tmp_path):
-    one = tmp_path / "a1_spine.sqlite"
+    one = tmp_path / "laikago_spine.sqlite"
     with ResultStore(derived_db, readonly=True) as src, ResultStore(one) as dst:
-        for r in src.points(model="a1_spine", with_gait=True, formulation=DEFAULT):
+        for r in src.points(model="laikago_spine", with_gait=True, formulation=DEFAULT):
             dst.put_point([r])
     path = ps.report(one, tmp_path / "out", progress=False, playback=False)
     text = path.read_text(encoding="utf-8")
-    assert "holds no a1 points" in text and "holds no rigid points" not in text
-    assert not (path.parent / "figures" / "default" / "comparison_a1.png").exists()
-    assert (path.parent / "figures" / "default" / "a1_spine_cot_work.png").is_file()
+    assert "holds no laikago points" in text and "holds no rigid points" not in text
+    assert not (path.parent / "figures" / "default" / "comparison_laikago.png").exists()
+    assert (path.parent / "figures" / "default" / "laikago_spine_cot_work.png").is_file()
     assert "Could not draw" not in text
