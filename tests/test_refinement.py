@@ -255,3 +255,20 @@ def test_a_start_that_does_not_complete_is_refined_in_the_direct_form(annealed, 
     ref = ps.refine_gait(*POINT, annealed.x, budget=40)
     assert ref.evaluations <= 40 and len(calls) > 3
     assert ref.gait.feasible
+
+
+def test_docs_search_refinement_forms_table_is_generated():
+    """docs/search.md's table of the refinement's absolute-value forms is what
+    tools/refinement_forms.py makes of the stored measurement (docs/study/refinement-forms.csv)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "refinement_forms.py"
+    spec = importlib.util.spec_from_file_location("refinement_forms", path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    assert tool.CSV.is_file()
+    assert tool.main(["--check"]) == 0
+    text = tool.DOC.read_text()
+    for form in tool.FORMS:
+        assert f"`{form}` at" in text
