@@ -362,13 +362,18 @@ def test_formulation_not_stored_says_so(db, tmp_path):
     assert "holds no points of the formulation" in text and "mean-speed timing" in text
 
 
-def test_one_model_store_says_what_is_missing(db, tmp_path):
-    one = tmp_path / "rigid.sqlite"
+def _one_model_report(db, model: str, tmp_path) -> tuple[Path, str]:
+    """The report of a store holding only ``model``'s default points of ``db``: (page, its text)."""
+    one = tmp_path / f"{model}.sqlite"
     with ResultStore(db, readonly=True) as src, ResultStore(one) as dst:
-        for r in src.points(model="rigid", with_gait=True, formulation=DEFAULT):
+        for r in src.points(model=model, with_gait=True, formulation=DEFAULT):
             dst.put_point([r])
     path = ps.report(one, tmp_path / "out", progress=False, playback=False)
-    text = path.read_text(encoding="utf-8")
+    return path, path.read_text(encoding="utf-8")
+
+
+def test_one_model_store_says_what_is_missing(db, tmp_path):
+    path, text = _one_model_report(db, "rigid", tmp_path)
     assert "holds no articulated points" in text
     assert (path.parent / "figures" / "default" / "rigid_cot_work.png").is_file()
     assert not (path.parent / "figures" / "default" / "comparison.png").exists()
@@ -489,12 +494,7 @@ def test_report_compares_each_pair(derived_db, derived_rows, tmp_path):
 
 
 def test_report_of_one_derived_model_says_what_is_missing(derived_db, tmp_path):
-    one = tmp_path / "laikago_spine.sqlite"
-    with ResultStore(derived_db, readonly=True) as src, ResultStore(one) as dst:
-        for r in src.points(model="laikago_spine", with_gait=True, formulation=DEFAULT):
-            dst.put_point([r])
-    path = ps.report(one, tmp_path / "out", progress=False, playback=False)
-    text = path.read_text(encoding="utf-8")
+    path, text = _one_model_report(derived_db, "laikago_spine", tmp_path)
     assert "holds no laikago points" in text and "holds no rigid points" not in text
     assert not (path.parent / "figures" / "default" / "comparison_laikago.png").exists()
     assert (path.parent / "figures" / "default" / "laikago_spine_cot_work.png").is_file()

@@ -82,9 +82,6 @@ def stride_metrics(m, geo, phases, transitions, stance_dke, parts, total_work, v
     }
 
 
-CONTACT = ("foot_force", "ankle")  # the ground's impulses at a stance transition (not actuators)
-
-
 def contact_work(m, t: TransitionResult) -> float:
     """The work of the ground's impulses at one transition (J): the foot force's and the ankle
     impulse's, i.e. the transition's kinetic-energy change less its joint impulses' work (0 at
@@ -92,7 +89,7 @@ def contact_work(m, t: TransitionResult) -> float:
     return float(sum(v for j, v in t.work_by_joint.items() if j not in m.joints))
 
 
-def actuator_work(m, phases, transitions, stance_torque, *, contact: bool = True) -> tuple[float, dict[str, float]]:
+def actuator_work(m, phases, transitions, stance_torque) -> tuple[float, dict[str, float], float]:
     """The absolute work of every actuator over the stride (J) and its parts by transition and
     stance (the ``cost="actuator_work"`` measure, docs/formulation.md "The cost of transport's
     measure"): at each transition the sum over joints of |impulse x mean of the before/after
@@ -105,20 +102,21 @@ def actuator_work(m, phases, transitions, stance_torque, *, contact: bool = True
     though, a lift-off impulse acts while the foot's velocity jumps from zero, so the mean-rate
     rule books part of the push-off's energy to the ground's force (and ankle) impulse; in the
     real, finite push-off the foot stays on the ground and that energy comes from the leg's
-    actuators. So a transition whose ground impulses do positive work charges it to the
-    actuators. ``contact=False`` leaves it out: the joint impulses' and stance torques' work
-    only (``cost="joint_work"``, which an optimiser games by moving the push-off's energy into
-    the ground's impulses)."""
+    actuators. Returns ``(total, parts, charged)``, ``charged`` that ground work (J): ``total -
+    charged`` is the joint impulses' and stance torques' work alone (``cost="joint_work"``,
+    which an optimiser games by moving the push-off's energy into the ground's impulses)."""
     parts: dict[str, float] = {}
+    charged = 0.0
     for lab, t in transitions.items():
-        joints = float(sum(abs(t.work_by_joint[j]) for j in m.joints))
-        parts[lab] = joints + (max(contact_work(m, t), 0.0) if contact else 0.0)
+        ground = max(contact_work(m, t), 0.0)
+        charged += ground
+        parts[lab] = float(sum(abs(t.work_by_joint[j]) for j in m.joints)) + ground
     for lab, tq in stance_torque.items():
         ((j, g),) = tq.items()
         column = m.torque_vector({j: 1.0})  # generalised force of a unit torque (mapping included)
         angle = phases[lab].trajectory.q @ column
         parts[lab] = float(abs(g) * np.abs(np.diff(angle)).sum())
-    return float(sum(parts.values())), parts
+    return float(sum(parts.values())), parts, charged
 
 
 def integration_errors(phases) -> list[float]:
@@ -133,4 +131,4 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["CONTACT", "actuator_work", "contact_work", "integration_errors", "selection_objective", "stride_metrics"]
+__all__ = ["actuator_work", "contact_work", "integration_errors", "selection_objective", "stride_metrics"]

@@ -189,8 +189,6 @@ class _Problem:
             smooth = self.last[0] if math.isfinite(self.last[0]) else 1e3
             terms = self.last[1] if self.last[1] is not None else np.zeros(self.nt)
             c = np.full(len(self.keys), INCOMPLETE_MARGIN - MARGIN)
-        if self.nt and len(terms) != self.nt:  # (a layout cannot change within one refinement)
-            terms = np.resize(terms, self.nt)
         if g.feasible and (self.best is None or g.cost_of_transport < self.best.cost_of_transport):
             self.best = g
             self.history.append({"evaluation": self.count, "cost_of_transport": g.cost_of_transport,
@@ -312,15 +310,10 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         _, terms0, _, g0 = prob.stride(z0)
     except Stop:  # pragma: no cover - a budget of one evaluation
         return Refinement(start, start, False, prob.count, 0, "budget", time.perf_counter() - t0)
-    if g0.complete:
-        prob.nt = len(terms0)
-        prob.last = (prob.last[0], terms0)
-        # one unit of a slack: its term's size at the start (a floor for terms near zero)
-        s0 = np.abs(terms0)
+    if g0.complete:  # the slacks start at the start's terms' absolute values
+        prob.nt, s0 = len(terms0), np.abs(terms0)
     else:  # a start that does not complete: its terms are unknown, so this refinement is direct
         prob.nt, s0, prob.epigraph = 0, np.zeros(0), False
-    prob.memo.clear()  # (re-made with the terms' length known)
-    prob.count -= 1
     zb = list(zip(prob.zlo, prob.zhi, strict=True)) + [(0.0, None)] * prob.nt
     z0 = np.concatenate([z0, s0])
     cache: dict = {}

@@ -440,8 +440,8 @@ class StrideProblem:
         parts = {lab: abs(t.kinetic_energy_change) for lab, t in transitions.items()}
         parts.update({lab: abs(v) for lab, v in stance_dke.items()})
         ke_work = float(sum(parts.values()))
-        act_work, act_parts = actuator_work(m, phases, transitions, self.stance_torque)
-        joint_work, _ = actuator_work(m, phases, transitions, self.stance_torque, contact=False)
+        act_work, act_parts, ground_charged = actuator_work(m, phases, transitions, self.stance_torque)
+        joint_work = act_work - ground_charged
         # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
         # positive work charged to them), eq. 3.11's kinetic-energy changes, or the joints' and
         # stance torques' work alone; all three are reported
