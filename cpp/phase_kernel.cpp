@@ -71,6 +71,10 @@ NB_MODULE(_kernel, m)
          "Chord Newton with Broyden updates on q1(v0) = target (pinospine.fixed_points.newton). "
          "Returns (v, converged, residual, iterations, reason, q1, v1, shots, jacobian, "
          "jacobian_residual, Q, V, working matrix), Q and V the last shot's states on its grid.")
+    .def("flow", &System::flow, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a, "grid"_a = false,
+         "The RK map's exact first derivatives: returns (q1, v1, D, Q, V, G), D = d[q1; v1]/d[q0, "
+         "v0, tau, h] (2n x (3n + 1), h the step); with grid, Q, V and G (each grid point's state "
+         "and C-order flattened D), else None.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("samples", &System::samples, "Q"_a, "V"_a, "tau"_a, "points"_a, "force_joint"_a,

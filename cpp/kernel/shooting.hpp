@@ -77,6 +77,37 @@ inline nb::object System::shoot_into(const CRef & q0, const CRef & v0, const CRe
   return out;
 }
 
+// System::flow: declared, with what it does, in system.hpp.
+inline nb::tuple System::flow(const CRef & q0, const CRef & v0, const CRef & tau, double duration, long n_steps,
+                              bool grid)
+{
+  check_steps(duration, n_steps);
+  check_inputs(q0, v0, tau);
+  const Index n = n_, n2 = 2 * n_, w = 3 * n_ + 1;
+  VectorXd q1(n), v1(n);
+  RowMatrixXd D(n2, w), Q, V, G;
+  if (grid)
+  {
+    Q.resize(n_steps + 1, n);
+    V.resize(n_steps + 1, n);
+    G.resize(n_steps + 1, n2 * w);
+  }
+  {
+    nb::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    load(q0, v0, tau);
+    integrate_full(duration, n_steps, grid ? &Q : nullptr, grid ? &V : nullptr, grid ? &G : nullptr);
+    q1 = x_.head(n);
+    v1 = x_.tail(n);
+    D = F_;
+  }
+  if (!grid)
+    return nb::make_tuple(to_numpy(std::move(q1)), to_numpy(std::move(v1)), to_numpy(std::move(D)), nb::none(),
+                          nb::none(), nb::none());
+  return nb::make_tuple(to_numpy(std::move(q1)), to_numpy(std::move(v1)), to_numpy(std::move(D)),
+                        to_numpy(std::move(Q)), to_numpy(std::move(V)), to_numpy(std::move(G)));
+}
+
 // System::trajectory: declared, with what it does, in system.hpp.
 inline nb::tuple System::trajectory(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                      long n_steps)

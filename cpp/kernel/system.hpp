@@ -59,6 +59,9 @@ public:
     Phi_.setZero(n2, n);
     dX_.setZero(n2, n);
     dK_.setZero(n2, n * s_);
+    F_.setZero(n2, 3 * n + 1);
+    dXF_.setZero(n2, 3 * n + 1);
+    dKF_.setZero(n2, (3 * n + 1) * s_);
   }
 
   int n() const { return n_; }
@@ -104,6 +107,57 @@ public:
       }
       if (Q)
         record(step + 1, duration, n_steps, *Q, *V, *T);
+    }
+  }
+
+  // --- core of flow(): integrates from x_ with the full derivative F_ = dx/d[q0, v0, tau, h]
+  // (2n x (3n + 1)); X_i = x + h sum_j A_ij K_j gives dX_i = F + h sum_j A_ij dK_j plus, in the
+  // h column, sum_j A_ij K_j (and likewise for the step's sum over b). No allocation. ---
+  void integrate_full(double duration, long n_steps, RowMatrixXd * Q, RowMatrixXd * V, RowMatrixXd * G)
+  {
+    const Index n = n_, n2 = 2 * n_, w = 3 * n_ + 1;
+    const double h = duration / static_cast<double>(n_steps);
+    F_.setZero();
+    F_.leftCols(n2).setIdentity();
+    auto keep = [&](long k) {
+      if (!Q)
+        return;
+      Q->row(k) = x_.head(n).transpose();
+      V->row(k) = x_.tail(n).transpose();
+      Eigen::Map<RowMatrixXd>(G->row(k).data(), n2, w) = F_;
+    };
+    keep(0);
+    for (long step = 0; step < n_steps; ++step)
+    {
+      for (int i = 0; i < s_; ++i)
+      {
+        X_ = x_;
+        dXF_ = F_;
+        for (const Coef & cf : rows_[static_cast<size_t>(i)])
+        {
+          const double ha = h * cf.a;
+          X_.noalias() += ha * K_.col(cf.j);
+          dXF_.noalias() += ha * dKF_.middleCols(cf.j * w, w);
+          dXF_.col(w - 1).noalias() += cf.a * K_.col(cf.j);
+        }
+        const CRef q(X_.head(n)), v(X_.tail(n)), tau(tau_);
+        pinocchio::computeABADerivatives(model_, data_, q, v, tau);
+        K_.col(i).head(n) = X_.tail(n);
+        K_.col(i).tail(n) = data_.ddq;
+        auto dKi = dKF_.middleCols(i * w, w);
+        dKi.topRows(n) = dXF_.bottomRows(n);
+        dKi.bottomRows(n).noalias() = data_.ddq_dq * dXF_.topRows(n);
+        dKi.bottomRows(n).noalias() += data_.ddq_dv * dXF_.bottomRows(n);
+        dKi.bottomRows(n).middleCols(n2, n) += data_.Minv;
+      }
+      for (const Coef & cf : bnz_)
+      {
+        const double hb = h * cf.a;
+        x_.noalias() += hb * K_.col(cf.j);
+        F_.noalias() += hb * dKF_.middleCols(cf.j * w, w);
+        F_.col(w - 1).noalias() += cf.a * K_.col(cf.j);
+      }
+      keep(step + 1);
     }
   }
 
@@ -159,6 +213,15 @@ public:
 
   nb::tuple trajectory(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                        long n_steps);
+
+  // The discrete Runge-Kutta map's full first derivatives (the gradients of a stride,
+  // pinospine.kernel.base.Flow): the end state x1 = [q1; v1] and D = dx1/dp (2n x (3n + 1))
+  // with p = [q0 (n), v0 (n), tau (n), h (1)], h = duration / n_steps the step -- the *exact*
+  // derivatives of the fixed-step map, propagated stage by stage with computeABADerivatives
+  // (ddq_dq, ddq_dv, Minv = ddq_dtau). With grid: also every grid point's state (Q, V:
+  // (n_steps + 1) x n) and derivative (G: (n_steps + 1) x 2n(3n + 1), row k the C-order
+  // flattening of that point's D). Returns (q1, v1, D, Q or None, V or None, G or None).
+  nb::tuple flow(const CRef & q0, const CRef & v0, const CRef & tau, double duration, long n_steps, bool grid);
 
   // Outputs along a trajectory, one row per state (Q, V: k x n, the system's coordinates):
   //   P, Pd (k x 3p): world position and world-aligned linear velocity of p points fixed to
@@ -315,6 +378,7 @@ private:
   std::vector<Coef> bnz_;
   VectorXd tau_, x_, X_;
   MatrixXd K_, Phi_, dX_, dK_;
+  MatrixXd F_, dXF_, dKF_; // flow(): the full derivative and its stage buffers
   std::mutex mutex_;
 };
 

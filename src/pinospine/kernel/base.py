@@ -84,6 +84,41 @@ class Shot:
 
 
 
+@dataclass(frozen=True, eq=False)
+class Flow:
+    """A shot with the *full* first derivatives of the discrete Runge–Kutta map (Pinocchio
+    coordinates of the phase's system; :meth:`Kernel.flow`).
+
+    ``D`` is ``d[q1; v1] / d[q0, v0, tau, h]``, shape ``(2n, 3n + 1)``, with ``h = duration /
+    n_steps`` the step; the views below name its blocks. With ``grid``, ``Q, V`` ``(k + 1, n)``
+    and ``G`` ``(k + 1, 2n, 3n + 1)`` hold every grid point's state and derivative (point ``j``
+    lies at time ``j h``, so its derivative by the duration at fixed ``n_steps`` is its ``h``
+    column times ``j / k``)."""
+
+    q1: np.ndarray
+    v1: np.ndarray
+    D: np.ndarray
+    n_steps: int
+    Q: np.ndarray | None = None
+    V: np.ndarray | None = None
+    G: np.ndarray | None = None
+
+    @property
+    def d_state(self) -> np.ndarray:
+        """``d[q1; v1] / d[q0; v0]`` (2n, 2n)."""
+        return self.D[:, : 2 * len(self.q1)]
+
+    @property
+    def d_tau(self) -> np.ndarray:
+        """``d[q1; v1] / d tau`` (2n, n), per N·m (or N) of the system's generalized force."""
+        n = len(self.q1)
+        return self.D[:, 2 * n: 3 * n]
+
+    @property
+    def d_duration(self) -> np.ndarray:
+        """``d[q1; v1] / d duration`` (2n,) at a fixed number of steps, per second."""
+        return self.D[:, -1] / self.n_steps
+
 
 class Kernel(abc.ABC):
     """What a phase kernel computes (system names: ``flight``, ``front_stance``,
@@ -96,6 +131,13 @@ class Kernel(abc.ABC):
     def shoot(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
               n_steps: int, sensitivities: bool = True) -> Shot:
         """Integrate ``system`` from ``(q0, v0)`` for ``duration`` s in ``n_steps`` equal steps."""
+
+    @abc.abstractmethod
+    def flow(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+             n_steps: int, grid: bool = False) -> Flow:
+        """The shot of :meth:`shoot` with the exact derivatives of the discrete map with respect
+        to the initial state, the torques and the step (:class:`Flow`); with ``grid`` also at
+        every grid point."""
 
     @abc.abstractmethod
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
@@ -143,4 +185,4 @@ def reason(code: int, norm: float, max_iter: int) -> str:
     return "" if int(code) == 0 else REASONS[int(code)].format(norm=norm, max_iter=max_iter)
 
 
-__all__ = ["Kernel", "REASONS", "Shot", "TABLEAUS", "Tableau", "kernel_choice", "reason", "tableau"]
+__all__ = ["Flow", "Kernel", "REASONS", "Shot", "TABLEAUS", "Tableau", "kernel_choice", "reason", "tableau"]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _loader
-from .base import Kernel, Shot, Tableau
+from .base import Flow, Kernel, Shot, Tableau
 from .spec import model_spec
 
 _MODULE = _loader.load()
@@ -53,6 +53,15 @@ class CompiledKernel(Kernel):
         q1, v1, dq, dv = self.systems[system].shoot(q0, v0, tau, float(duration), int(n_steps), bool(sensitivities))
         self.calls += n_steps * self.method.stages
         return Shot(q1, v1, dq, dv)
+
+    def flow(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+             n_steps: int, grid: bool = False) -> Flow:
+        """:meth:`pinospine.kernel.PythonKernel.flow` in one C++ call."""
+        q1, v1, D, Q, V, G = self.systems[system].flow(q0, v0, tau, float(duration), int(n_steps), bool(grid))
+        self.calls += n_steps * self.method.stages
+        if G is not None:
+            G = G.reshape(len(G), D.shape[0], D.shape[1])
+        return Flow(q1, v1, D, int(n_steps), Q, V, G)
 
     def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                tau: np.ndarray, v: np.ndarray, tol: float, max_iter: int, max_backtracks: int, probe: bool,

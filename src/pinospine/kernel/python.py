@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .base import Kernel, Shot, Tableau
+from .base import Flow, Kernel, Shot, Tableau
 
 
 class PythonKernel(Kernel):
@@ -86,6 +86,51 @@ class PythonKernel(Kernel):
             if sensitivities:
                 Phi = Phi + (h * (b @ dK2)).reshape(2 * n, n)
         return x, Phi
+
+    def flow(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+             n_steps: int, grid: bool = False) -> Flow:
+        """:meth:`shoot` with the full derivative ``D = d[q1; v1]/d[q0, v0, tau, h]`` of the
+        discrete map (:class:`~pinospine.kernel.base.Flow`): each stage ``X_i = x + h sum_j
+        A_ij K_j`` differentiates to ``F + h sum_j A_ij dK_j`` plus ``sum_j A_ij K_j`` in the
+        ``h`` column, and ``dK_i = [dX_v; a_q dX_q + a_v dX_v + Minv dtau]``."""
+        model, data = self.systems[system]
+        n, s = model.nv, self.method.stages
+        A, b = self.method.A, self.method.b
+        w = 3 * n + 1
+        h = duration / n_steps
+        x = np.concatenate([q0, v0]).astype(float)
+        tau = np.asarray(tau, dtype=float)
+        F = np.zeros((2 * n, w))
+        F[:, : 2 * n] = np.eye(2 * n)
+        K = np.zeros((s, 2 * n))
+        dK = np.zeros((s, 2 * n, w))
+        Q = V = G = None
+        if grid:
+            Q, V, G = np.empty((n_steps + 1, n)), np.empty((n_steps + 1, n)), np.empty((n_steps + 1, 2 * n, w))
+            Q[0], V[0], G[0] = x[:n], x[n:], F
+        with np.errstate(all="ignore"):
+            for step in range(n_steps):
+                for i in range(s):
+                    X, dX = x.copy(), F.copy()
+                    for j in range(i):
+                        if A[i, j] != 0.0:
+                            X += h * A[i, j] * K[j]
+                            dX += h * A[i, j] * dK[j]
+                            dX[:, -1] += A[i, j] * K[j]
+                    ddq_dq, ddq_dv, minv = pin.computeABADerivatives(model, data, X[:n], X[n:], tau)
+                    K[i, :n], K[i, n:] = X[n:], data.ddq
+                    dK[i, :n] = dX[n:]
+                    dK[i, n:] = ddq_dq @ dX[:n] + ddq_dv @ dX[n:]
+                    dK[i, n:, 2 * n: 3 * n] += minv
+                for i in range(s):
+                    if b[i] != 0.0:
+                        x = x + h * b[i] * K[i]
+                        F = F + h * b[i] * dK[i]
+                        F[:, -1] += b[i] * K[i]
+                if grid:
+                    Q[step + 1], V[step + 1], G[step + 1] = x[:n], x[n:], F
+        self.calls += n_steps * s
+        return Flow(x[:n].copy(), x[n:].copy(), F, int(n_steps), Q, V, G)
 
     def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
                 force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
