@@ -6,6 +6,13 @@ Rows per model and kernel (phase rows once per phase kind, on the reference stri
 ``shoot_sens`` / ``shoot``
     One ``kernel.shoot`` of the phase at its default step count, with / without the
     sensitivity matrix (the call a Newton iteration makes; the unit the C++ floor is compared on).
+``flow``
+    One ``kernel.flow`` of the phase at its default step count: the shot with its full
+    derivatives ``d[q1; v1]/d[q0, v0, tau, h]`` (issue 17's gradients; compare with
+    ``shoot_sens`` and ``shoot``).
+``phase_derivatives``
+    ``pinospine.phase_derivatives.fixed_point_derivatives`` of the converged fixed point: one
+    ``flow``, the implicit-function solve and the map to thesis coordinates.
 ``simulate_phase``
     One ``ps.simulate_phase`` from the fixed point (default 4 samples per shooting step; in
     stance this includes the ground force at every sample).
@@ -44,6 +51,7 @@ import math
 import pinospine as ps
 from pinospine.fixed_point_table import FixedPointTable
 from pinospine.fixed_points import table_features
+from pinospine.phase_derivatives import fixed_point_derivatives
 from pinospine.phases import engine, n_steps_for
 
 from .common import Row, Settings, errored, measure, skipped
@@ -70,6 +78,14 @@ def workloads(ref):
         def shoot(p=p):
             return engine(m).kernel.shoot(p.kind, p.sys_q0, p.sys_v0, p.tau, p.duration, p.n_steps, False)
 
+        def flow(p=p):
+            return engine(m).kernel.flow(p.kind, p.sys_q0, p.sys_v0, p.tau, p.duration, p.n_steps)
+
+        fp_solved = _solve(m, p, False)
+
+        def derivatives(p=p, fp=fp_solved):
+            return fixed_point_derivatives(m, fp, p.q_start, p.q_end, p.torques)
+
         def sim(p=p):
             return ps.simulate_phase(m, p.kind, p.q_start, p.qd0, p.duration, p.torques)
 
@@ -93,6 +109,7 @@ def workloads(ref):
             return ps.solve_fixed_point(m, p.kind, p.q_start, p.q_end, p.duration, torques=p.torques, table=t)
 
         out += [("shoot_sens", kind, shoot_sens, False, None), ("shoot", kind, shoot, False, None),
+                ("flow", kind, flow, False, None), ("phase_derivatives", kind, derivatives, False, None),
                 ("simulate_phase", kind, sim, False, None), ("fp_cold", kind, cold, False, _fp_info),
                 ("fp_warm", kind, warm, False, _fp_info)]
         if p.near_qd0 is not None:

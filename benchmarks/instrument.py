@@ -17,7 +17,7 @@ Method 1 — instrumented (``in_compiled``)
     namespace (pinospine calls them all as ``pin.<name>``) is replaced by a wrapper that adds
     ``perf_counter()`` differences around the real call (nested calls counted once; the
     wrapper's own in-interval cost, calibrated on a trivial builtin, subtracted). For a
-    compiled kernel, the time inside its ``shoot`` / ``trajectory`` / ``newton`` /
+    compiled kernel, the time inside its ``shoot`` / ``flow`` / ``trajectory`` / ``newton`` /
     ``samples`` / ``jumps`` calls is
     added (through a proxy). ``in_compiled`` = that time / the same run's wall time less the
     wrappers' calibrated cost (median of 3 runs for short rows). This
@@ -124,7 +124,7 @@ class _KernelProxy:
         object.__setattr__(self, "_k", kernel)
         object.__setattr__(self, "_st", state)
         object.__setattr__(self, "entry_calls", Counter())
-        for meth in ("shoot", "trajectory", "newton", "samples", "jumps"):
+        for meth in ("shoot", "flow", "trajectory", "newton", "samples", "jumps"):
             f = getattr(kernel, meth)
             if timed:
                 f = _wrap(f, f"kernel.{meth}", state)
@@ -149,8 +149,8 @@ def time_in_compiled(fn, m, kernel, inner: int = 1) -> dict:
     dict
         Per call of ``fn``: ``seconds`` inside compiled code, ``pinocchio_calls`` (every
         Pinocchio function call, not only the kernel's dynamics calls), kernel entry-point calls
-        (``shoot``, ``trajectory``, ``newton``, ``samples``, ``jumps``), ``wall`` of the instrumented run; ``share`` of
-        compiled time, and the five most called Pinocchio functions.
+        (``shoot``, ``flow``, ``trajectory``, ``newton``, ``samples``, ``jumps``), ``wall`` of the
+        instrumented run; ``share`` of compiled time, and the five most called Pinocchio functions.
     """
     from .problems import use_kernel
 

@@ -18,7 +18,7 @@ REPO = Path(__file__).resolve().parent.parent
 FAMILIES = ("api", "hotpath", "baseline", "floor", "search", "sweep", "native")
 API_CALLS = {"mass_matrix", "flight_acceleration", "stance_acceleration", "feet", "com", "kinetic_energy",
              "transition_impulses", "touchdown"}
-PHASE_ROWS = {"shoot_sens", "shoot", "simulate_phase", "fp_cold", "fp_warm"}
+PHASE_ROWS = {"shoot_sens", "shoot", "flow", "phase_derivatives", "simulate_phase", "fp_cold", "fp_warm"}
 GAIT_ROWS = {"gait_fps_cold", "gait_fps_warm", "evaluate_gait_warm", "evaluate_gait_warm_search", "evaluate_gait_cold"}
 PHASES = {"flight", "front_stance", "rear_stance"}
 MODELS = {"rigid", "articulated"}

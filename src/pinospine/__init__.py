@@ -14,6 +14,7 @@ from .fixed_points import FixedPoint, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait, reevaluate
 from .live_playback import play
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
+from .phase_derivatives import FixedPointDerivatives, fixed_point_derivatives
 from .phases import EVENTS, PHASES, Event, Trajectory, find_event, simulate_phase
 from .refinement import Refinement, refine_gait
 from .refinement_pass import refine_store
@@ -60,6 +61,8 @@ __all__ = [
     "Trajectory",
     "simulate_phase",
     "solve_fixed_point",
+    "fixed_point_derivatives",
+    "FixedPointDerivatives",
     "FEET",
     "GRAVITY",
     "JOINTS",
