@@ -234,6 +234,9 @@ CASES = {
         (["study", "convergence", "--again"], "--again", "option of `study refine`"),
         (["study", "run", "--refine"], "--refine", "option of `study convergence`"),
         (["study", "refine", "--retry-infeasible"], "--retry-infeasible", "option of `study run`"),
+        (["study", "run", "--budgets", "paper"], "--budgets", "option of `study convergence`"),
+        (["study", "refine", "--paper-points"], "--paper-points", "option of `study convergence`"),
+        (["study", "convergence", "--budgets", "huge"], "--budgets", "invalid choice"),
         (["study", "run", "--bogus"], "--bogus", "unrecognized arguments"),
     ],
     "bench": [

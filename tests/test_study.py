@@ -88,3 +88,15 @@ def test_sweep_figures_draw_the_feasible_points():
         assert pixels[..., :3].std() > 10  # not blank
     ys = [y for line in plot_cot_against_stride_frequency(rows, "rigid").axes[0].lines for y in line.get_ydata()]
     assert min(ys) > 0.001  # the infeasible point's CoT is not plotted
+
+
+def test_convergence_refuses_unknown_budgets_and_models(tmp_path):
+    from pinospine import study
+
+    with pytest.raises(ValueError, match="budgets: each must be one of quick, standard, paper; got 'huge'"):
+        study.convergence(0.0, root=tmp_path, budgets=("huge",), progress=False)
+    with pytest.raises(ValueError, match="points: models must be among rigid, articulated; got 'cat'"):
+        study.convergence(0.0, root=tmp_path, points={"cat": ((6.0, 1.2),)}, progress=False)
+    assert set(study.CONVERGENCE_PAPER_POINTS) == set(study.CONVERGENCE_POINTS)
+    for m, pts in study.CONVERGENCE_PAPER_POINTS.items():
+        assert set(pts) <= set(study.CONVERGENCE_POINTS[m])

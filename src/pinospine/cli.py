@@ -155,6 +155,10 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--again", action="store_true", help="refine: also the points a pass already refined")
     st.add_argument("--refine", action="store_true",
                     help="convergence: end every search with the local refinement")
+    st.add_argument("--budgets", nargs="+", choices=["quick", "standard", "paper"],
+                    help="convergence: only these budgets (default: all three)")
+    st.add_argument("--paper-points", action="store_true",
+                    help="convergence: only the three points per model of study.CONVERGENCE_PAPER_POINTS")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 

@@ -15,8 +15,10 @@ def cmd_study(args) -> int:
         study.variant(name)
     _finite(str(args.minutes), "minutes")
     _workers(args.workers)
-    for flag, dest, action in (("--retry-infeasible", "retry_infeasible", "run"), ("--neighbours", "neighbours",
-                               "refine"), ("--again", "again", "refine"), ("--refine", "refine", "convergence")):
+    for flag, dest, action in (("--retry-infeasible", "retry_infeasible", "run"),
+                               ("--neighbours", "neighbours", "refine"), ("--again", "again", "refine"),
+                               ("--refine", "refine", "convergence"), ("--budgets", "budgets", "convergence"),
+                               ("--paper-points", "paper_points", "convergence")):
         if getattr(args, dest) and args.action != action:
             raise PinospineError(f"{flag} is an option of `study {action}`, not of `study {args.action}`")
     if args.action == "outputs":
@@ -39,7 +41,8 @@ def cmd_study(args) -> int:
     if args.action == "convergence":
         for name in args.variant:
             n = study.convergence(args.minutes, workers=args.workers, variant_name=name, progress=not args.quiet,
-                                  refine=args.refine)
+                                  refine=args.refine, budgets=tuple(args.budgets or study.CONVERGENCE_BUDGETS),
+                                  points=study.CONVERGENCE_PAPER_POINTS if args.paper_points else None)
             print(f"{name}: {n} searches")
         return 0
     if args.action == "outputs":

@@ -228,12 +228,19 @@ CONVERGENCE_POINTS = {
     "articulated": ((6.0, 2.43), (6.0, 3.81), (7.5, 2.89), (7.5, 4.27), (9.0, 2.43), (9.0, 3.81)),
 }
 CONVERGENCE_BUDGETS = ("quick", "standard", "paper")
+# the paper budget (30,000 evaluations a search) at three of them per model, one per speed with low
+# and high stride frequencies mixed: 18 searches, about an hour on 2 cores
+CONVERGENCE_PAPER_POINTS = {
+    "rigid": ((6.0, 2.4), (7.5, 1.5), (9.0, 1.2)),
+    "articulated": ((6.0, 2.43), (7.5, 4.27), (9.0, 2.43)),
+}
 
 
 def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
                 rngs=(0, 1, 2), budgets=CONVERGENCE_BUDGETS, variant_name: str = "default",
-                progress: bool = True, refine: bool = False) -> int:
-    """Search each of :data:`CONVERGENCE_POINTS` at every budget and annealer seed (the same
+                progress: bool = True, refine: bool = False, points=None) -> int:
+    """Search each of :data:`CONVERGENCE_POINTS` (or ``points``, the same form: ``{model:
+    ((speed, stride frequency), ...)}``) at every budget and annealer seed (the same
     starts each time: the built-in and shipped seeds and the gaits the variant's study stored
     at the point's neighbours, not at the point itself), appending one row per search to
     ``docs/study/convergence-<variant>.csv``; searches already in that file are skipped, and no
@@ -245,6 +252,13 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
     v = variant(variant_name)
+    for b in budgets:
+        if b not in CONVERGENCE_BUDGETS:
+            raise ValueError(f"budgets: each must be one of {', '.join(CONVERGENCE_BUDGETS)}; got {b!r}")
+    chosen = CONVERGENCE_POINTS if points is None else points
+    for m in chosen:
+        if m not in CONVERGENCE_POINTS:
+            raise ValueError(f"points: models must be among {', '.join(CONVERGENCE_POINTS)}; got {m!r}")
     path = Path(root) / "docs" / "study" / f"convergence-{variant_name}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     done = set()
@@ -261,7 +275,7 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
             store.import_rows(p["export"])
     if db.exists():
         with ResultStore(db, readonly=True) as store:
-            for m in CONVERGENCE_POINTS:
+            for m in chosen:
                 stored[m] = {(r["speed"], r["stride_frequency"]): {"feasible": bool(r["feasible"]),
                                                                    "complete": bool(r["complete"]),
                                                                    "decision": json.loads(r["gait"])["decision"]}
@@ -273,10 +287,10 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
     # budgets (every point at quick, then standard, then paper with rng 0 ...) rather than a
     # few points at every budget
     seeds = {(m, sp, sf): neighbour_seeds(stored.get(m, {}), (sp, sf))
-             for m, pts in CONVERGENCE_POINTS.items() for sp, sf in pts}
+             for m, pts in chosen.items() for sp, sf in pts}
     suffix = "+refine" if refine else ""
     jobs = [(m, sp, sf, b, r, seeds[m, sp, sf], v.formulation, refine)
-            for b in budgets for r in rngs for m, pts in CONVERGENCE_POINTS.items() for sp, sf in pts
+            for b in budgets for r in rngs for m, pts in chosen.items() for sp, sf in pts
             if (m, sp, sf, f"{b}{suffix}", r) not in done]
     fields = ["model", "speed", "stride_frequency", "budget", "rng", "feasible", "cost_of_transport",
               "violation_measure", "evaluations", "wall_time", "seed_origin"]
@@ -333,6 +347,17 @@ def read_summary(name: str, root: str | Path = ".") -> list[dict]:
     return rows
 
 
-__all__ = ["CONVERGENCE_POINTS", "VARIANTS", "Variant", "convergence", "paths", "read_summary", "refine_variant",
-           "run_variant",
-           "summary_rows", "variant", "write_outputs"]
+__all__ = [
+    "CONVERGENCE_PAPER_POINTS",
+    "CONVERGENCE_POINTS",
+    "VARIANTS",
+    "Variant",
+    "convergence",
+    "paths",
+    "read_summary",
+    "refine_variant",
+    "run_variant",
+    "summary_rows",
+    "variant",
+    "write_outputs",
+]
