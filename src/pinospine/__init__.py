@@ -24,6 +24,7 @@ from .search import SearchResult, search_gait
 from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
 from .sweep import SweepReport, sweep
+from .transition_derivatives import TransitionDerivatives, transition_derivatives
 
 __version__ = "0.1.0"
 
@@ -62,6 +63,8 @@ __all__ = [
     "simulate_phase",
     "solve_fixed_point",
     "fixed_point_derivatives",
+    "transition_derivatives",
+    "TransitionDerivatives",
     "FixedPointDerivatives",
     "FEET",
     "GRAVITY",

@@ -1,0 +1,120 @@
+"""Derivatives of a transition's impulses (issue 17's stride gradients, transition level;
+docs/numerics.md, "Derivatives of a transition").
+
+A transition's impulses ``X`` solve ``C(q) X = P^T M(P q) P (qd+ - qd-)`` (thesis coordinates,
+``q_pin = P q``; :meth:`pinospine.QuadrupedModel.transition_impulses`): at a stance transition
+``C = [joint columns, J_foot(q)^T (x, z), ankle column]`` is square; at mid-flight ``C`` is the
+constant joint columns and ``X`` their least-squares solution ``L rhs``, ``L = (C^T C)^-1 C^T``.
+Differentiating,
+
+    C dX = P^T (d(M a)/dq_pin - d(J_foot^T F)/dq_pin) P dq + P^T M P (dqd+ - dqd-)
+
+with ``a = P (qd+ - qd-)`` and ``F`` the foot force in ``X``. Both derivatives by the
+configuration come from Pinocchio: ``d(M a)/dq`` is ``computeRNEADerivatives`` at zero velocity
+less ``computeGeneralizedGravityDerivatives`` (the Coriolis term is quadratic in the velocity,
+so its derivative vanishes there); ``d(J^T F)/dq_k = Jdot(q, e_k)^T F`` with
+``getFrameJacobianTimeVariation`` (a Jacobian's time variation along a unit velocity is its
+directional derivative). The ankle column (the shank's world rotation row) and the joint
+columns do not depend on ``q`` in the plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from . import _checks
+from .coordinates import FEET
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True, eq=False)
+class TransitionDerivatives:
+    """A transition's impulses and their derivatives (thesis coordinates).
+
+    Attributes
+    ----------
+    impulses : (k,) ndarray
+        The joint torque impulses (``model.joints`` order, N·m·s), then at a stance transition
+        the foot's force impulse ``Fx, Fz`` (N·s) and the ankle impulse (N·m·s): the entries of
+        :class:`pinospine.TransitionImpulses` in that order.
+    d_q, d_qd_before, d_qd_after : (k, n) ndarray
+        Their derivatives by the configuration (per m, rad) and by the velocities before and after
+        (per m/s, rad/s).
+    names : tuple of str
+        The name of each impulse: the joint names, then ``force_x``, ``force_z``, ``ankle``.
+    """
+
+    impulses: np.ndarray
+    d_q: np.ndarray
+    d_qd_before: np.ndarray
+    d_qd_after: np.ndarray
+    names: tuple[str, ...]
+
+
+def transition_derivatives(model, q, qd_before, qd_after, foot: str | None = None) -> TransitionDerivatives:
+    """The impulses of a velocity jump and their exact derivatives.
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+    q : array_like (n,)
+        Thesis configuration at the transition (m, rad).
+    qd_before, qd_after : array_like (n,)
+        Thesis velocities before and after (m/s, rad/s).
+    foot : {"rear", "front"} or None
+        The stance foot the transition acts through, or None at mid-flight (joint impulses only;
+        least squares, as :meth:`pinospine.QuadrupedModel.transition_impulses`).
+
+    Returns
+    -------
+    TransitionDerivatives
+    """
+    n = model.n
+    q = _checks.vector("q", q, n)
+    qd_b = _checks.vector("qd_before", qd_before, n)
+    qd_a = _checks.vector("qd_after", qd_after, n)
+    if foot is not None and foot not in FEET:
+        raise ValueError(f"foot must be one of {', '.join(FEET)} or None; got {foot!r}")
+    P = model.cmap.P
+    mdl, data = model.pin_model, model.pin_model.createData()
+    qp = P @ q
+    a = P @ (qd_a - qd_b)
+    M = pin.crba(mdl, data, qp)
+    M = np.triu(M) + np.triu(M, 1).T
+    zero = np.zeros(mdl.nv)
+    dtau_dq, _, _ = pin.computeRNEADerivatives(mdl, data, qp, zero, a)
+    dMa_dq = dtau_dq - pin.computeGeneralizedGravityDerivatives(mdl, data, qp)
+    MP = P.T @ M @ P
+    rhs = P.T @ (M @ a)
+    nj = len(model.joints)
+    joint_cols = np.array(model.cmap.joint_columns, dtype=float)
+    if foot is None:
+        L = np.linalg.pinv(joint_cols)
+        X = L @ rhs
+        d_q = L @ P.T @ dMa_dq @ P
+        d_v = L @ MP
+        names = tuple(model.joints)
+    else:
+        C = model.impulse_columns(q, foot)
+        X = np.linalg.solve(C, rhs)
+        fid = model.foot_frame[foot]
+        F6 = np.zeros(6)
+        F6[[0, 2]] = X[nj:nj + 2]
+        H = np.empty((mdl.nv, mdl.nv))
+        for k in range(mdl.nv):
+            e = np.zeros(mdl.nv)
+            e[k] = 1.0
+            pin.computeJointJacobiansTimeVariation(mdl, data, qp, e)
+            pin.updateFramePlacements(mdl, data)
+            H[:, k] = pin.getFrameJacobianTimeVariation(mdl, data, fid, _LWA).T @ F6
+        d_q = np.linalg.solve(C, P.T @ (dMa_dq - H) @ P)
+        d_v = np.linalg.solve(C, MP)
+        names = tuple(model.joints) + ("force_x", "force_z", "ankle")
+    return TransitionDerivatives(np.asarray(X, dtype=float), d_q, -d_v, d_v.copy(), names)
+
+
+__all__ = ["TransitionDerivatives", "transition_derivatives"]
