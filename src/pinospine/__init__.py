@@ -12,6 +12,7 @@ from .errors import ImpulseError, ModelError, PinospineError
 from .fixed_point_table import FixedPointTable
 from .fixed_points import FixedPoint, solve_fixed_point
 from .gait import GaitResult, Violation, evaluate_gait, load_gait, reevaluate
+from .geometry_derivatives import GeometryDerivatives, geometry_derivatives
 from .live_playback import play
 from .models import GRAVITY, QuadrupedModel, TransitionImpulses, load_model, model_from_urdf_string
 from .phase_derivatives import FixedPointDerivatives, fixed_point_derivatives
@@ -63,6 +64,8 @@ __all__ = [
     "simulate_phase",
     "solve_fixed_point",
     "fixed_point_derivatives",
+    "geometry_derivatives",
+    "GeometryDerivatives",
     "transition_derivatives",
     "TransitionDerivatives",
     "FixedPointDerivatives",

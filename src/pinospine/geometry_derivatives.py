@@ -1,0 +1,177 @@
+"""Derivatives of the stride's geometry (issue 17's stride gradients, geometry level;
+docs/numerics.md, "Derivatives of the geometry").
+
+:func:`pinospine.geometry.stride_geometry` places the five waypoints and times the five phases
+from the waypoint angles, the front foot plant and (free timing) ``T2, T4, v_extended`` by a
+chain of scalar formulas over each waypoint body's centre of mass and feet relative to its base
+point. :func:`geometry_derivatives` differentiates that chain: the body offsets' derivatives by
+the angles are Pinocchio's centre-of-mass Jacobian (``jacobianCenterOfMass``) and the feet's
+frame Jacobians, and every formula of ``stride_geometry`` is differentiated where it is written
+(the same names below). The ``max(t1b, 0)`` of the apex height and the square root of the rise
+time are smooth wherever the stride is complete (``t1b > 0``, a positive rise).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .coordinates import FEET
+from .cycle import WAYPOINTS
+from .models import GRAVITY
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True, eq=False)
+class GeometryDerivatives:
+    """Derivatives of a stride's geometry by its inputs ``u``: each waypoint's ``n - 2``
+    angles in waypoint order (``1b, 2, 3, 4, 1a``), the front foot plant, then with free timing
+    ``T2, T4, v_extended`` (names in :attr:`inputs`).
+
+    Attributes
+    ----------
+    configs : dict
+        Waypoint label -> ``(n, len(u))`` derivative of its thesis configuration.
+    durations, phase_speeds : dict
+        Phase label -> ``(len(u),)`` derivative of its duration (s) and mean forward speed (m/s).
+    apex_height, foot_rear : (len(u),) ndarray
+    inputs : tuple of str
+    """
+
+    configs: dict[str, np.ndarray]
+    durations: dict[str, np.ndarray]
+    phase_speeds: dict[str, np.ndarray]
+    apex_height: np.ndarray
+    foot_rear: np.ndarray
+    inputs: tuple[str, ...]
+
+
+def body_offset_jacobians(model, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray],
+                                                                 dict[str, np.ndarray]]:
+    """Centre of mass and feet ``[x, z]`` relative to the base point at ``angles`` and their
+    derivatives by the angles: ``(c, dc (2, n-2), f, df {foot: (2, n-2)})``."""
+    mdl, data = model.pin_model, model.pin_model.createData()
+    q = np.concatenate([[0.0, 0.0], angles])
+    qp = model.cmap.P @ q
+    P = model.cmap.P
+    Jc = pin.jacobianCenterOfMass(mdl, data, qp)  # also the centre of mass (data.com[0])
+    c = data.com[0][[0, 2]].copy()
+    dc = (Jc @ P)[[0, 2], 2:]
+    pin.computeJointJacobians(mdl, data, qp)
+    pin.updateFramePlacements(mdl, data)
+    f, df = {}, {}
+    for foot in FEET:
+        fid = model.foot_frame[foot]
+        f[foot] = data.oMf[fid].translation[[0, 2]].copy()
+        df[foot] = (pin.getFrameJacobian(mdl, data, fid, _LWA) @ P)[[0, 2], 2:]
+    return c, dc, f, df
+
+
+def geometry_derivatives(model, speed: float, stride_frequency: float, angles: dict[str, np.ndarray],
+                         foot_front: float, timing: tuple[float, float, float] | None = None) -> GeometryDerivatives:
+    """The derivatives of :func:`pinospine.geometry.stride_geometry` at the same arguments (a
+    complete stride: positive free-fall time ``t1b`` and rise).
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+    speed, stride_frequency : float
+        m/s and 1/s.
+    angles : dict
+        Waypoint label -> its thesis angles (rad).
+    foot_front : float
+        m.
+    timing : (T2, T4, v_extended), optional
+        Free timing (s, s, m/s); None: the mean-speed rule.
+
+    Returns
+    -------
+    GeometryDerivatives
+    """
+    na = model.n - 2
+    free = timing is not None
+    nu = 5 * na + 1 + (3 if free else 0)
+    col = {w: slice(i * na, (i + 1) * na) for i, w in enumerate(WAYPOINTS)}
+    i_ff = 5 * na
+    g = GRAVITY
+    sl = speed / stride_frequency
+
+    def unit(i):
+        e = np.zeros(nu)
+        e[i] = 1.0
+        return e
+
+    v = speed if not free else timing[2]
+    dv = np.zeros(nu) if not free else unit(i_ff + 3)
+    c, dc, f, df = {}, {}, {}, {}
+    for w in WAYPOINTS:
+        cw, dcw, fw, dfw = body_offset_jacobians(model, np.asarray(angles[w], dtype=float))
+        c[w], f[w] = cw, fw
+        # offsets' derivatives by u: nonzero in the waypoint's own angle columns
+        dc[w] = np.zeros((2, nu))
+        dc[w][:, col[w]] = dcw
+        df[w] = {}
+        for foot in FEET:
+            df[w][foot] = np.zeros((2, nu))
+            df[w][foot][:, col[w]] = dfw[foot]
+    ff, dff = foot_front, unit(i_ff)
+    base2 = (ff - f["2"]["front"][0], -f["2"]["front"][1])
+    dbase2 = (dff - df["2"]["front"][0], -df["2"]["front"][1])
+    base3 = (ff - f["3"]["front"][0], -f["3"]["front"][1])
+    dbase3 = (dff - df["3"]["front"][0], -df["3"]["front"][1])
+    com2 = (base2[0] + c["2"][0], base2[1] + c["2"][1])
+    dcom2 = (dbase2[0] + dc["2"][0], dbase2[1] + dc["2"][1])
+    com3_x, dcom3_x = base3[0] + c["3"][0], dbase3[0] + dc["3"][0]
+    t1b = com2[0] / v
+    dt1b = (dcom2[0] - t1b * dv) / v
+    dh = dcom2[1] + g * t1b * dt1b
+    h = com2[1] + 0.5 * g * t1b ** 2
+    dbase1b = np.vstack([-dc["1b"][0], dh - dc["1b"][1]])
+    z1a, dz1a = c["1a"][1] - f["1a"]["rear"][1], dc["1a"][1] - df["1a"]["rear"][1]
+    rise, drise = h - z1a, dh - dz1a
+    t1a = math.sqrt(2.0 * rise / g)
+    dt1a = drise / (g * t1a)
+    com1a_x, dcom1a_x = sl - v * t1a, -dv * t1a - v * dt1a
+    dfoot_rear = dcom1a_x - (dc["1a"][0] - df["1a"]["rear"][0])
+    dbase1a = np.vstack([dfoot_rear - df["1a"]["rear"][0], -df["1a"]["rear"][1]])
+    dbase4 = np.vstack([dfoot_rear - df["4"]["rear"][0], -df["4"]["rear"][1]])
+    foot_rear = com1a_x - (c["1a"][0] - f["1a"]["rear"][0])
+    base4_x = foot_rear - f["4"]["rear"][0]
+    com4_x, dcom4_x = base4_x + c["4"][0], dbase4[0] + dc["4"][0]
+    if not free:
+        t = {"2": (com3_x - com2[0]) / v, "3": (com4_x - com3_x) / v, "4": (com1a_x - com4_x) / v}
+        dd = {"1b": dt1b, "2": (dcom3_x - dcom2[0] - t["2"] * dv) / v, "3": (dcom4_x - dcom3_x - t["3"] * dv) / v,
+              "4": (dcom1a_x - dcom4_x - t["4"] * dv) / v, "1a": dt1a}
+        durations = {"1b": t1b, **t, "1a": t1a}
+    else:
+        t2, t4 = timing[0], timing[1]
+        dt2, dt4 = unit(i_ff + 1), unit(i_ff + 2)
+        durations = {"1b": t1b, "2": t2, "3": 1.0 / stride_frequency - t1b - t2 - t4 - t1a, "4": t4, "1a": t1a}
+        dd = {"1b": dt1b, "2": dt2, "3": -dt1b - dt2 - dt4 - dt1a, "4": dt4, "1a": dt1a}
+    configs = {}
+    for w, db in (("1b", dbase1b), ("2", np.vstack(dbase2)), ("3", np.vstack(dbase3)), ("4", dbase4),
+                  ("1a", dbase1a)):
+        d = np.zeros((model.n, nu))
+        d[:2] = db
+        d[2:, col[w]] = np.eye(na)
+        configs[w] = d
+
+    def speed_d(dist, ddist, label):
+        tt = durations[label]
+        return (ddist - dist / tt * dd[label]) / tt
+
+    speeds = {"1b": dv.copy(), "2": speed_d(com3_x - com2[0], dcom3_x - dcom2[0], "2"),
+              "3": speed_d(com4_x - com3_x, dcom4_x - dcom3_x, "3"),
+              "4": speed_d(com1a_x - com4_x, dcom1a_x - dcom4_x, "4"), "1a": dv.copy()}
+    names = [f"{w}:{model.coordinates[2 + k]}" for w in WAYPOINTS for k in range(na)] + ["foot_front"]
+    if free:
+        names += ["T2", "T4", "v_extended"]
+    del h
+    return GeometryDerivatives(configs, dd, speeds, dh, dfoot_rear, tuple(names))
+
+
+__all__ = ["GeometryDerivatives", "body_offset_jacobians", "geometry_derivatives"]
