@@ -256,6 +256,9 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
             by[(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"])].append(r)
     order = ("quick", "quick+refine", "standard", "standard+refine", "paper", "paper+refine")
     budgets = [b for b in order if any(k[3] == b for k in by)]
+    # the study's own stored gait at each point (docs/study/<variant>.csv), for comparison
+    study_cot = {(r["model"], r["speed"], r["stride_frequency"]): r["cost_of_transport"]
+                 for r in read_summary(variant_name, root) if r["feasible"] == 1.0}
     table = []
     for (m, sp, sf) in sorted({k[:3] for k in by}):
         every = [float(r["cost_of_transport"]) for b in budgets for r in by.get((m, sp, sf, b), [])
@@ -281,9 +284,12 @@ def convergence_section(root: str | Path, variant_name: str = "default") -> str:
             if prev is not None:
                 moves.append(f"{100 * (lo - prev) / prev:+.1f} %")
             prev = lo
-        table.append([m, _f(sp, "g"), _f(sf, "g")] + cells + [", ".join(moves) or "–"])
+        stored = study_cot.get((m, sp, sf), math.nan)
+        vs = f"{stored:.4f} ({100 * (stored - best_ever) / best_ever:+.0f} % against the best here)" \
+            if math.isfinite(stored) and math.isfinite(best_ever) else "–"
+        table.append([m, _f(sp, "g"), _f(sf, "g")] + cells + [", ".join(moves) or "–", vs])
     return _table(["model", "speed m/s", "SF 1/s"] + [f"best CoT, {b}" for b in budgets]
-                  + ["change of the best between columns"], table)
+                  + ["change of the best between columns", "the study's stored gait"], table)
 
 
 def refinement_rows(root: str | Path, name: str) -> list[dict]:
