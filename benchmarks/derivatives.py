@@ -1,0 +1,73 @@
+"""The cost of the exact derivatives against the shots they extend, in one process.
+
+``python -m benchmarks.derivatives [--rounds N]``: at each reference stride's flight, front and
+rear stance (the ``hotpath`` family's problems, both built-in models, the kernel in use), times in
+turn a plain ``kernel.shoot``, a shoot with the initial-velocity sensitivities the Newton solves
+use, ``kernel.flow`` (the full derivative ``d[q1; v1]/d[q0, v0, tau, h]``) and
+``fixed_point_derivatives`` of the converged fixed point, 20 calls each, ``N`` rounds; each ratio
+(to the plain shoot) is the median over rounds of the ratios within a round, so a shared
+machine's load cancels as far as it can.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import pinospine as ps
+from pinospine.phase_derivatives import fixed_point_derivatives
+from pinospine.phases import engine
+
+from .problems import reference
+
+
+def rows(rounds: int = 15, calls: int = 20) -> list[dict]:
+    """One row per model and phase kind: steps, the plain shoot's median time (s) and the ratios."""
+    out = []
+    for name in ("rigid", "articulated"):
+        ref = reference(name)
+        m = ref.model
+        k = engine(m).kernel
+        for kind in ("flight", "front_stance", "rear_stance"):
+            p = ref.by_kind(kind)
+            fp = ps.solve_fixed_point(m, p.kind, p.q_start, p.q_end, p.duration, torques=p.torques, table=False)
+            args = (p.kind, p.sys_q0, p.sys_v0, p.tau, p.duration, p.n_steps)
+            fns = {"shoot": lambda a=args, k=k: k.shoot(*a, False),
+                   "shoot_sens": lambda a=args, k=k: k.shoot(*a, True),
+                   "flow": lambda a=args, k=k: k.flow(*a),
+                   "fixed_point_derivatives": lambda p=p, fp=fp, m=m: fixed_point_derivatives(
+                       m, fp, p.q_start, p.q_end, p.torques)}
+            ratios = {n: [] for n in fns}
+            base = []
+            for _ in range(rounds):
+                t = {}
+                for n, f in fns.items():
+                    t0 = time.perf_counter()
+                    for _ in range(calls):
+                        f()
+                    t[n] = (time.perf_counter() - t0) / calls
+                base.append(t["shoot"])
+                for n in fns:
+                    ratios[n].append(t[n] / t["shoot"])
+            out.append({"model": name, "phase": kind, "kernel": k.name, "steps": p.n_steps,
+                        "shoot_s": statistics.median(base),
+                        **{f"{n}/shoot": statistics.median(v) for n, v in ratios.items() if n != "shoot"}})
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.derivatives", description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=15, help="alternating rounds (default: %(default)s)")
+    args = ap.parse_args(argv)
+    print("| model | phase | kernel | steps | plain shoot | shoot with v0 sensitivities | flow | "
+          "fixed_point_derivatives |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for r in rows(args.rounds):
+        print(f"| {r['model']} | {r['phase']} | {r['kernel']} | {r['steps']} | {1e6 * r['shoot_s']:.0f} µs | "
+              f"{r['shoot_sens/shoot']:.2f}× | {r['flow/shoot']:.2f}× | {r['fixed_point_derivatives/shoot']:.2f}× |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
