@@ -95,7 +95,11 @@ class StanceModel:
         RNEA: the spatial force transmitted through the ankle joint."""
         m, d = self.model, self.data
         pin.rnea(m, d, q_tree, v_tree, a_tree)
-        return (d.oMi[1].rotation @ d.f[1].linear)[_XZ]
+        f = d.f[1].linear.copy()  # in the ankle joint's frame
+        # pin.rnea leaves data.oMi as it found it: the joint's placement comes from forward
+        # kinematics (which leaves data.f alone), as the kernels' samples do
+        pin.forwardKinematics(m, d, q_tree)
+        return (d.oMi[1].rotation @ f)[_XZ]
 
     def torque(self, thesis_torque: np.ndarray) -> np.ndarray:
         """Tree generalized forces of a thesis generalized-force vector (n,) of joint torques
