@@ -24,6 +24,7 @@ from .robots import derive_model
 from .search import SearchResult, search_gait
 from .seeding import SeedResult, constructive_seed
 from .store import ResultStore
+from .stride_gradients import stride_gradients
 from .sweep import SweepReport, sweep
 from .transition_derivatives import TransitionDerivatives, transition_derivatives
 
@@ -64,6 +65,7 @@ __all__ = [
     "simulate_phase",
     "solve_fixed_point",
     "fixed_point_derivatives",
+    "stride_gradients",
     "geometry_derivatives",
     "GeometryDerivatives",
     "transition_derivatives",

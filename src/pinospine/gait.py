@@ -43,7 +43,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
                   samples_per_step: int = 2, force_limit: float | None = None, formulation=None,
                   timing: str | None = None, torque_mapping: str | None = None,
-                  joint_limits: bool | None = None, cost: str | None = None) -> GaitResult:
+                  joint_limits: bool | None = None, cost: str | None = None, gradients: bool = False) -> GaitResult:
     """Evaluate one stride of the bound from a decision vector.
 
     Parameters
@@ -76,6 +76,10 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     timing : {"free", "mean_speed"}, optional
     torque_mapping : {"physical", "dissertation"}, optional
     joint_limits : bool, optional
+    gradients : bool
+        Also the exact derivatives by ``x`` of the cost of transport, SM, the work measures and
+        every constraint check (``GaitResult.gradients``, :func:`pinospine.stride_gradients.stride_gradients`;
+        docs/numerics.md "Gradients of the stride"); a stride that does not complete has none (None).
 
     Returns
     -------
@@ -111,7 +115,17 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                             samples_per_step=samples_per_step, formulation=form, timing=d.timing)
     if geo.violations:
         return problem.incomplete(geo.violations)
-    return problem.evaluate()
+    g = problem.evaluate()
+    if gradients is not False:
+        if gradients is not True:
+            raise PinospineError(f"gradients must be True or False, got {gradients!r}")
+        if g.complete:
+            from dataclasses import replace
+
+            from .stride_gradients import stride_gradients
+
+            g = replace(g, gradients=stride_gradients(m, g, closure=closure))
+    return g
 
 
 def reevaluate(document, samples_per_step: int = 4) -> GaitResult:

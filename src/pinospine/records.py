@@ -149,6 +149,9 @@ class GaitResult:
     formulation: Formulation = LEGACY  # the modelling choices it was evaluated under
     # every constraint check made (pinospine.constraints.Check), satisfied or not; not in the JSON
     constraint_values: tuple = ()
+    # evaluate_gait(..., gradients=True): derivatives by the decision vector
+    # (pinospine.stride_gradients.stride_gradients); None otherwise; not in the JSON
+    gradients: dict | None = None
 
     @property
     def stride_length(self) -> float:

@@ -1,0 +1,444 @@
+"""Exact gradients of a whole stride (issue 17; docs/numerics.md, "Gradients of the stride").
+
+:func:`stride_gradients` differentiates a complete :class:`~pinospine.GaitResult` by its
+decision vector ``x`` along the chain the evaluation follows (:class:`pinospine.stride.StrideProblem`):
+
+1. the geometry (:mod:`pinospine.geometry_derivatives`): waypoints, durations, apex height;
+2. the apex, pitched by the closure's ``delta``: carried as one extra column, eliminated once the
+   closure's derivative is known (``closure="solve"``: the mid-flight angular-momentum mismatch
+   stays zero, so ``d delta = -dDL/dx / dDL/d delta``);
+3. each phase's fixed point (:mod:`pinospine.phase_derivatives`, implicit differentiation);
+4. each trajectory sample (``kernel.flow(grid=True)`` from the phase's start state): the swing feet
+   (frame Jacobians), the stance ground force ``m (a_com - g)`` (Pinocchio's centroidal-dynamics
+   and ABA derivatives), the joint-range angles;
+5. the transitions (:mod:`pinospine.transition_derivatives`): impulses, foot velocities (frame
+   Jacobians and their time variation), each impulse's work and the kinetic energy;
+6. the energetics: the cost of transport under each measure and SM (eq. 3.10).
+
+Exact where the stride's functions are smooth. They are not smooth at: a path check's least or
+largest sample (the derivative is that sample's; it jumps where another sample takes over), the
+absolute values in the work sums (each term's derivative carries its sign; a term at zero has a
+kink), the stance torques' total variation (kinked where an angle's rate changes sign between
+samples), ``max(ground work, 0)``, SM's piecewise weights and caps, and wherever the evaluation
+changes a whole number (a phase's step count, an accuracy refinement).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from .constraints import FRICTION, IMPULSE_LIMIT, joint_quantities
+from .coordinates import FEET
+from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
+from .decision import decision_size, split
+from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
+from .models import GRAVITY
+from .phase_derivatives import _stance_thesis, fixed_point_derivatives, torque_matrix
+from .phases import FOOT_OF, engine
+from .transition_derivatives import transition_derivatives
+
+_LWA = pin.LOCAL_WORLD_ALIGNED
+_XZ = [0, 2]
+_LINKS = {"1b2": ("1b", "2", "2"), "23": ("2", "3", "3"), "34": ("3", "4", "4"), "41a": ("4", "1a", "1a"),
+          "1a1b": ("1a", "1b", "1b")}  # transition -> (phase before, phase after, configuration)
+
+
+def _ke(mdl, data, P, q, qd):
+    """Kinetic energy of thesis ``(q, qd)`` and its gradients ``(ke, d/dq (n,), d/dqd (n,))``."""
+    qp, vp = P @ q, P @ qd
+    M = pin.crba(mdl, data, qp)
+    M = np.triu(M) + np.triu(M, 1).T
+    dtau, _, _ = pin.computeRNEADerivatives(mdl, data, qp, np.zeros(mdl.nv), vp)
+    dMv = dtau - pin.computeGeneralizedGravityDerivatives(mdl, data, qp)  # d(M(q) v)/dq at fixed v
+    return 0.5 * float(vp @ M @ vp), 0.5 * (vp @ dMv) @ P, (M @ vp) @ P
+
+
+def _jacobian_derivatives(mdl, data, qp, fid):
+    """``dJ/dq_k`` (nv, 3, nv) of a frame's world-aligned linear Jacobian: the Jacobian's time
+    variation along a unit velocity is its directional derivative. ``d(J(q) v)/dq`` at fixed
+    ``v`` is then ``einsum("kij,j->ik", dJ, v)`` (linear in ``v``)."""
+    out = np.empty((mdl.nv, 3, mdl.nv))
+    e = np.zeros(mdl.nv)
+    for k in range(mdl.nv):
+        e[:] = 0.0
+        e[k] = 1.0
+        pin.computeJointJacobiansTimeVariation(mdl, data, qp, e)
+        pin.updateFramePlacements(mdl, data)
+        out[k] = pin.getFrameJacobianTimeVariation(mdl, data, fid, _LWA)[:3]
+    return out
+
+
+def _frame_jacobian(mdl, data, qp, fid):
+    pin.computeJointJacobians(mdl, data, qp)
+    pin.updateFramePlacements(mdl, data)
+    return pin.getFrameJacobian(mdl, data, fid, _LWA)
+
+
+class _Chain:
+    """Derivatives carried with ``N + 1`` columns: the decision's ``N`` and the apex pitch
+    correction ``delta`` (eliminated by :meth:`total` once the closure is known)."""
+
+    def __init__(self, n_x: int):
+        self.N = n_x
+        self.ddelta = np.zeros(n_x)
+
+    def total(self, a: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=float)
+        return a[..., : self.N] + a[..., self.N:] * self.ddelta
+
+
+def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarray]:
+    """The derivative by the decision vector of a complete stride's cost of transport, its
+    selection objective SM, the three work measures and every constraint check.
+
+    Parameters
+    ----------
+    model : QuadrupedModel
+        The model ``g`` was evaluated on, with its formulation's torque mapping
+        (:func:`pinospine.torque_mapping.model_for`).
+    g : GaitResult
+        A complete stride (``g.complete``), as :func:`pinospine.evaluate_gait` returned it.
+    closure : {"solve", "constraint"}
+        The closure it was evaluated with.
+
+    Returns
+    -------
+    dict
+        ``"cost_of_transport"``, ``"selection_objective"``, ``"actuator_work"``,
+        ``"kinetic_energy_work"``, ``"joint_work"`` (J), one entry per check of
+        ``g.constraint_values`` keyed ``name@where`` (a joint range's two limits
+        ``joint_range@where/lower`` and ``/upper``), and the signed pieces the work measures
+        add up (J): ``work:<transition>:<joint>`` (each joint impulse's work),
+        ``contact_work:<transition>`` (the ground's), ``kinetic_energy_change:<transition or
+        stance>``, ``stance_work:<stance>`` (``|G|`` times the angle's total variation): arrays
+        as long as ``g.decision``, per unit of each decision variable (rad, m, s, m/s, N·m).
+    """
+    if not g.complete:
+        raise ValueError("g must be a complete stride (its gradients need every phase)")
+    m, form = model, g.formulation
+    eng = engine(m)
+    mdl, data = m.pin_model, m.pin_model.createData()
+    P, n, na, nj = m.cmap.P, m.n, m.n - 2, len(m.joints)
+    x = np.asarray(g.decision, dtype=float)
+    N = len(x)
+    W = N + 1
+    ch = _Chain(N)
+    d = split(m, x, form.timing)
+    speed, sf = g.speed, g.stride_frequency
+    sl = speed / sf
+    steps = g.metrics.get("refined_max_step", {})
+
+    # ---------------------------------------------------------------- 1. decision and geometry
+    base = decision_size(m, timing=form.timing)
+    dG = {j: np.zeros(W) for j in ("hip_rear", "hip_front")}
+    if N == base + 2:
+        dG["hip_rear"][base] = 1.0
+        dG["hip_front"][base + 1] = 1.0
+    G = dict(g.active_torques)
+    gd = geometry_derivatives(m, speed, sf, d.angles, d.foot_front, d.timing)
+    nu = len(gd.inputs)
+
+    def pad(a):
+        out = np.zeros(np.shape(a)[:-1] + (W,))
+        out[..., :nu] = a
+        return out
+
+    dcfg = {w: pad(gd.configs[w]) for w in PHASE_LABELS}
+    dT = {lab: pad(gd.durations[lab]) for lab in PHASE_LABELS}
+    dspeed = {lab: pad(gd.phase_speeds[lab]) for lab in PHASE_LABELS}
+    dh = pad(gd.apex_height)
+    sel = {w: np.zeros((na, W)) for w in PHASE_LABELS}
+    for i, w in enumerate(PHASE_LABELS):
+        sel[w][:, i * na:(i + 1) * na] = np.eye(na)
+
+    # ---------------------------------------------------------------- 2. the apex, with delta
+    q1b = np.asarray(g.phases["1b"].q0, dtype=float)
+    _c, dc, _f, _df = body_offset_jacobians(m, q1b[2:])
+    r = np.zeros(na)
+    r[: 1 if m.kind == "rigid" else 2] = 1.0
+    dq1b = np.zeros((n, W))
+    dq1b[0] = -dc[0] @ sel["1b"]
+    dq1b[1] = dh - dc[1] @ sel["1b"]
+    dq1b[2:] = sel["1b"]
+    dq1b[:2, N] = -dc @ r
+    dq1b[2:, N] = r
+    dcfg["1b"] = dq1b
+    cfg = {lab: np.asarray(g.phases[lab].q0, dtype=float) for lab in PHASE_LABELS}
+    shift = np.zeros(n)
+    shift[0] = sl
+    ends = {"1b": ("1b", "2"), "2": ("2", "3"), "3": ("3", "4"), "4": ("4", "1a"), "1a": ("1a", "1b")}
+    stance_torque = {"2": {"hip_front": G["hip_front"]}, "4": {"hip_rear": G["hip_rear"]}}
+
+    # ---------------------------------------------------------------- 3. fixed points
+    dqd0, dqd1, dtorq = {}, {}, {}
+    for lab in PHASE_LABELS:
+        a, b = ends[lab]
+        q_end = cfg[b] + (shift if lab == "1a" else 0.0)
+        tq = stance_torque.get(lab, {})
+        fpd = fixed_point_derivatives(m, g.phases[lab].fixed_point, cfg[a], q_end, tq, max_step=steps.get(lab))
+        inputs = np.zeros((2 * n + 1 + nj, W))
+        inputs[:n], inputs[n:2 * n], inputs[2 * n] = dcfg[a], dcfg[b], dT[lab]
+        dt_j = np.zeros((nj, W))
+        for j in tq:
+            dt_j[m.joints.index(j)] = dG[j]
+        inputs[2 * n + 1:] = dt_j
+        dqd0[lab], dqd1[lab], dtorq[lab] = fpd.d_qd0 @ inputs, fpd.d_qd1 @ inputs, dt_j
+
+    # the closure: DL = L(apex, qd0 of 1b) - L(rear lift-off, qd0 of 1a)
+    def d_momentum(q, qd, dq, dqd):
+        qp = P @ q
+        dh_dq = pin.computeCentroidalDynamicsDerivatives(mdl, data, qp, P @ qd, np.zeros(n))[0]
+        Ag = pin.computeCentroidalMap(mdl, data, qp)
+        return -(dh_dq[4] @ P) @ dq - (Ag[4] @ P) @ dqd
+
+    dDL = (d_momentum(q1b, g.phases["1b"].qd0, dq1b, dqd0["1b"])
+           - d_momentum(cfg["1a"], g.phases["1a"].qd0, dcfg["1a"], dqd0["1a"]))
+    if closure == "solve" and dDL[N] != 0.0:
+        ch.ddelta = -dDL[:N] / dDL[N]
+    out: dict[str, np.ndarray] = {}
+
+    # ---------------------------------------------------------------- 4. trajectories
+    samples = {}
+    for lab in PHASE_LABELS:
+        p = g.phases[lab]
+        tr = p.trajectory
+        kind = PHASE_KIND[lab]
+        system = eng.systems[kind]
+        a, b = ends[lab]
+        tq = stance_torque.get(lab, {})
+        tau = eng.system_torque(kind, tq)
+        q0s = system.conditions(cfg[a], cfg[b])[0]
+        v0s = system.velocity(p.qd0)
+        K = len(tr.t) - 1
+        fl = eng.kernel.flow(kind, q0s, v0s, tau, p.duration, K, grid=True)
+        if kind == "flight":
+            dq0s, dv0s = P @ dcfg[a], P @ dqd0[lab]
+        else:
+            S = system.st.S
+            dq0s, dv0s = S @ dcfg[a][2:], S @ dqd0[lab][2:]
+        dtau = torque_matrix(m, kind) @ dtorq[lab]
+        ms = len(q0s)
+        Gk = fl.G
+        dX = (np.einsum("kij,jw->kiw", Gk[:, :, :ms], dq0s) + np.einsum("kij,jw->kiw", Gk[:, :, ms:2 * ms], dv0s)
+              + np.einsum("kij,jw->kiw", Gk[:, :, 2 * ms:3 * ms], dtau)
+              + Gk[:, :, -1][:, :, None] * (dT[lab] / K)[None, None, :])
+        samples[lab] = (fl, dX[:, :ms], dX[:, ms:], tau, dtau, ms)
+
+    checks = list(g.constraint_values)
+    keys = [f"{c.name}@{c.where}" for c in checks]
+    dup = {k for k in keys if keys.count(k) > 1}
+    grads: dict[tuple, np.ndarray] = {}  # (name, where, side) -> (W,)
+
+    def put(name, where, side, value):
+        grads[(name, where, side)] = value
+
+    # path checks
+    for lab in PHASE_LABELS:
+        fl, dQ, dV, tau, dtau, ms = samples[lab]
+        kind = PHASE_KIND[lab]
+        tr = g.phases[lab].trajectory
+        stance_foot = STANCE_FOOT.get(lab)
+        if kind == "flight":
+            smdl, sdata = mdl, data
+            frames = {f: m.foot_frame[f] for f in FEET}
+            dq_th = np.einsum("ij,kjw->kiw", m.cmap.P_inv, dQ)
+        else:
+            st = eng.stance[FOOT_OF[kind]]
+            smdl, sdata = st.model, st.model.createData()
+            frames = {f: st.frames[f"foot_{f}"] for f in FEET}
+            dq_th = np.zeros((len(dQ), n, W))
+            dq_th[:, 2:] = np.einsum("ij,kjw->kiw", st.S_inv, dQ)
+        feet = tr.feet if tr.feet is not None else m.feet_along(tr.q)
+        for f in FEET:
+            if f == stance_foot:
+                continue
+            z = feet[f][:, 1]
+            idx = np.arange(1, len(z) - 1) if TOUCHING_DOWN.get(lab) == f else np.arange(len(z))
+            if len(idx) == 0:
+                put("swing_foot_clearance", f"{lab}:{f}", "lower", np.zeros(W))
+                continue
+            k = int(idx[np.argmin(z[idx])])
+            J = _frame_jacobian(smdl, sdata, fl.Q[k], frames[f])
+            put("swing_foot_clearance", f"{lab}:{f}", "lower", J[2] @ dQ[k])
+        if stance_foot:
+            fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
+
+            def d_force(k, smdl=smdl, sdata=sdata, fl=fl, dQ=dQ, dV=dV, tau=tau, dtau=dtau):
+                qk, vk = fl.Q[k], fl.V[k]
+                ddq_dq, ddq_dv, minv = pin.computeABADerivatives(smdl, sdata, qk, vk, tau)
+                ddq = sdata.ddq.copy()
+                _, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(smdl, sdata, qk, vk, ddq)
+                lq = dhd_dq[:3] + dhd_da[:3] @ ddq_dq
+                lv = dhd_dv[:3] + dhd_da[:3] @ ddq_dv
+                return (lq @ dQ[k] + lv @ dV[k] + (dhd_da[:3] @ minv) @ dtau)[_XZ]
+
+            k = int(np.argmin(fz))
+            put("stance_force_compressive", lab, "lower", d_force(k)[1])
+            ok = np.flatnonzero(fz > 1e-6)
+            dr = np.zeros(W)
+            if len(ok):
+                ratios = np.abs(fx[ok]) / fz[ok]
+                k = int(ok[np.argmax(ratios)])
+                if ratios.max() < 1e3:
+                    dfx, dfz = d_force(k)
+                    dr = np.sign(fx[k]) * dfx / fz[k] - abs(fx[k]) * dfz / fz[k] ** 2
+            put("stance_friction", lab, "upper", dr)
+        if form.joint_limits:
+            qs = joint_quantities(m.coordinates, tr.q)
+            for name, values in qs.items():
+                for side, k in (("lower", int(np.argmin(values))), ("upper", int(np.argmax(values)))):
+                    put("joint_range", f"{lab}:{name}", side, joint_quantities(m.coordinates, dq_th[k].T)[name])
+
+    # ---------------------------------------------------------------- 5. transitions
+    trans = {}
+    for label, (before, after, at) in _LINKS.items():
+        foot = TRANSITION_FOOT[label]
+        t = g.transitions[label]
+        q = np.asarray(t.q, dtype=float)
+        dq = dcfg[at]
+        qd_b, qd_a = np.asarray(t.qd_before, dtype=float), np.asarray(t.qd_after, dtype=float)
+        dqb, dqa = dqd1[before], dqd0[after]
+        td = transition_derivatives(m, q, qd_b, qd_a, foot)
+        X = td.impulses
+        dX = td.d_q @ dq + td.d_qd_before @ dqb + td.d_qd_after @ dqa
+        vbar, dvbar = 0.5 * (qd_b + qd_a), 0.5 * (dqb + dqa)
+        C = m.impulse_columns(q, foot)
+        rates = C.T @ vbar
+        drates = C.T @ dvbar
+        dvf = {}
+        if foot is not None:
+            qp = P @ q
+            fid = m.foot_frame[foot]
+            Jf = (_frame_jacobian(mdl, data, qp, fid) @ P)[_XZ]
+            dJ = _jacobian_derivatives(mdl, data, qp, fid)
+
+            def dvel_dq(v, dJ=dJ):  # d(J_foot(q) v)/dq in thesis coordinates (x, z rows)
+                return (np.einsum("kij,j->ik", dJ, P @ v) @ P)[_XZ]
+
+            for side, v, dv in (("before", qd_b, dqb), ("after", qd_a, dqa)):
+                dvf[side] = Jf @ dv + dvel_dq(v) @ dq
+            drates[nj:nj + 2] += dvel_dq(vbar) @ dq
+            vf_b = Jf @ qd_b
+        works, dworks = X * rates, dX * rates[:, None] + X[:, None] * drates
+        ke_b = _ke(mdl, data, P, q, qd_b)
+        ke_a = _ke(mdl, data, P, q, qd_a)
+        ddke = (ke_a[1] - ke_b[1]) @ dq + ke_a[2] @ dqa - ke_b[2] @ dqb
+        trans[label] = (X, dX, works, dworks, ke_a[0] - ke_b[0], ddke)
+        if foot is None:
+            continue
+        ix, iz, ank = X[nj], X[nj + 1], X[nj + 2]
+        dix, diz, dank = dX[nj], dX[nj + 1], dX[nj + 2]
+        put("impulse_compressive", label, "lower", diz)
+        cone = np.zeros(W)
+        if iz > 1e-3 and abs(ix) / iz < 1e3:
+            cone = np.sign(ix) * dix / iz - abs(ix) * diz / iz ** 2
+        put("impulse_friction", label, "upper", cone)
+        put("ankle_impulse", label, "upper", np.sign(ank) * dank)
+        mag = math.hypot(ix, iz)
+        put("impulse_magnitude", label, "upper", (ix * dix + iz * diz) / mag if mag > 0 else np.zeros(W))
+        if label in TOUCHDOWNS:
+            put("touchdown_direction", label, "upper", dvf["before"][1])
+        else:
+            put("liftoff_direction", label, "lower", dvf["after"][1])
+        if label == "1b2":
+            put("touchdown_foot_velocity", "1b2", "upper", np.sign(vf_b[0]) * dvf["before"][0])
+
+    # geometry checks and the closure
+    _ca, dca, _fa, dfa = body_offset_jacobians(m, cfg["1a"][2:])
+    drise = dh - (dca[1] - dfa["rear"][1]) @ sel["1a"]
+    put("apex_height", "1a", "lower", drise)
+    for lab in PHASE_LABELS:
+        put("duration", lab, "lower", dT[lab])
+        put("duration_limit", lab, "upper", dT[lab])
+        put("forward_travel", lab, "lower", dspeed[lab])
+    dl = g.metrics.get("midflight_angular_momentum_mismatch", 0.0)
+    mom_scale = m.total_mass * speed * 0.3
+    put("midflight_closure", "1a1b", "upper", np.sign(dl) * dDL / mom_scale)
+
+    # ---------------------------------------------------------------- 6. energetics
+    parts, dparts = {}, {}
+    charged, dcharged = 0.0, np.zeros(W)
+    ke_parts, dke_parts = {}, {}
+    sm_grad = np.zeros(W)
+    min_iz, dmin_iz = math.inf, None
+    terms: dict[str, np.ndarray] = {}  # the signed pieces the work measures add up (refinement.cost_terms)
+    for label, (X, dX, works, dworks, dke, ddke) in trans.items():
+        foot = TRANSITION_FOOT[label]
+        contact = float(works[nj:].sum()) if foot is not None else 0.0
+        dcontact = dworks[nj:].sum(axis=0) if foot is not None else np.zeros(W)
+        joint_part = float(np.abs(works[:nj]).sum())
+        djoint = (np.sign(works[:nj])[:, None] * dworks[:nj]).sum(axis=0)
+        ground, dground = (contact, dcontact) if contact > 0.0 else (0.0, np.zeros(W))
+        charged, dcharged = charged + ground, dcharged + dground
+        parts[label], dparts[label] = joint_part + ground, djoint + dground
+        ke_parts[label], dke_parts[label] = abs(dke), np.sign(dke) * ddke
+        terms[f"kinetic_energy_change:{label}"] = ddke
+        for i, j in enumerate(m.joints):
+            terms[f"work:{label}:{j}"] = dworks[i]
+        if foot is not None:
+            terms[f"contact_work:{label}"] = dcontact
+        # SM (eq. 3.10; energetics.selection_objective)
+        sm_grad += 2.0 * (X[:nj, None] * dX[:nj]).sum(axis=0)
+        if foot is not None:
+            ix, iz, ank = X[nj], X[nj + 1], X[nj + 2]
+            dix, diz, dank = dX[nj], dX[nj + 1], dX[nj + 2]
+            sm_grad += 2.0 * ank * dank
+            sq = ix * ix + iz * iz
+            sm_grad += (0.1 if sq < IMPULSE_LIMIT ** 2 else 0.5) * 2.0 * (ix * dix + iz * diz)
+            ratio = abs(ix) / max(iz, 1e-3)
+            if ratio < 1e3:
+                dr = np.sign(ix) * dix / max(iz, 1e-3) - (abs(ix) * diz / iz ** 2 if iz > 1e-3 else 0.0)
+                sm_grad += (0.1 if ratio < FRICTION else 500.0) * dr
+            if iz < min_iz:
+                min_iz, dmin_iz = iz, diz
+    if min_iz < 0.0:
+        sm_grad += 1e3 * np.sign(min_iz) * dmin_iz
+    for lab, tq in stance_torque.items():
+        ((j, gval),) = tq.items()
+        fl, dQ, dV, tau, dtau, ms = samples[lab]
+        st = eng.stance[FOOT_OF[PHASE_KIND[lab]]]
+        column = m.torque_vector({j: 1.0})[2:] @ st.S_inv  # the angle's row on the tree's coordinates
+        angle = fl.Q @ column
+        dangle = np.einsum("j,kjw->kw", column, dQ)
+        steps_ = np.diff(angle)
+        tv, dtv = float(np.abs(steps_).sum()), (np.sign(steps_)[:, None] * np.diff(dangle, axis=0)).sum(axis=0)
+        parts[lab] = abs(gval) * tv
+        dparts[lab] = np.sign(gval) * dG[j] * tv + abs(gval) * dtv
+        # the stance's kinetic-energy change: end state from the trajectory's last sample
+        p = g.phases[lab]
+        qK = np.asarray(p.q1, dtype=float)
+        dqd_end = _stance_thesis(st, fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
+        dq_end = np.zeros((n, W))
+        dq_end[2:] = st.S_inv @ dQ[-1]
+        ke1 = _ke(mdl, data, P, qK, np.asarray(p.qd1, dtype=float))
+        ke0 = _ke(mdl, data, P, cfg[lab], np.asarray(p.qd0, dtype=float))
+        dke = ke1[0] - ke0[0]
+        ddke = ke1[1] @ dq_end + ke1[2] @ dqd_end - ke0[1] @ dcfg[lab] - ke0[2] @ dqd0[lab]
+        ke_parts[lab], dke_parts[lab] = abs(dke), np.sign(dke) * ddke
+        terms[f"kinetic_energy_change:{lab}"] = ddke
+        terms[f"stance_work:{lab}"] = dparts[lab]
+        sm_grad += 2.0 * gval * p.duration * (dG[j] * p.duration + gval * dT[lab])
+    d_act = sum(dparts.values())
+    d_ke = sum(dke_parts.values())
+    d_joint = d_act - dcharged
+    total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint}[form.cost]
+    weight = m.total_mass * GRAVITY
+    out["cost_of_transport"] = ch.total(total / (weight * sl))
+    out["selection_objective"] = ch.total(sm_grad)
+    out["actuator_work"] = ch.total(d_act)
+    out["kinetic_energy_work"] = ch.total(d_ke)
+    out["joint_work"] = ch.total(d_joint)
+    for key, grad in terms.items():
+        out[key] = ch.total(grad)
+    for c, key in zip(checks, keys, strict=True):
+        grad = grads.get((c.name, c.where, c.side))
+        if grad is None:
+            continue
+        out[f"{key}/{c.side}" if key in dup else key] = ch.total(grad)
+    return out
+
+
+__all__ = ["stride_gradients"]

@@ -1,0 +1,130 @@
+"""Exact gradients of a whole stride (``evaluate_gait(..., gradients=True)``) against central
+differences of ``evaluate_gait`` itself: the cost of transport, SM, the work measures and their
+pieces, and every constraint check, at a feasible study gait of each model (the `default`
+variant's at 7.5 m/s) and at a perturbed built-in seed."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import pinospine as ps
+from pinospine import stride
+from pinospine.formulation import formulation as make_formulation
+
+ROOT = Path(__file__).resolve().parents[1]
+# |dl| of the solved closure is a kink at zero: its gradient is exactly zero on the solved
+# manifold, its differences are the closure's rounding
+KINKED = {"midflight_closure@1a1b"}
+
+
+def _values(g) -> dict[str, float]:
+    out = {"cost_of_transport": g.cost_of_transport, "selection_objective": g.selection_objective,
+           "actuator_work": g.metrics["actuator_work"], "kinetic_energy_work": g.metrics["kinetic_energy_work"],
+           "joint_work": g.metrics["joint_work"]}
+    keys = [f"{c.name}@{c.where}" for c in g.constraint_values]
+    dup = {k for k in keys if keys.count(k) > 1}
+    for c, k in zip(g.constraint_values, keys, strict=True):
+        out[f"{k}/{c.side}" if k in dup else k] = c.value
+    for label, t in g.transitions.items():
+        out[f"kinetic_energy_change:{label}"] = t.kinetic_energy_change
+        for j in g.joints:
+            out[f"work:{label}:{j}"] = t.work_by_joint[j]
+        if t.foot is not None:
+            out[f"contact_work:{label}"] = t.work_by_joint["foot_force"] + t.work_by_joint["ankle"]
+    for lab in ("2", "4"):
+        p = g.phases[lab]
+        out[f"kinetic_energy_change:{lab}"] = g.metrics["stance_kinetic_energy_change"][lab]
+        out[f"stance_work:{lab}"] = g.metrics["actuator_work_parts"][lab]
+        del p
+    return out
+
+
+def _study_gait(kind: str):
+    path = ROOT / "docs" / "study" / "default.jsonl.gz"
+    with gzip.open(path, "rt") as f:
+        for line in f:
+            r = json.loads(line)
+            if r["model"] == kind and r["feasible"] and r["stage"] == "optimisation" and r["speed"] == 7.5:
+                return r["speed"], r["stride_frequency"], np.asarray(json.loads(r["gait"])["decision"], dtype=float)
+    raise AssertionError(f"no feasible {kind} gait at 7.5 m/s in {path}")
+
+
+def _check(model, speed, sf, x, form, samples_per_step, monkeypatch):
+    monkeypatch.setattr(stride, "CLOSURE_SOLVED", 1e-14)  # the closure solved far below the differences' step
+
+    def ev(v, gradients=False):
+        return ps.evaluate_gait(model, speed, sf, v, table=False, samples_per_step=samples_per_step,
+                                formulation=form, gradients=gradients)
+
+    g = ev(x, True)
+    assert g.complete and g.gradients is not None
+    plain = ev(x)  # the same evaluation, without the gradients
+    assert plain.gradients is None and plain.cost_of_transport == g.cost_of_transport
+    x0 = np.asarray(g.decision, dtype=float)
+    names = ps.decision_names(model, with_torques=True, timing=form.timing)
+    steps = np.array([1e-4 if n.startswith("torque") else 1e-6 if n in ("timing.T2", "timing.T4") else 1e-5
+                      for n in names])
+    base = _values(g)
+    assert set(base) <= set(g.gradients), sorted(set(base) - set(g.gradients))
+    fd = {k: np.zeros(len(x0)) for k in base}
+    # what the central difference cannot resolve: the evaluation's own noise (its solves'
+    # tolerances, ~1e-12 of a value) over the step, or a kink inside the step; both show in the
+    # second difference |f(x+e) + f(x-e) - 2 f(x)| / (2 e), a smooth function's being f'' e / 2
+    slack = {k: np.zeros(len(x0)) for k in base}
+    for j in range(len(x0)):
+        e = np.zeros(len(x0))
+        e[j] = steps[j]
+        up, down = _values(ev(x0 + e)), _values(ev(x0 - e))
+        for k in base:
+            fd[k][j] = (up[k] - down[k]) / (2 * steps[j])
+            slack[k][j] = abs(up[k] + down[k] - 2.0 * base[k]) / (2 * steps[j])
+    worst, rel = [], []
+    for k in base:
+        if k in KINKED:
+            continue
+        scale = max(float(np.abs(fd[k]).max()), 1e-3)
+        err = np.abs(g.gradients[k] - fd[k])
+        rel.append(float(err.max()) / scale)
+        worst.append((float((np.maximum(err - slack[k], 0.0)).max()) / scale, k))
+    worst.sort(reverse=True)
+    print(f"{model.kind} x{samples_per_step}: {len(worst)} outputs, largest relative difference {max(rel):.1e}, "
+          f"median {np.median(rel):.1e}; beyond the difference's resolution {worst[0][0]:.1e} ({worst[0][1]})")
+    assert np.median(rel) < 1e-7
+    bad = [w for w in worst if w[0] > 1e-6]
+    assert not bad, bad[:5]
+    return g
+
+
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, monkeypatch):
+    model = ps.load_model(kind)
+    speed, sf, x = _study_gait(kind)
+    form = make_formulation(None)  # the default formulation (the study's `default` variant)
+    g = _check(model, speed, sf, x, form, 1, monkeypatch)
+    assert g.feasible, [v.name for v in g.violations]
+
+
+def test_gradients_match_central_differences_with_denser_samples_and_mean_speed_timing(monkeypatch):
+    model = ps.load_model("articulated")
+    form = make_formulation(None, timing="mean_speed", cost="kinetic_energy")
+    x = np.concatenate([ps.default_seed(model, 7.5, 3.0, timing="mean_speed"), [-50.0, -40.0]])
+    rng = np.random.default_rng(2)
+    x[:5 * (model.n - 2)] += rng.normal(size=5 * (model.n - 2)) * 0.02
+    _check(model, 7.5, 3.0, x, form, 2, monkeypatch)
+
+
+def test_gradients_of_a_stride_that_does_not_complete_are_none_and_bad_values_refused():
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    x[5 * (m.n - 2)] = 40.0  # the front foot planted 40 m ahead: no stride
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, gradients=True)
+    assert not g.complete and g.gradients is None
+    with pytest.raises(ps.PinospineError, match="gradients must be True or False"):
+        ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m, 7.5, 1.5), table=False, gradients="yes")
+    assert math.isfinite(ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m, 7.5, 1.5), table=False).cost_of_transport)
