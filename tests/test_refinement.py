@@ -196,9 +196,10 @@ def test_a_neighbour_pass_resumes_without_repeating_its_neighbours(annealed, tmp
     attempts and skips the point."""
     db = tmp_path / "n.sqlite"
     rows = search_rows(annealed, budget="quick", rng=0)
-    # a neighbour half a metre per second faster whose stored gait claims to cost less: a
-    # start for POINT (its decision is converted by the continuation's timing rule)
-    near = [dict(r, speed=8.0, cost_of_transport=r["cost_of_transport"] / 2) for r in rows]
+    # a neighbour half a metre per second faster whose stored gait claims to cost far less (so
+    # that POINT, refined, never looks cheaper than it): a start for POINT (its decision is
+    # converted by the continuation's timing rule)
+    near = [dict(r, speed=8.0, cost_of_transport=r["cost_of_transport"] / 1000) for r in rows]
     with ResultStore(db) as store:
         store.put_point(rows)
         store.put_point(near)
@@ -272,3 +273,18 @@ def test_docs_search_refinement_forms_table_is_generated():
     text = tool.DOC.read_text()
     for form in tool.FORMS:
         assert f"`{form}` at" in text
+
+
+def test_exact_gradients_reach_a_cheaper_gait_in_fewer_evaluations(annealed):
+    """The default (exact gradients, one evaluation an SLSQP iteration) against forward
+    differences (one evaluation per free variable and iteration), same start and budget."""
+    from pinospine.refinement import GRADIENTS
+
+    assert GRADIENTS == "exact"
+    exact = ps.refine_gait(*POINT, annealed.x, budget=400)
+    diff = ps.refine_gait(*POINT, annealed.x, budget=400, gradients="differences")
+    assert exact.improved and exact.gait.feasible
+    assert exact.evaluations < diff.evaluations
+    assert exact.gait.cost_of_transport <= diff.gait.cost_of_transport * 1.05
+    with pytest.raises(PinospineError, match="gradients must be one of 'exact', 'differences'"):
+        ps.refine_gait(*POINT, annealed.x, gradients="adjoint")

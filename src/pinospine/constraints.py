@@ -196,7 +196,8 @@ def _rows() -> tuple[Constraint, ...]:
         c("midflight_closure", "upper", CLOSURE_TOLERANCE, CLOSURE_TOLERANCE, "1a1b", "§3.2.4", "",
           "|dL| / (m v a) <= 1e-4: angular momentum about the centre of mass equal across mid-flight"),
         c("swing_foot_clearance", "lower", 0.0, 0.05, "phase:foot", "added", "m",
-          "every non-stance foot at z >= 0 (the touching-down foot only before its touchdown instant)",
+          "every non-stance foot at z >= 0 (the touching-down foot only before its touchdown instant, the "
+          "foot that just lifted off only after its lift-off)",
           GROUND_TOLERANCE),
         c("touchdown_direction", "upper", 0.0, 0.5, "1b2, 34", "added", "m/s",
           "the touching-down foot moves downward (vz <= 0)", FOOT_DIRECTION_TOLERANCE),

@@ -35,6 +35,8 @@ LIFTOFFS = ("23", "41a")
 # the foot that touches down at the end of a flight phase (it may touch the ground only at its
 # last sample)
 TOUCHING_DOWN = {"1b": "front", "3": "rear"}
+# the foot that left the ground at a flight's start (it is on the ground at the first sample)
+LIFTED_OFF = {"3": "front", "1a": "rear"}
 
-__all__ = ["LIFTOFFS", "PHASE_KIND", "PHASE_LABELS", "STANCE_FOOT", "STANCE_LABELS", "TOUCHDOWNS",
+__all__ = ["LIFTED_OFF", "LIFTOFFS", "PHASE_KIND", "PHASE_LABELS", "STANCE_FOOT", "STANCE_LABELS", "TOUCHDOWNS",
            "TOUCHING_DOWN", "TRANSITION_FOOT", "TRANSITION_LABELS", "TRANSITION_PHASES", "WAYPOINTS"]

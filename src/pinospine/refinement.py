@@ -7,11 +7,14 @@ stride (:data:`pinospine.constraints.CONSTRAINTS`, each check a separate inequal
 :func:`~pinospine.constraints.margin`, in the constraint's natural scale, kept at least
 :data:`MARGIN` inside its bound) within a box around the starting gait.
 
-Gradients: forward differences of the whole evaluation, one evaluation per free variable, every
-check's derivative from the same evaluations (the step :data:`STEP` times each variable's scale
-:data:`SCALES`; the evaluation is smooth to about 1e-9 — the fixed points' tolerance, the
-accuracy check and the closure's stopping test — so the derivatives are good to about 1e-4 of
-their size). The cost sums absolute values (each joint impulse's work, or eq. 3.11's
+Gradients (:data:`GRADIENTS`): by default the stride's exact gradients
+(:func:`pinospine.stride_gradients.stride_gradients`, computed only where SLSQP asks for
+derivatives: about one evaluation an iteration); or forward differences of the whole evaluation,
+one evaluation per free variable, every check's derivative from the same evaluations (the step
+:data:`STEP` times each variable's scale :data:`SCALES`; the evaluation is smooth to about 1e-9 —
+the fixed points' tolerance, the accuracy check and the closure's stopping test — so the
+derivatives are good to about 1e-4 of their size). A stride that does not complete has no
+gradients: its derivatives are the differences. The cost sums absolute values (each joint impulse's work, or eq. 3.11's
 kinetic-energy changes), which have a kink where a term crosses zero; by default the
 refinement takes them in epigraph form (:data:`ABSOLUTE`, :func:`cost_terms`): one slack
 variable per term, minimised, with ``slack >= term`` and ``slack >= -term`` as two smooth
@@ -20,8 +23,7 @@ least value over a phase's samples, so the sample that attains it can switch; a 
 torque's work is the total variation of its angle over the samples) SLSQP sees piece by
 piece, and a kink can stall it; it then stops with its best point and the record says why.
 Strides that do not complete count as violating every check by 1 (scaled), which sends the
-line search back. Exact gradients (implicit differentiation of the
-fixed points) would replace the differences without changing anything else here.
+line search back.
 
 Deterministic: no random numbers; the same start and options give the same result (with a
 private fixed-point table). The best feasible stride evaluated anywhere (line-search points and
@@ -57,10 +59,13 @@ STEP = 1e-5  # forward-difference step, in units of SCALES
 MARGIN = 1e-3  # every check kept this far inside its bound (its natural scale), for the dense re-check
 INCOMPLETE_MARGIN = -1.0  # the margin of every check of a stride that does not complete
 BUDGET = 1500  # evaluations (difference points included)
-MAX_ITERATIONS = 60  # SLSQP iterations
+MAX_ITERATIONS = 60  # SLSQP iterations (forward differences: each costs one evaluation per free variable)
+MAX_ITERATIONS_EXACT = 500  # SLSQP iterations with exact gradients (about one evaluation each)
 FTOL = 1e-7  # SLSQP's stopping test on the cost of transport
 ABSOLUTE_FORMS = ("epigraph", "direct", "chained")
 ABSOLUTE = "epigraph"  # how the cost's absolute values are treated (refine_gait's ``absolute``; docs/search.md)
+GRADIENT_METHODS = ("exact", "differences")
+GRADIENTS = "exact"  # refine_gait's ``gradients``: exact (stride_gradients) or forward differences (docs/search.md)
 
 
 @dataclass(frozen=True)
@@ -146,9 +151,10 @@ class _Problem:
     kink). Evaluations memoised, forward-difference derivatives in ``z`` (those in ``s`` are
     exact), the evaluation budget and the best feasible stride seen."""
 
-    def __init__(self, m, speed, sf, x0, free, scale, form, table, samples_per_step, budget, t0, epigraph=True):
+    def __init__(self, m, speed, sf, x0, free, scale, form, table, samples_per_step, budget, t0, epigraph=True,
+                 exact=False):
         self.m, self.speed, self.sf, self.form, self.table = m, speed, sf, form, table
-        self.epigraph = epigraph
+        self.epigraph, self.exact = epigraph, exact
         self.x0, self.free, self.scale = x0, free, scale
         self.samples, self.budget, self.t0 = samples_per_step, budget, t0
         self.count = 0
@@ -197,6 +203,48 @@ class _Problem:
         self.memo[key] = out
         return out
 
+    def exact_derivatives(self, g: GaitResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``d smooth/dz, d terms/dz, d margins/dz`` from the stride's exact gradients
+        (:func:`pinospine.stride_gradients.stride_gradients` of the evaluated stride, computed
+        only where SLSQP asks for derivatives; the epigraph form's pieces as :func:`cost_terms`
+        adds them up)."""
+        from .constraints import CONSTRAINTS
+        from .stride_gradients import gradient_keys, stride_gradients
+        from .torque_mapping import model_for
+
+        m = self.m
+        gr = stride_gradients(model_for(m, self.form), g)
+        dz = self.scale[self.free]
+
+        def on_z(v):
+            return np.asarray(v, dtype=float)[..., self.free] * dz
+
+        weight_sl = m.total_mass * GRAVITY * g.stride_length
+        if not self.epigraph:
+            dsmooth, dterms = on_z(gr["cost_of_transport"]), np.zeros((0, self.nz))
+        elif g.formulation.cost in ("actuator_work", "joint_work"):
+            rows = [gr[f"work:{lab}:{j}"] for lab in g.transitions for j in m.joints]
+            smooth = sum((gr[f"stance_work:{lab}"] for lab in ("2", "4") if f"stance_work:{lab}" in gr),
+                         np.zeros(len(g.decision)))
+            if g.formulation.cost == "actuator_work":
+                half = [0.5 * gr[f"contact_work:{lab}"] for lab, t in g.transitions.items() if t.foot is not None]
+                smooth = smooth + sum(half)
+                rows += half
+            dsmooth, dterms = on_z(smooth) / weight_sl, on_z(np.array(rows)) / weight_sl
+        else:
+            rows = [gr[f"kinetic_energy_change:{lab}"] for lab in g.transitions]
+            rows += [gr[f"kinetic_energy_change:{lab}"] for lab in ("2", "4")]
+            dsmooth, dterms = np.zeros(self.nz), on_z(np.array(rows)) / weight_sl
+        by_key = {}
+        for c, key in zip(g.constraint_values, gradient_keys(g.constraint_values), strict=True):
+            grad = gr.get(key)
+            if grad is not None:
+                sign = 1.0 if c.side == "lower" else -1.0
+                by_key[(c.name, c.where, c.side)] = sign * on_z(grad) / CONSTRAINTS[c.name].scale_at(c.bound)
+        zero = np.zeros(self.nz)
+        dc = np.array([by_key.get(k, zero) for k in self.keys]) if self.keys else np.zeros((0, self.nz))
+        return dsmooth, dterms, dc
+
     def values(self, y: np.ndarray) -> tuple[float, np.ndarray]:
         y = np.asarray(y, dtype=float)
         z, s = y[:self.nz], y[self.nz:]
@@ -214,6 +262,15 @@ class _Problem:
         eye = np.eye(nt)
         dc[nc:nc + nt, nz:] = eye
         dc[nc + nt:, nz:] = eye
+        g0 = self.stride(z)[3]
+        if self.exact and g0.complete:  # the stride's exact gradients
+            dsmooth, dterms, dcz = self.exact_derivatives(g0)
+            df[:nz] = dsmooth
+            dc[:nc, :nz] = dcz
+            if nt:
+                dc[nc:nc + nt, :nz] = -dterms
+                dc[nc + nt:, :nz] = dterms
+            return df, dc
         for i in range(nz):
             zi = z.copy()
             zi[i] += STEP
@@ -234,7 +291,8 @@ class _Problem:
 
 def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=None, budget: int = BUDGET,
                 table: FixedPointTable | None = None, samples_per_step: int = 1,
-                optimise_torques: bool = True, absolute: str | None = None) -> Refinement:
+                optimise_torques: bool = True, absolute: str | None = None,
+                gradients: str | None = None) -> Refinement:
     """Refine a gait locally: minimise its cost of transport subject to every feasibility check.
 
     Parameters
@@ -260,6 +318,11 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         How the absolute values the cost of transport sums are treated (default
         :data:`ABSOLUTE`): ``"epigraph"``, one slack per term and two smooth inequalities
         (:func:`cost_terms`); ``"direct"``, the cost itself, each absolute value a kink.
+    gradients : {"exact", "differences"}, optional
+        How the derivatives are had (default :data:`GRADIENTS`): ``"exact"``, every stride
+        evaluated with its exact gradients (``evaluate_gait(gradients=True)``; a stride that
+        does not complete falls back to differences); ``"differences"``, forward differences
+        (one evaluation per free variable).
 
     Returns
     -------
@@ -269,9 +332,13 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
     absolute = ABSOLUTE if absolute is None else absolute
     if absolute not in ABSOLUTE_FORMS:
         raise PinospineError(f"absolute must be one of {', '.join(map(repr, ABSOLUTE_FORMS))}; got {absolute!r}")
+    gradients = GRADIENTS if gradients is None else gradients
+    if gradients not in GRADIENT_METHODS:
+        raise PinospineError(f"gradients must be one of {', '.join(map(repr, GRADIENT_METHODS))}; got {gradients!r}")
     if absolute == "chained":
         return _chained(m, speed_stride=(speed, stride_frequency), x=x, formulation=formulation, budget=budget,
-                        table=table, samples_per_step=samples_per_step, optimise_torques=optimise_torques)
+                        table=table, samples_per_step=samples_per_step, optimise_torques=optimise_torques,
+                        gradients=gradients)
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 1:
@@ -303,7 +370,7 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
     if not free.any():
         return Refinement(start, start, False, 0, 0, "no free variables", time.perf_counter() - t0)
     prob = _Problem(m, speed, sf, x0, free, scale, form, table, samples_per_step, int(budget), t0,
-                    epigraph=absolute == "epigraph")
+                    epigraph=absolute == "epigraph", exact=gradients == "exact")
     prob.zlo, prob.zhi = (lo[free] - x0[free]) / scale[free], (hi[free] - x0[free]) / scale[free]
     z0 = np.zeros(int(free.sum()))
     try:
@@ -335,7 +402,8 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         res = minimize(lambda z: prob.values(z)[0], z0, jac=lambda z: grads(z)[0], method="SLSQP", bounds=zb,
                        constraints=[{"type": "ineq", "fun": lambda z: prob.values(z)[1],
                                      "jac": lambda z: grads(z)[1]}],
-                       options={"maxiter": MAX_ITERATIONS, "ftol": FTOL}, callback=count)
+                       options={"maxiter": MAX_ITERATIONS_EXACT if gradients == "exact" else MAX_ITERATIONS,
+                                "ftol": FTOL}, callback=count)
         status = str(res.message)
         iterations[0] = int(getattr(res, "nit", iterations[0]))
     except Stop:
@@ -349,13 +417,14 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
                       tuple(prob.history))
 
 
-def _chained(m, speed_stride, x, formulation, budget, table, samples_per_step, optimise_torques) -> Refinement:
+def _chained(m, speed_stride, x, formulation, budget, table, samples_per_step, optimise_torques,
+             gradients="differences") -> Refinement:
     """Half the budget in the direct form, the rest in epigraph form from where it ended."""
     speed, sf = speed_stride
     if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 2:
         raise PinospineError(f"budget must be an integer number of evaluations >= 2 (chained), got {budget!r}")
     kw = {"formulation": formulation, "table": table, "samples_per_step": samples_per_step,
-          "optimise_torques": optimise_torques}
+          "optimise_torques": optimise_torques, "gradients": gradients}
     first = refine_gait(m, speed, sf, x, budget=int(budget) // 2, absolute="direct", **kw)
     rest = max(int(budget) - first.evaluations, 1)
     second = refine_gait(m, speed, sf, first.gait.decision, budget=rest, absolute="epigraph", **kw)
@@ -371,4 +440,5 @@ def _chained(m, speed_stride, x, formulation, budget, table, samples_per_step, o
                       first.wall_time + second.wall_time, history)
 
 
-__all__ = ["BOX", "BUDGET", "MARGIN", "Refinement", "cost_terms", "refine_gait", "variable_scales"]
+__all__ = ["BOX", "BUDGET", "GRADIENTS", "GRADIENT_METHODS", "MARGIN", "Refinement", "cost_terms", "refine_gait",
+           "variable_scales"]

@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
-from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
+from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .energetics import actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
@@ -338,7 +338,11 @@ class StrideProblem:
                 if f == stance_foot:
                     continue
                 z = along[f][:, 1]
-                zz = z[1:-1] if TOUCHING_DOWN.get(label) == f else z
+                # the touching-down foot before its touchdown instant, the foot that just lifted
+                # off after its lift-off (both on the ground there by construction: a check at
+                # those samples is 0 whatever the stride, and a refinement could not keep it
+                # inside its bound)
+                zz = z[1 if LIFTED_OFF.get(label) == f else 0: -1 if TOUCHING_DOWN.get(label) == f else None]
                 zmin = float(zz.min()) if len(zz) else 0.0
                 self.checks.append(Check("swing_foot_clearance", f"{label}:{f}", "lower", zmin, clearance.bound))
                 if clearance.violated(zmin):

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from .constraints import FRICTION, IMPULSE_LIMIT, joint_quantities
 from .coordinates import FEET
-from .cycle import PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
+from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .decision import decision_size, split
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import GRAVITY
@@ -228,8 +228,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         samples[lab] = (fl, dX[:, :ms], dX[:, ms:], tau, dtau, ms)
 
     checks = list(g.constraint_values)
-    keys = [f"{c.name}@{c.where}" for c in checks]
-    dup = {k for k in keys if keys.count(k) > 1}
+    keys = gradient_keys(checks)
     grads: dict[tuple, np.ndarray] = {}  # (name, where, side) -> (W,)
 
     def put(name, where, side, value):
@@ -256,7 +255,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
             if f == stance_foot:
                 continue
             z = feet[f][:, 1]
-            idx = np.arange(1, len(z) - 1) if TOUCHING_DOWN.get(lab) == f else np.arange(len(z))
+            idx = np.arange(len(z))[1 if LIFTED_OFF.get(lab) == f else 0: -1 if TOUCHING_DOWN.get(lab) == f else None]
             if len(idx) == 0:
                 put("swing_foot_clearance", f"{lab}:{f}", "lower", np.zeros(W))
                 continue
@@ -435,10 +434,19 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         out[key] = ch.total(grad)
     for c, key in zip(checks, keys, strict=True):
         grad = grads.get((c.name, c.where, c.side))
-        if grad is None:
-            continue
-        out[f"{key}/{c.side}" if key in dup else key] = ch.total(grad)
+        if grad is not None:
+            out[key] = ch.total(grad)
     return out
 
 
-__all__ = ["stride_gradients"]
+def gradient_keys(checks) -> list[str]:
+    """The key of each check's entry in ``GaitResult.gradients``: ``name@where``, and
+    ``name@where/side`` where one place has two checks (a joint range's two limits)."""
+    keys = [f"{c.name}@{c.where}" for c in checks]
+    seen: dict[str, int] = {}
+    for k in keys:
+        seen[k] = seen.get(k, 0) + 1
+    return [f"{k}/{c.side}" if seen[k] > 1 else k for k, c in zip(keys, checks, strict=True)]
+
+
+__all__ = ["gradient_keys", "stride_gradients"]
