@@ -6,7 +6,8 @@ turn a plain ``kernel.shoot``, a shoot with the initial-velocity sensitivities t
 use, ``kernel.flow`` (the full derivative ``d[q1; v1]/d[q0, v0, tau, h]``) and
 ``fixed_point_derivatives`` of the converged fixed point, 20 calls each, ``N`` rounds; each ratio
 (to the plain shoot) is the median over rounds of the ratios within a round, so a shared
-machine's load cancels as far as it can.
+machine's load cancels as far as it can. Then, per model, a warm ``evaluate_gait`` with and
+without ``gradients=True`` (the whole stride's exact gradients), alternating.
 """
 
 from __future__ import annotations
@@ -56,6 +57,30 @@ def rows(rounds: int = 15, calls: int = 20) -> list[dict]:
     return out
 
 
+def gait_rows(rounds: int = 7) -> list[dict]:
+    """Per built-in model: a warm ``evaluate_gait`` at the reference stride (the search's setting,
+    one sample per step, a table pre-filled by one evaluation) with and without
+    ``gradients=True``, alternating; median times (s) and their ratio."""
+    from pinospine.fixed_point_table import FixedPointTable
+
+    out = []
+    for name in ("rigid", "articulated"):
+        ref = reference(name)
+        table = FixedPointTable(None)
+        args = (ref.model, ref.speed, ref.stride_frequency, ref.x)
+        ps.evaluate_gait(*args, table=table, samples_per_step=1)
+        plain, grad = [], []
+        for _ in range(rounds):
+            for flag, acc in ((False, plain), (True, grad)):
+                t0 = time.perf_counter()
+                for _ in range(5):
+                    ps.evaluate_gait(*args, table=table, samples_per_step=1, gradients=flag)
+                acc.append((time.perf_counter() - t0) / 5)
+        out.append({"model": name, "plain_s": statistics.median(plain), "gradients_s": statistics.median(grad),
+                    "ratio": statistics.median(g / p for g, p in zip(grad, plain, strict=True))})
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.derivatives", description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=15, help="alternating rounds (default: %(default)s)")
@@ -66,6 +91,11 @@ def main(argv=None) -> int:
     for r in rows(args.rounds):
         print(f"| {r['model']} | {r['phase']} | {r['kernel']} | {r['steps']} | {1e6 * r['shoot_s']:.0f} µs | "
               f"{r['shoot_sens/shoot']:.2f}× | {r['flow/shoot']:.2f}× | {r['fixed_point_derivatives/shoot']:.2f}× |")
+    print()
+    print("| model | warm evaluate_gait | with gradients=True | ratio |")
+    print("| --- | --- | --- | --- |")
+    for r in gait_rows():
+        print(f"| {r['model']} | {1e3 * r['plain_s']:.2f} ms | {1e3 * r['gradients_s']:.2f} ms | {r['ratio']:.1f}× |")
     return 0
 
 

@@ -76,7 +76,7 @@ def torque_matrix(model, phase: str) -> np.ndarray:
 
 
 def fixed_point_derivatives(model, fp: FixedPoint, q_start, q_end, torques=None, *,
-                            max_step: float | None = None) -> FixedPointDerivatives:
+                            max_step: float | None = None, flow=None) -> FixedPointDerivatives:
     """The exact derivatives of a converged fixed point (:func:`pinospine.solve_fixed_point`)
     with respect to its start and end configurations, its duration and its joint torques.
 
@@ -92,6 +92,9 @@ def fixed_point_derivatives(model, fp: FixedPoint, q_start, q_end, torques=None,
     max_step : float, optional
         The largest integration step it was solved with (s): the number of steps follows from it
         and the duration, as in the solve.
+    flow : pinospine.kernel.base.Flow, optional
+        The phase's shot from the fixed point's start with its derivatives, when the caller has
+        it (``kernel.flow`` at the solve's step count; a different count is refused).
 
     Returns
     -------
@@ -112,7 +115,12 @@ def fixed_point_derivatives(model, fp: FixedPoint, q_start, q_end, torques=None,
     n, nj = model.n, len(model.joints)
     q0s, _target = system.conditions(q_start, q_end)
     v0s = system.velocity(fp.qd0)
-    f = eng.kernel.flow(phase, q0s, v0s, tau, fp.duration, steps)
+    if flow is None:
+        f = eng.kernel.flow(phase, q0s, v0s, tau, fp.duration, steps)
+    elif flow.n_steps != steps:
+        raise ValueError(f"flow: integrated in {flow.n_steps} steps, the fixed point in {steps}")
+    else:
+        f = flow
     m = len(q0s)
     D = f.D
     B = torque_matrix(model, phase)  # system torque per joint torque

@@ -37,7 +37,7 @@ from .decision import decision_size, split
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import GRAVITY
 from .phase_derivatives import _stance_thesis, fixed_point_derivatives, torque_matrix
-from .phases import FOOT_OF, engine
+from .phases import FOOT_OF, engine, n_steps_for
 from .transition_derivatives import transition_derivatives
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -173,12 +173,26 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     stance_torque = {"2": {"hip_front": G["hip_front"]}, "4": {"hip_rear": G["hip_rear"]}}
 
     # ---------------------------------------------------------------- 3. fixed points
+    # each phase's shot on its trajectory's grid, with every grid point's derivatives (the
+    # fixed point's own when the trajectory is the converged shot's grid)
+    flows = {}
+    for lab in PHASE_LABELS:
+        p = g.phases[lab]
+        kind = PHASE_KIND[lab]
+        system = eng.systems[kind]
+        a, b = ends[lab]
+        tau = eng.system_torque(kind, stance_torque.get(lab, {}))
+        q0s = system.conditions(cfg[a], cfg[b])[0]
+        flows[lab] = eng.kernel.flow(kind, q0s, system.velocity(p.qd0), tau, p.duration, len(p.trajectory.t) - 1,
+                                     grid=True)
     dqd0, dqd1, dtorq = {}, {}, {}
     for lab in PHASE_LABELS:
         a, b = ends[lab]
         q_end = cfg[b] + (shift if lab == "1a" else 0.0)
         tq = stance_torque.get(lab, {})
-        fpd = fixed_point_derivatives(m, g.phases[lab].fixed_point, cfg[a], q_end, tq, max_step=steps.get(lab))
+        same = flows[lab].n_steps == n_steps_for(g.phases[lab].duration, steps.get(lab), PHASE_KIND[lab])
+        fpd = fixed_point_derivatives(m, g.phases[lab].fixed_point, cfg[a], q_end, tq, max_step=steps.get(lab),
+                                      flow=flows[lab] if same else None)
         inputs = np.zeros((2 * n + 1 + nj, W))
         inputs[:n], inputs[n:2 * n], inputs[2 * n] = dcfg[a], dcfg[b], dT[lab]
         dt_j = np.zeros((nj, W))
@@ -211,9 +225,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         tq = stance_torque.get(lab, {})
         tau = eng.system_torque(kind, tq)
         q0s = system.conditions(cfg[a], cfg[b])[0]
-        v0s = system.velocity(p.qd0)
         K = len(tr.t) - 1
-        fl = eng.kernel.flow(kind, q0s, v0s, tau, p.duration, K, grid=True)
+        fl = flows[lab]
         if kind == "flight":
             dq0s, dv0s = P @ dcfg[a], P @ dqd0[lab]
         else:
