@@ -166,3 +166,21 @@ def test_physical_limits_scale_by_dynamic_similarity():
     assert excess("ankle_impulse", 2 * s.ankle_impulse, s.ankle_impulse) == pytest.approx(1.0)
     assert ankle.violated(1.01 * s.ankle_impulse, s.ankle_impulse) and not ankle.violated(s.ankle_impulse,
                                                                                           s.ankle_impulse)
+
+
+def test_swing_foot_clearance_leaves_out_the_instants_a_foot_is_on_the_ground_by_construction(kernel):
+    """The touching-down foot's last sample and the lifting-off foot's first sample are on the
+    ground whatever the stride: the check is over the other samples (a check that is 0 at every
+    stride would sit on its bound, and the refinement could not keep a margin to it)."""
+    import pinospine as ps
+    from pinospine.cycle import LIFTED_OFF, TOUCHING_DOWN
+
+    assert LIFTED_OFF == {"3": "front", "1a": "rear"} and TOUCHING_DOWN == {"1b": "front", "3": "rear"}
+    m = ps.load_model("rigid")
+    g = ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m, 7.5, 1.5), table=False, samples_per_step=1)
+    values = {c.where: c.value for c in g.constraint_values if c.name == "swing_foot_clearance"}
+    for label, foot in LIFTED_OFF.items():
+        z = g.phases[label].trajectory.feet[foot][:, 1]
+        assert abs(z[0]) < 1e-9  # on the ground at lift-off
+        assert values[f"{label}:{foot}"] == pytest.approx(z[1:].min(), abs=1e-15)
+        assert values[f"{label}:{foot}"] > 1e-6  # the seed's foot rises
