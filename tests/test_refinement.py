@@ -275,6 +275,21 @@ def test_docs_search_refinement_forms_table_is_generated():
         assert f"`{form}` at" in text
 
 
+def test_docs_search_effort_table_is_generated():
+    """docs/search.md's table of annealing against annealing + refinement is what
+    tools/search_effort.py makes of the convergence searches (docs/study/convergence-default.csv)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "tools" / "search_effort.py"
+    spec = importlib.util.spec_from_file_location("search_effort", path)
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    assert tool.CSV.is_file()
+    assert tool.main(["--check"]) == 0
+    assert "| rigid | `quick` |" in tool.table()
+
+
 def test_exact_gradients_reach_a_cheaper_gait_in_fewer_evaluations(annealed):
     """The default (exact gradients, one evaluation an SLSQP iteration) against forward
     differences (one evaluation per free variable and iteration), same start and budget."""
