@@ -180,7 +180,7 @@ def test_trajectory_feet_and_pinned_foot(model, phase):
 
 
 @pytest.mark.parametrize("foot", ps.FEET)
-def test_stance_ground_force_helper_matches_the_kernel_on_fresh_data(model, foot):
+def test_stance_ground_force_helper_matches_the_kernel_on_fresh_data(model, foot, monkeypatch):
     """``StanceModel.ground_force`` places the ankle itself (``pin.rnea`` leaves the joint
     placements as it found them): on a fresh ``Data`` it agrees with the kernel's samples."""
     import pinocchio as pin
@@ -192,6 +192,6 @@ def test_stance_ground_force_helper_matches_the_kernel_on_fresh_data(model, foot
     rng = np.random.default_rng(3)
     Q, V, tau = rng.normal(size=st.nv) * 0.3, rng.normal(size=st.nv), rng.normal(size=st.nv) * 10
     _, _, F = eng.kernel.samples(f"{foot}_stance", Q[None], V[None], tau, eng.sample_points[f"{foot}_stance"][:1], 1)
-    st.data = st.model.createData()
+    monkeypatch.setattr(st, "data", st.model.createData())  # a fresh Data (restored afterwards)
     a = pin.aba(st.model, st.model.createData(), Q, V, tau)
     np.testing.assert_allclose(st.ground_force(Q, V, a), F[0, 0:3:2], rtol=1e-10, atol=1e-9)

@@ -15,6 +15,7 @@ import pytest
 
 import pinospine as ps
 from pinospine import stride
+from pinospine.decision import decision_size
 from pinospine.formulation import formulation as make_formulation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,19 +56,20 @@ def _study_gait(kind: str):
     raise AssertionError(f"no feasible {kind} gait at 7.5 m/s in {path}")
 
 
-def _check(model, speed, sf, x, form, samples_per_step, monkeypatch):
+def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="solve"):
     monkeypatch.setattr(stride, "CLOSURE_SOLVED", 1e-14)  # the closure solved far below the differences' step
 
     def ev(v, gradients=False):
         return ps.evaluate_gait(model, speed, sf, v, table=False, samples_per_step=samples_per_step,
-                                formulation=form, gradients=gradients)
+                                formulation=form, gradients=gradients, closure=closure)
 
     g = ev(x, True)
     assert g.complete and g.gradients is not None
     plain = ev(x)  # the same evaluation, without the gradients
     assert plain.gradients is None and plain.cost_of_transport == g.cost_of_transport
     x0 = np.asarray(g.decision, dtype=float)
-    names = ps.decision_names(model, with_torques=True, timing=form.timing)
+    names = ps.decision_names(model, with_torques=len(x0) > decision_size(model, timing=form.timing),
+                              timing=form.timing)
     steps = np.array([1e-4 if n.startswith("torque") else 1e-6 if n in ("timing.T2", "timing.T4") else 1e-5
                       for n in names])
     base = _values(g)
@@ -77,7 +79,15 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch):
     # tolerances, ~1e-12 of a value) over the step, or a kink inside the step; both show in the
     # second difference |f(x+e) + f(x-e) - 2 f(x)| / (2 e), a smooth function's being f'' e / 2
     slack = {k: np.zeros(len(x0)) for k in base}
+    from pinospine.decision import torque_limit
+
+    # a stance torque at its bound (an optimum's often is) cannot be differenced both ways: its
+    # column is left out (the seeded cases check the torque columns)
+    skip = [j for j, n in enumerate(names)
+            if n.startswith("torque") and abs(x0[j]) > torque_limit(model) - 2 * steps[j]]
     for j in range(len(x0)):
+        if j in skip:
+            continue
         e = np.zeros(len(x0))
         e[j] = steps[j]
         up, down = _values(ev(x0 + e)), _values(ev(x0 - e))
@@ -90,8 +100,11 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch):
             continue
         scale = max(float(np.abs(fd[k]).max()), 1e-3)
         err = np.abs(g.gradients[k] - fd[k])
+        err[skip] = 0.0
         rel.append(float(err.max()) / scale)
-        worst.append((float((np.maximum(err - slack[k], 0.0)).max()) / scale, k))
+        # (the second difference estimates a kink's share of the difference from curved pieces:
+        # a few per cent of slack on it)
+        worst.append((float((np.maximum(err - 1.05 * slack[k], 0.0)).max()) / scale, k))
     worst.sort(reverse=True)
     print(f"{model.kind} x{samples_per_step}: {len(worst)} outputs, largest relative difference {max(rel):.1e}, "
           f"median {np.median(rel):.1e}; beyond the difference's resolution {worst[0][0]:.1e} ({worst[0][1]})")
@@ -106,7 +119,19 @@ def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, monk
     model = ps.load_model(kind)
     speed, sf, x = _study_gait(kind)
     form = make_formulation(None)  # the default formulation (the study's `default` variant)
-    g = _check(model, speed, sf, x, form, 1, monkeypatch)
+    # an optimum sits on kinks (work terms at zero, active bounds): a feasible gait next to it,
+    # the angles moved by ~1e-3 rad (the first of a fixed series of moves that stays feasible)
+    na = model.n - 2
+    def moves():
+        for size in (1e-3, 3e-4, 1e-4, 3e-5):
+            for seed in range(10):
+                yield x + np.concatenate([np.random.default_rng(seed).normal(size=5 * na) * size,
+                                          np.zeros(len(x) - 5 * na)])
+
+    moved = next((v for v in moves() if ps.evaluate_gait(model, speed, sf, v, table=False, samples_per_step=1,
+                                                         formulation=form).feasible), None)
+    assert moved is not None, "no feasible gait next to the study's"
+    g = _check(model, speed, sf, moved, form, 1, monkeypatch)
     assert g.feasible, [v.name for v in g.violations]
 
 
@@ -117,6 +142,57 @@ def test_gradients_match_central_differences_with_denser_samples_and_mean_speed_
     rng = np.random.default_rng(2)
     x[:5 * (model.n - 2)] += rng.normal(size=5 * (model.n - 2)) * 0.02
     _check(model, 7.5, 3.0, x, form, 2, monkeypatch)
+
+
+@pytest.mark.parametrize("case", ["dissertation_mapping+force_limit+joint_work", "constraint_closure+no_torques"])
+def test_gradients_match_central_differences_under_the_other_options(case, monkeypatch):
+    """The formulation options and evaluation modes the gradients branch on: the dissertation's
+    torque mapping (stance torques on the torso too), the impulse bound as a check, the joints'
+    work as the cost; the closure as a constraint (the apex pitch fixed), a decision without the
+    stance torques."""
+    if case.startswith("dissertation"):
+        model = ps.load_model("rigid")
+        form = make_formulation(None, torque_mapping="dissertation", force_limit=50.0, cost="joint_work")
+        x = np.concatenate([ps.default_seed(model, 7.5, 1.5), [-50.0, -40.0]])
+        speed, sf, closure = 7.5, 1.5, "solve"
+    else:
+        model = ps.load_model("articulated")
+        form = make_formulation(None)
+        x = ps.default_seed(model, 7.5, 3.0)
+        speed, sf, closure = 7.5, 3.0, "constraint"
+    rng = np.random.default_rng(3)
+    x[:5 * (model.n - 2)] += rng.normal(size=5 * (model.n - 2)) * 0.02
+    g = _check(model, speed, sf, x, form, 1, monkeypatch, closure=closure)
+    assert ("impulse_magnitude@1b2" in g.gradients) == (form.force_limit is not None)
+
+
+def test_an_open_closure_is_differentiated_with_the_pitch_held(monkeypatch):
+    """A complete stride whose solved closure stayed open (its iterations ran out): delta is held
+    where the solve left it, so the closure check's gradient is how x moves the mismatch."""
+    m = ps.load_model("rigid")
+    x = np.concatenate([ps.default_seed(m, 7.5, 1.5), [-50.0, -40.0]])
+    x[0] += 0.05
+    monkeypatch.setattr(stride, "CLOSURE_ITERATIONS", 0)
+    g = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, samples_per_step=1, gradients=True)
+    assert g.complete and any(v.name == "midflight_closure" for v in g.violations)
+    e = np.zeros(len(x))
+    e[3] = 1e-5
+
+    def closure(v):
+        h = ps.evaluate_gait(m, 7.5, 1.5, v, table=False, samples_per_step=1)
+        return next(c.value for c in h.constraint_values if c.name == "midflight_closure")
+
+    fd = (closure(x + e) - closure(x - e)) / 2e-5
+    assert g.gradients["midflight_closure@1a1b"][3] == pytest.approx(fd, rel=1e-5)
+
+
+def test_stride_gradients_checks_its_arguments():
+    m = ps.load_model("rigid")
+    g = ps.evaluate_gait(m, 7.5, 1.5, ps.default_seed(m, 7.5, 1.5), table=False, samples_per_step=1)
+    with pytest.raises(ps.PinospineError, match="closure"):
+        ps.stride_gradients(m, g, closure="constrain")
+    with pytest.raises(ValueError, match="model: a articulated model"):
+        ps.stride_gradients(ps.load_model("articulated"), g)
 
 
 def test_gradients_of_a_stride_that_does_not_complete_are_none_and_bad_values_refused():

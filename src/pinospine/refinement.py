@@ -148,8 +148,8 @@ class _Problem:
     decision variables in units of :data:`SCALES`, ``s`` one slack per absolute value the cost
     sums, :func:`cost_terms`); objective ``smooth(z) + sum(s)``; constraints every check's
     margin and ``s >= |term(z)|`` as two smooth inequalities (so a term crossing zero is no
-    kink). Evaluations memoised, forward-difference derivatives in ``z`` (those in ``s`` are
-    exact), the evaluation budget and the best feasible stride seen."""
+    kink). Evaluations memoised, derivatives in ``z`` exact (``exact``) or by forward
+    differences (those in ``s`` are exact), the evaluation budget and the best feasible stride seen."""
 
     def __init__(self, m, speed, sf, x0, free, scale, form, table, samples_per_step, budget, t0, epigraph=True,
                  exact=False):
@@ -263,8 +263,14 @@ class _Problem:
         dc[nc:nc + nt, nz:] = eye
         dc[nc + nt:, nz:] = eye
         g0 = self.stride(z)[3]
-        if self.exact and g0.complete:  # the stride's exact gradients
-            dsmooth, dterms, dcz = self.exact_derivatives(g0)
+        exact = None
+        if self.exact and g0.complete:  # the stride's exact gradients (a singular solve: differences)
+            try:
+                exact = self.exact_derivatives(g0)
+            except np.linalg.LinAlgError:
+                exact = None
+        if exact is not None:
+            dsmooth, dterms, dcz = exact
             df[:nz] = dsmooth
             dc[:nc, :nz] = dcz
             if nt:
@@ -319,10 +325,10 @@ def refine_gait(model, speed: float, stride_frequency: float, x, *, formulation=
         :data:`ABSOLUTE`): ``"epigraph"``, one slack per term and two smooth inequalities
         (:func:`cost_terms`); ``"direct"``, the cost itself, each absolute value a kink.
     gradients : {"exact", "differences"}, optional
-        How the derivatives are had (default :data:`GRADIENTS`): ``"exact"``, every stride
-        evaluated with its exact gradients (``evaluate_gait(gradients=True)``; a stride that
-        does not complete falls back to differences); ``"differences"``, forward differences
-        (one evaluation per free variable).
+        How the derivatives are had (default :data:`GRADIENTS`): ``"exact"``, the exact
+        gradients of the stride SLSQP differentiates at (:func:`pinospine.stride_gradients`;
+        a stride that does not complete, or a singular solve in them, falls back to
+        differences); ``"differences"``, forward differences (one evaluation per free variable).
 
     Returns
     -------

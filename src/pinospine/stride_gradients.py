@@ -30,14 +30,18 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from . import _checks
+from . import stride as _stride
 from .constraints import FRICTION, IMPULSE_LIMIT, joint_quantities
 from .coordinates import FEET
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .decision import decision_size, split
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
-from .models import GRAVITY
+from .models import GRAVITY, load_model
 from .phase_derivatives import _stance_thesis, fixed_point_derivatives, torque_matrix
 from .phases import FOOT_OF, engine, n_steps_for
+from .stride import MOMENT_ARM
+from .torque_mapping import model_for
 from .transition_derivatives import transition_derivatives
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -96,13 +100,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
 
     Parameters
     ----------
-    model : QuadrupedModel
-        The model ``g`` was evaluated on, with its formulation's torque mapping
-        (:func:`pinospine.torque_mapping.model_for`).
+    model : QuadrupedModel or str
+        The model ``g`` was evaluated on (its formulation's torque mapping is applied here).
     g : GaitResult
         A complete stride (``g.complete``), as :func:`pinospine.evaluate_gait` returned it.
     closure : {"solve", "constraint"}
-        The closure it was evaluated with.
+        The closure it was evaluated with (the result does not record it: pass the same).
 
     Returns
     -------
@@ -118,7 +121,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     """
     if not g.complete:
         raise ValueError("g must be a complete stride (its gradients need every phase)")
-    m, form = model, g.formulation
+    closure = _checks.choice("closure", closure, ("solve", "constraint"))
+    form = g.formulation
+    m = model_for(load_model(model), form)  # the torque mapping the stride was evaluated with
+    if m.kind != g.kind or m.n != len(g.coordinates):
+        raise ValueError(f"model: a {m.kind} model with {m.n} coordinates; g is a {g.kind} stride of "
+                         f"{len(g.coordinates)}")
     eng = engine(m)
     mdl, data = m.pin_model, m.pin_model.createData()
     P, n, na, nj = m.cmap.P, m.n, m.n - 2, len(m.joints)
@@ -210,7 +218,14 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
 
     dDL = (d_momentum(q1b, g.phases["1b"].qd0, dq1b, dqd0["1b"])
            - d_momentum(cfg["1a"], g.phases["1a"].qd0, dcfg["1a"], dqd0["1a"]))
-    if closure == "solve" and dDL[N] != 0.0:
+    # the solved closure keeps DL at zero: delta follows x. A closure the solve left open (its
+    # iterations ran out, or its slope or a re-solve failed: the stride is complete, the
+    # midflight_closure check violated) is differentiated with delta held where the solve left
+    # it, as closure="constraint" is: its check's gradient then says how x moves DL.
+    dl = g.metrics.get("midflight_angular_momentum_mismatch", 0.0)
+    mom_scale = m.total_mass * speed * MOMENT_ARM
+    solved = math.isfinite(dl) and abs(dl) <= _stride.CLOSURE_SOLVED * max(mom_scale, 1.0)
+    if closure == "solve" and solved and dDL[N] != 0.0:
         ch.ddelta = -dDL[:N] / dDL[N]
     out: dict[str, np.ndarray] = {}
 
@@ -366,8 +381,6 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         put("duration", lab, "lower", dT[lab])
         put("duration_limit", lab, "upper", dT[lab])
         put("forward_travel", lab, "lower", dspeed[lab])
-    dl = g.metrics.get("midflight_angular_momentum_mismatch", 0.0)
-    mom_scale = m.total_mass * speed * 0.3
     put("midflight_closure", "1a1b", "upper", np.sign(dl) * dDL / mom_scale)
 
     # ---------------------------------------------------------------- 6. energetics

@@ -93,7 +93,7 @@ class Flow:
     n_steps`` the step; the views below name its blocks. With ``grid``, ``Q, V`` ``(k + 1, n)``
     and ``G`` ``(k + 1, 2n, 3n + 1)`` hold every grid point's state and derivative (point ``j``
     lies at time ``j h``, so its derivative by the duration at fixed ``n_steps`` is its ``h``
-    column times ``j / k``)."""
+    column over ``k``)."""
 
     q1: np.ndarray
     v1: np.ndarray
