@@ -75,6 +75,11 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "the default formulation searched from scratch (annealing, each search ending with the local "
             "refinement) instead of from the eq. 3.11 gaits: whether the default's answer depends on where its "
             "searches started", refine=True),
+    Variant("default_searched", DEFAULT, False,
+            "the default formulation searched from scratch on the whole grid, each search ending with the local "
+            "refinement by exact gradients (the quick budget, escalated while infeasible, neighbours' gaits as "
+            "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
+            refine=True),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
