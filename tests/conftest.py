@@ -44,6 +44,16 @@ def pinned_velocity(m, q, qd, foot):
     return qd - np.linalg.pinv(J) @ (J @ qd)
 
 
+def system_state(m, eng, phase, rng, spread=0.4, vscale=1.0):
+    """A random state of ``phase``'s system (its own coordinates): the flight model's, or a
+    stance tree's with the foot at rest."""
+    q, qd = random_state(m, rng, spread=spread, vscale=vscale)
+    if phase == "flight":
+        return m.cmap.to_pin(q), m.cmap.to_pin(qd)
+    foot = phase.split("_")[0]
+    return eng.stance[foot].to_tree(q, pinned_velocity(m, q, qd, foot))
+
+
 @pytest.fixture(scope="session")
 def kernel():
     """The compiled kernel module, or skip (fail when PINOSPINE_REQUIRE_KERNEL=1)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import pinned_velocity, random_state
+from conftest import pinned_velocity, random_state, system_state
 
 import pinospine as ps
 from pinospine import phases
@@ -24,13 +24,7 @@ def kernels(model, kernel):
 @pytest.mark.parametrize("phase", ["flight", "front_stance", "rear_stance"])
 def test_shots_agree(model, kernels, phase):
     eng, py, cc = kernels
-    rng = np.random.default_rng(41)
-    q, qd = random_state(model, rng, spread=0.4, vscale=1.0)
-    if phase == "flight":
-        q0, v0 = model.cmap.to_pin(q), model.cmap.to_pin(qd)
-    else:
-        foot = phase.split("_")[0]
-        q0, v0 = eng.stance[foot].to_tree(q, pinned_velocity(model, q, qd, foot))
+    q0, v0 = system_state(model, eng, phase, np.random.default_rng(41))
     tau = eng.system_torque(phase, {"hip_rear": 30.0, "knee_front": -10.0})
     for steps in (4, 17):
         a = py.shoot(phase, q0, v0, tau, 0.08, steps, True)

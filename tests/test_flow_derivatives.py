@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import pinned_velocity, random_state
+from conftest import system_state
 
 from pinospine import phases
 from pinospine.kernel import PythonKernel
@@ -17,13 +17,7 @@ def _setup(model, phase, seed=7):
 
     eng = phases.PhaseEngine(model, kernel="python")
     systems = {name: k[0] for name, k in eng.kernel.systems.items()}
-    rng = np.random.default_rng(seed)
-    q, qd = random_state(model, rng, spread=0.4, vscale=1.0)
-    if phase == "flight":
-        q0, v0 = model.cmap.to_pin(q), model.cmap.to_pin(qd)
-    else:
-        foot = phase.split("_")[0]
-        q0, v0 = eng.stance[foot].to_tree(q, pinned_velocity(model, q, qd, foot))
+    q0, v0 = system_state(model, eng, phase, np.random.default_rng(seed))
     tau = eng.system_torque(phase, {"hip_rear": 30.0, "knee_front": -10.0, "hip_front": 12.0})
     return PythonKernel(systems, eng.method), CompiledKernel(systems, eng.method), q0, v0, tau
 

@@ -258,16 +258,22 @@ def test_a_start_that_does_not_complete_is_refined_in_the_direct_form(annealed, 
     assert ref.gait.feasible
 
 
-def test_docs_search_refinement_forms_table_is_generated():
-    """docs/search.md's table of the refinement's absolute-value forms is what
-    tools/refinement_forms.py makes of the stored measurement (docs/study/refinement-forms.csv)."""
+def _tool(name: str):
+    """A script of tools/ loaded as a module."""
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "tools" / "refinement_forms.py"
-    spec = importlib.util.spec_from_file_location("refinement_forms", path)
+    path = Path(__file__).resolve().parents[1] / "tools" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
+    return tool
+
+
+def test_docs_search_refinement_forms_table_is_generated():
+    """docs/search.md's table of the refinement's absolute-value forms is what
+    tools/refinement_forms.py makes of the stored measurement (docs/study/refinement-forms.csv)."""
+    tool = _tool("refinement_forms")
     assert tool.CSV.is_file()
     assert tool.main(["--check"]) == 0
     text = tool.DOC.read_text()
@@ -278,13 +284,7 @@ def test_docs_search_refinement_forms_table_is_generated():
 def test_docs_search_effort_table_is_generated():
     """docs/search.md's table of annealing against annealing + refinement is what
     tools/search_effort.py makes of the convergence searches (docs/study/convergence-default.csv)."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[1] / "tools" / "search_effort.py"
-    spec = importlib.util.spec_from_file_location("search_effort", path)
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
+    tool = _tool("search_effort")
     assert tool.CSV.is_file()
     assert tool.main(["--check"]) == 0
     assert "| rigid | `quick` |" in tool.table()
