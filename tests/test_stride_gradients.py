@@ -46,14 +46,14 @@ def _values(g) -> dict[str, float]:
     return out
 
 
-def _study_gait(kind: str):
+def _study_gaits(kind: str):
+    """The `default` study variant's feasible gaits of ``kind`` at 7.5 m/s, in file order."""
     path = ROOT / "docs" / "study" / "default.jsonl.gz"
     with gzip.open(path, "rt") as f:
         for line in f:
             r = json.loads(line)
             if r["model"] == kind and r["feasible"] and r["stage"] == "optimisation" and r["speed"] == 7.5:
-                return r["speed"], r["stride_frequency"], np.asarray(json.loads(r["gait"])["decision"], dtype=float)
-    raise AssertionError(f"no feasible {kind} gait at 7.5 m/s in {path}")
+                yield r["speed"], r["stride_frequency"], np.asarray(json.loads(r["gait"])["decision"], dtype=float)
 
 
 def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="solve"):
@@ -117,20 +117,27 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="so
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
 def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, monkeypatch):
     model = ps.load_model(kind)
-    speed, sf, x = _study_gait(kind)
     form = make_formulation(None)  # the default formulation (the study's `default` variant)
-    # an optimum sits on kinks (work terms at zero, active bounds): a feasible gait next to it,
-    # the angles moved by ~1e-3 rad (the first of a fixed series of moves that stays feasible)
+    # an optimum sits on kinks (work terms at zero, active bounds): a feasible gait next to one,
+    # the angles moved by ~1e-4-1e-3 rad (the first of a fixed series of moves, over the study's
+    # gaits at 7.5 m/s in file order, that stays feasible), else the first optimum itself
     na = model.n - 2
-    def moves():
-        for size in (1e-3, 3e-4, 1e-4, 3e-5):
-            for seed in range(10):
-                yield x + np.concatenate([np.random.default_rng(seed).normal(size=5 * na) * size,
-                                          np.zeros(len(x) - 5 * na)])
 
-    moved = next((v for v in moves() if ps.evaluate_gait(model, speed, sf, v, table=False, samples_per_step=1,
-                                                         formulation=form).feasible), None)
-    assert moved is not None, "no feasible gait next to the study's"
+    def moves():
+        for speed, sf, x in _study_gaits(kind):
+            for size in (1e-3, 3e-4, 1e-4):
+                for seed in range(5):
+                    yield speed, sf, x + np.concatenate([np.random.default_rng(seed).normal(size=5 * na) * size,
+                                                         np.zeros(len(x) - 5 * na)])
+        # (optima whose impulses sit on their bounds move out of them at any of these: the first
+        # optimum itself, its kinks left to the second differences)
+        yield next(_study_gaits(kind))
+
+    found = next(((sp, f, v) for sp, f, v in moves()
+                  if ps.evaluate_gait(model, sp, f, v, table=False, samples_per_step=1, formulation=form).feasible),
+                 None)
+    assert found is not None, "no feasible gait next to the study's"
+    speed, sf, moved = found
     g = _check(model, speed, sf, moved, form, 1, monkeypatch)
     assert g.feasible, [v.name for v in g.violations]
 
