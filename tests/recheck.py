@@ -112,7 +112,10 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         cot = total / (24.0 * 9.81 * doc["stride_length"])
         np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-3)
         return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}
-    np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9)
+    # (eq. 3.11's sum of |kinetic-energy changes|, each recomputed to ~1e-12 J: an optimum that
+    # drives them all to zero, as eq. 3.11's do under the refinement, has a total of 1e-7 J, so
+    # the comparison also allows 1e-10 J)
+    np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9, atol=1e-10)
     cot = total / (24.0 * 9.81 * doc["stride_length"])
-    np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9)
+    np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9, atol=1e-10 / (24.0 * 9.81))
     return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}

@@ -40,7 +40,9 @@ def test_stored_study_gaits_reevaluate_to_their_numbers(path):
     for r in rows:
         g = ps.reevaluate(json.loads(r["gait"]))
         assert g.feasible, (r["model"], r["speed"], r["stride_frequency"], [v.to_dict() for v in g.violations])
-        assert g.cost_of_transport == pytest.approx(r["cost_of_transport"], rel=1e-6)
+        # (eq. 3.11's optima under the refinement drive the cost of transport to ~1e-9, the level
+        # of the evaluation's own noise: there the comparison is absolute, to 1e-10)
+        assert g.cost_of_transport == pytest.approx(r["cost_of_transport"], rel=1e-6, abs=1e-10)
         if r["model"] not in checked:
             recheck(json.loads(g.to_json()))
             checked.add(r["model"])
