@@ -41,13 +41,17 @@ class Variant:
     source: str | None = None
     # every search of its sweep ends with the local refinement (search_gait(refine=True))
     refine: bool = False
+    # stride frequencies added to the dissertation's per model (1/s): a grid both backs share
+    extra_frequencies: tuple = ()
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
 
     def frequencies(self, model: str) -> tuple[float, ...]:
         f = PAPER_FREQUENCIES[model]
-        return f[::2] if self.thin else f
+        f = f[::2] if self.thin else f
+        extra = dict(self.extra_frequencies).get(model, ())
+        return tuple(sorted(set(float(v) for v in f) | set(extra)))
 
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
@@ -80,6 +84,11 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "refinement by exact gradients (the quick budget, escalated while infeasible, neighbours' gaits as "
             "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
             refine=True),
+    Variant("common_grid", DEFAULT, False,
+            "`default_searched` with the stride-frequency ranges of the two backs extended over each other's "
+            "(rigid up to 4.5 /s, articulated down to 0.9 /s): the dissertation's grids give the backs different "
+            "ranges, and the articulated optima sit at its top frequencies", refine=True,
+            extra_frequencies=(("rigid", (3.3, 3.6, 3.9, 4.2, 4.5)), ("articulated", (0.9, 1.2, 1.5, 1.8)))),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
