@@ -90,6 +90,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     speed = _checks.positive("speed", speed)
     sf = _checks.positive("stride_frequency", stride_frequency)
     closure = _checks.choice("closure", closure, ("solve", "constraint"))
+    if not isinstance(gradients, bool):  # checked before any work
+        raise PinospineError(f"gradients must be True or False, got {gradients!r}")
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             cost=cost,
                             force_limit=... if force_limit is None else force_limit)
@@ -116,15 +118,12 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     if geo.violations:
         return problem.incomplete(geo.violations)
     g = problem.evaluate()
-    if gradients is not False:
-        if gradients is not True:
-            raise PinospineError(f"gradients must be True or False, got {gradients!r}")
-        if g.complete:
-            from dataclasses import replace
+    if gradients and g.complete:
+        from dataclasses import replace
 
-            from .stride_gradients import stride_gradients
+        from .stride_gradients import stride_gradients
 
-            g = replace(g, gradients=stride_gradients(m, g, closure=closure))
+        g = replace(g, gradients=stride_gradients(m, g, closure=closure))
     return g
 
 

@@ -210,10 +210,9 @@ class _Problem:
         adds them up)."""
         from .constraints import CONSTRAINTS
         from .stride_gradients import gradient_keys, stride_gradients
-        from .torque_mapping import model_for
 
         m = self.m
-        gr = stride_gradients(model_for(m, self.form), g)
+        gr = stride_gradients(m, g)  # (it applies the stride's torque mapping)
         dz = self.scale[self.free]
 
         def on_z(v):

@@ -191,16 +191,17 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         a, b = ends[lab]
         tau = eng.system_torque(kind, stance_torque.get(lab, {}))
         q0s = system.conditions(cfg[a], cfg[b])[0]
-        flows[lab] = eng.kernel.flow(kind, q0s, system.velocity(p.qd0), tau, p.duration, len(p.trajectory.t) - 1,
-                                     grid=True)
+        flows[lab] = (eng.kernel.flow(kind, q0s, system.velocity(p.qd0), tau, p.duration, len(p.trajectory.t) - 1,
+                                      grid=True), tau)
     dqd0, dqd1, dtorq = {}, {}, {}
     for lab in PHASE_LABELS:
         a, b = ends[lab]
         q_end = cfg[b] + (shift if lab == "1a" else 0.0)
         tq = stance_torque.get(lab, {})
-        same = flows[lab].n_steps == n_steps_for(g.phases[lab].duration, steps.get(lab), PHASE_KIND[lab])
+        fl = flows[lab][0]
+        same = fl.n_steps == n_steps_for(g.phases[lab].duration, steps.get(lab), PHASE_KIND[lab])
         fpd = fixed_point_derivatives(m, g.phases[lab].fixed_point, cfg[a], q_end, tq, max_step=steps.get(lab),
-                                      flow=flows[lab] if same else None)
+                                      flow=fl if same else None)
         inputs = np.zeros((2 * n + 1 + nj, W))
         inputs[:n], inputs[n:2 * n], inputs[2 * n] = dcfg[a], dcfg[b], dT[lab]
         dt_j = np.zeros((nj, W))
@@ -236,19 +237,16 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         tr = p.trajectory
         kind = PHASE_KIND[lab]
         system = eng.systems[kind]
-        a, b = ends[lab]
-        tq = stance_torque.get(lab, {})
-        tau = eng.system_torque(kind, tq)
-        q0s = system.conditions(cfg[a], cfg[b])[0]
+        a = ends[lab][0]
         K = len(tr.t) - 1
-        fl = flows[lab]
+        fl, tau = flows[lab]
         if kind == "flight":
             dq0s, dv0s = P @ dcfg[a], P @ dqd0[lab]
         else:
             S = system.st.S
             dq0s, dv0s = S @ dcfg[a][2:], S @ dqd0[lab][2:]
         dtau = torque_matrix(m, kind) @ dtorq[lab]
-        ms = len(q0s)
+        ms = len(fl.q1)
         Gk = fl.G
         dX = (np.einsum("kij,jw->kiw", Gk[:, :, :ms], dq0s) + np.einsum("kij,jw->kiw", Gk[:, :, ms:2 * ms], dv0s)
               + np.einsum("kij,jw->kiw", Gk[:, :, 2 * ms:3 * ms], dtau)
