@@ -43,6 +43,9 @@ class Variant:
     refine: bool = False
     # stride frequencies added to the dissertation's per model (1/s): a grid both backs share
     extra_frequencies: tuple = ()
+    # the variant this one changes one modelling choice of: the report compares the two at
+    # the grid points both computed (docs/study.md, "Each option against the default")
+    baseline: str | None = None
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
@@ -53,6 +56,13 @@ class Variant:
         extra = dict(self.extra_frequencies).get(model, ())
         return tuple(sorted(set(float(v) for v in f) | set(extra)))
 
+
+# Above the dissertation's top stride frequency (4.5 /s), added to `common_grid` for both backs
+# because the low-speed optima of both sat at 4.5 /s: a minimum at a grid's edge is not a
+# minimum. 6.0 /s (a 1.0-1.5 m stride at 6-9 m/s, 0.17 s a stride) is above anything measured
+# in running dogs (about 2-4 strides/s); it is in the grid to find where the model's cost turns
+# up, not as a claim that such strides are anatomical.
+_ABOVE = (4.8, 5.1, 5.4, 5.7, 6.0)
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default", DEFAULT, False,
@@ -72,7 +82,22 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "the dissertation's formulation as written: mean-speed timing, Appendix B's NON-PHYSICAL torque "
             "mapping, no joint ranges, eq. 3.11's cost"),
     Variant("mean_speed", Formulation("mean_speed", "physical", True, None), True,
-            "the default with mean-speed timing: isolates what free timing changes"),
+            "the default with mean-speed timing, searched from scratch with the refinement: isolates what free "
+            "timing changes (compare `default_searched` at the same points)",
+            refine=True, baseline="default_searched"),
+    Variant("no_joint_limits", Formulation("free", "physical", False, None), True,
+            "the default without the anatomical joint ranges, searched from scratch with the refinement: isolates "
+            "what the ranges change (compare `default_searched` at the same points)",
+            refine=True, baseline="default_searched"),
+    Variant("force_limit_work", Formulation("free", "physical", True, 50.0), True,
+            "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint, searched from "
+            "scratch with the refinement",
+            refine=True, baseline="default_searched"),
+    Variant("dissertation_work", Formulation("mean_speed", "dissertation", False, None), True,
+            "the dissertation's formulation as written (mean-speed timing, Appendix B's NON-PHYSICAL torque "
+            "mapping, no joint ranges) measured by the actuator work instead of eq. 3.11, searched from scratch "
+            "with the refinement",
+            refine=True, baseline="default_searched"),
     Variant("force_limit", Formulation("free", "physical", True, 50.0, KINETIC_ENERGY), True,
             "the `kinetic_energy` variant with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
     Variant("default_annealed", DEFAULT, True,
@@ -84,11 +109,17 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "refinement by exact gradients (the quick budget, escalated while infeasible, neighbours' gaits as "
             "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
             refine=True),
+    Variant("default_paper", DEFAULT, False,
+            "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
+            "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "
+            "the end-to-end measurement of the paper preset (docs/search.md)", refine=True),
     Variant("common_grid", DEFAULT, False,
             "`default_searched` with the stride-frequency ranges of the two backs extended over each other's "
-            "(rigid up to 4.5 /s, articulated down to 0.9 /s): the dissertation's grids give the backs different "
-            "ranges, and the articulated optima sit at its top frequencies", refine=True,
-            extra_frequencies=(("rigid", (3.3, 3.6, 3.9, 4.2, 4.5)), ("articulated", (0.9, 1.2, 1.5, 1.8)))),
+            "(rigid up to 4.5 /s, articulated down to 0.9 /s) and then both up to 6.0 /s: the dissertation's grids "
+            "give the backs different ranges, and the low-speed optima of both sat at 4.5 /s, the top of the "
+            "first common grid", refine=True,
+            extra_frequencies=(("rigid", (3.3, 3.6, 3.9, 4.2, 4.5) + _ABOVE),
+                               ("articulated", (0.9, 1.2, 1.5, 1.8) + _ABOVE))),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",

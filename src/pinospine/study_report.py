@@ -353,6 +353,54 @@ def refinement_section(root: str | Path = ".") -> str:
                    "range", "median evaluations"], table)
 
 
+def _back_ratio(best: dict, speed: float) -> float:
+    """Articulated/rigid ratio of the best CoT at ``speed`` in a :func:`best_by_speed` dict."""
+    a, r = best.get(("articulated", speed)), best.get(("rigid", speed))
+    return a["cost_of_transport"] / r["cost_of_transport"] if a and r else math.nan
+
+
+def option_section(all_rows: dict[str, list[dict]]) -> str:
+    """Each variant with a ``baseline`` against it at the grid points both computed: per model,
+    the points feasible in both, the median and range of the CoT ratio variant / baseline over
+    them, and the mean stance fraction and largest vertical impulse of both at those points;
+    then per speed the articulated/rigid ratio of the best CoT over those points under each."""
+    table, ratios = [], []
+    for name, v in VARIANTS.items():
+        if v.baseline is None or not all_rows.get(name) or not all_rows.get(v.baseline):
+            continue
+        base = {(r["model"], r["speed"], r["stride_frequency"]): r for r in all_rows[v.baseline]}
+        pairs = [(r, base[k]) for r in all_rows[name]
+                 if (k := (r["model"], r["speed"], r["stride_frequency"])) in base]
+        for m in MODELS:
+            both = [(a, b) for a, b in pairs if a["model"] == m and a["feasible"] and b["feasible"]
+                    and a["cost_of_transport"] > 0 and b["cost_of_transport"] > 0]
+            only = sum(1 for a, b in pairs if a["model"] == m and a["feasible"] and not b["feasible"])
+            lost = sum(1 for a, b in pairs if a["model"] == m and b["feasible"] and not a["feasible"])
+            if not both:
+                continue
+            rr = np.array([a["cost_of_transport"] / b["cost_of_transport"] for a, b in both])
+            table.append([f"`{name}`", m, f"{len(both)} (+{only}, −{lost})", _f(float(np.median(rr)), ".2f"),
+                          f"{_f(float(rr.min()), '.2f')}–{_f(float(rr.max()), '.2f')}",
+                          f"{_f(float(np.mean([a['stance_fraction'] for a, _ in both])), '.2f')} / "
+                          f"{_f(float(np.mean([b['stance_fraction'] for _, b in both])), '.2f')}",
+                          f"{_f(float(np.mean([abs(a['max_vertical_impulse']) for a, _ in both])), '.1f')} / "
+                          f"{_f(float(np.mean([abs(b['max_vertical_impulse']) for _, b in both])), '.1f')}"])
+        on = [a for a, _ in pairs]
+        off = [b for _, b in pairs]
+        bo, bb = best_by_speed(on), best_by_speed(off)
+        cells = []
+        for sp in sorted({r["speed"] for r in on}):
+            cells.append(f"{_f(sp, 'g')}: {_f(_back_ratio(bo, sp), '.2f')} ({_f(_back_ratio(bb, sp), '.2f')})")
+        ratios.append(f"- `{name}` against `{v.baseline}`: " + "; ".join(cells) + " m/s")
+    if not table:
+        return "Not computed yet (no variant with a baseline has stored points)."
+    return (_table(["variant", "model", "points feasible in both (+ only in the variant, − only in the baseline)",
+                    "median CoT variant / baseline", "range", "mean stance fraction (variant / baseline)",
+                    "mean max vertical impulse N·s (variant / baseline)"], table)
+            + "\n\nArticulated/rigid ratio of the best CoT per speed over the same points, under the variant "
+              "(and under its baseline):\n\n" + "\n".join(ratios))
+
+
 def render(root: str | Path = ".") -> str:
     all_rows = {name: read_summary(name, root) for name in VARIANTS}
     lines = ["# The study: does the spine make bounding cheaper?", "",
@@ -396,6 +444,10 @@ def render(root: str | Path = ".") -> str:
         else:
             lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
+    lines += ["## Each option against the default at the same points", "",
+              "Each variant that changes one modelling choice of another (its baseline, both searched from scratch "
+              "with the same pipeline) compared with it at the grid points both computed.", "",
+              option_section(all_rows), ""]
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
