@@ -37,7 +37,8 @@ assert _loader.load() is not None
 out = {}
 for model, sf in (("rigid", 1.5), ("articulated", 3.0)):
     m = ps.load_model(model)
-    r = ps.search_gait(model, 7.5, sf, budget="quick", rng=0, progress=False, formulation=LEGACY)
+    r = ps.search_gait(model, 7.5, sf, budget="quick", rng=0, progress=False, formulation=LEGACY,
+                       refine=False)
     table = ps.FixedPointTable(None)
     for _ in range(20):
         ps.evaluate_gait(m, 7.5, sf, r.x, table=table, formulation=LEGACY)
@@ -47,7 +48,7 @@ for model, sf in (("rigid", 1.5), ("articulated", 3.0)):
         ps.evaluate_gait(m, 7.5, sf, r.x, table=table, formulation=LEGACY)
         ts.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
-    ps.search_gait(model, 7.5, sf, budget=150, rng=1, progress=False, formulation=LEGACY)
+    ps.search_gait(model, 7.5, sf, budget=150, rng=1, progress=False, formulation=LEGACY, refine=False)
     out[model] = (statistics.median(ts), time.perf_counter() - t0, r.best.cost_of_transport)
 print(repr(out))
 '''

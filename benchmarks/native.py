@@ -144,9 +144,10 @@ def worker(model: str, name: str, phase: str | None, seconds: float) -> int:
         import pinospine as ps
 
         def search():
-            ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget="quick", rng=0, progress=False)
+            ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget="quick", rng=0, progress=False,
+                            refine=False)
 
-        ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget=4, rng=0, progress=False)
+        ps.search_gait(ref.model, ref.speed, ref.stride_frequency, budget=4, rng=0, progress=False, refine=False)
         _report(*_native_sample_loop(search, seconds))
         return 0
     for wname, wphase, fn, _long, _info in hotpath.workloads(ref):

@@ -1,6 +1,7 @@
 """Family ``search``: one gait search point, per model and available kernel.
 
-One ``ps.search_gait(m, speed, sf, budget=B, rng=0, progress=False)`` at the reference point
+One ``ps.search_gait(m, speed, sf, budget=B, rng=0, progress=False, refine=False)`` (the
+annealing alone; the refinement is measured by :mod:`benchmarks.derivatives`) at the reference point
 (``B`` = the ``quick`` budget, 300 + 150 gait evaluations, in a full run; 12 evaluations with
 ``--quick``, a functional check that still gives evaluations per second). Reports wall time,
 evaluations (``SearchResult.evaluations``), evaluations per second, the mean wall time per
@@ -29,7 +30,8 @@ def run(refs, kernel_names: dict, settings: Settings, log=print) -> list[Row]:
         m = ref.model
 
         def search(m=m, ref=ref):
-            return ps.search_gait(m, ref.speed, ref.stride_frequency, budget=budget, rng=0, progress=False)
+            return ps.search_gait(m, ref.speed, ref.stride_frequency, budget=budget, rng=0, progress=False,
+                                  refine=False)  # the annealing's evaluations per second
 
         for kname in kernel_names[m.name]:
             try:

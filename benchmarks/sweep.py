@@ -31,7 +31,8 @@ SPEED = 7.5
 
 def child(workers: int, n_points: int, budget: int, db: str) -> dict:
     kw = {"models": ["rigid"], "speeds": [SPEED], "stride_frequencies": list(GRID_SFS[:n_points]), "budget": budget,
-          "db": db, "workers": workers, "rng": 0, "progress": False}
+          "db": db, "workers": workers, "rng": 0, "progress": False,
+          "refine": False}  # the annealing's throughput (the refinement has its own benchmark rows)
     t0 = time.perf_counter()
     report = ps.sweep(**kw)
     wall = time.perf_counter() - t0

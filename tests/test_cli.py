@@ -37,7 +37,7 @@ def test_info(capsys):
 def test_search_store_show_export(tmp_path):
     db, js = tmp_path / "r.sqlite", tmp_path / "g.json"
     res = run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "6",
-              "--json", str(js), "--db", str(db), "--quiet")
+              "--no-refine", "--json", str(js), "--db", str(db), "--quiet")
     assert res.returncode == 0, res.stderr
     assert "CoT" in res.stdout and "feasible" in res.stdout
     assert json.loads(js.read_text())["schema"] == "pinospine.gait/1"
@@ -84,7 +84,7 @@ def test_unknown_model_and_unreadable_db(tmp_path, capsys):
 def test_formulation_flags_reach_the_result(tmp_path, capsys):
     js, db = tmp_path / "g.json", tmp_path / "r.sqlite"
     code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
-                 "--timing", "mean_speed", "--no-joint-limits", "--torque-mapping", "dissertation",
+                 "--no-refine", "--timing", "mean_speed", "--no-joint-limits", "--torque-mapping", "dissertation",
                  "--force-limit", "50", "--cost", "kinetic_energy", "--json", str(js), "--db", str(db), "--quiet"])
     assert code == 0
     doc = json.loads(js.read_text())
@@ -114,11 +114,11 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys):
     d.mkdir()
     t0 = __import__("time").perf_counter()
     code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "3000",
-                 "--json", str(d), "--quiet"])
+                 "--no-refine", "--json", str(d), "--quiet"])
     assert code == 2 and "--json" in capsys.readouterr().err
     assert __import__("time").perf_counter() - t0 < 5.0  # refused before a 3000-evaluation search
     code = main(["sweep", "--model", "rigid", "--speeds", "7.5", "--stride-frequencies", "1.5", "--budget", "3000",
-                 "--db", str(d), "--quiet"])
+                 "--no-refine", "--db", str(d), "--quiet"])
     assert code == 2 and "--db" in capsys.readouterr().err
 
 
@@ -141,7 +141,7 @@ def test_every_option_has_help_and_every_subcommand_a_description():
 def test_deprecated_spellings_still_work_and_say_so(tmp_path):
     db = tmp_path / "r.sqlite"
     assert run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
-               "--db", str(db), "--quiet").returncode == 0
+               "--no-refine", "--db", str(db), "--quiet").returncode == 0
     old = run("show", "--db", str(db), "--json")
     assert old.returncode == 0 and "deprecated" in old.stderr
     assert json.loads(old.stdout) == json.loads(run("show", "--db", str(db), "--format", "json").stdout)
@@ -152,7 +152,7 @@ def test_a_damaged_row_is_named_and_the_others_still_export(tmp_path):
 
     db = tmp_path / "r.sqlite"
     assert run("search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
-               "--db", str(db), "--quiet").returncode == 0
+               "--no-refine", "--db", str(db), "--quiet").returncode == 0
     with sqlite3.connect(db) as c:
         c.execute("UPDATE points SET gait='{not json' WHERE stage='selection'")
     res = run("export", "--db", str(db), "--format", "json")

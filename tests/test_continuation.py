@@ -63,7 +63,7 @@ def test_point_policy_refuses_bad_values():
 
 def test_ladder_sweep_records_attempts_and_store_keeps_the_better_result(tmp_path):
     db = tmp_path / "s.sqlite"
-    rep = ps.sweep(["rigid"], [7.5], [1.5, 1.8], budgets=(4, 6), db=db, workers=1, progress=False,
+    rep = ps.sweep(["rigid"], [7.5], [1.5, 1.8], budgets=(4, 6), db=db, workers=1, progress=False, refine=False,
                    formulation=LEGACY, max_retries=0)
     assert len(rep.done) == 2 and not rep.failed
     with ResultStore(db) as store:
@@ -89,7 +89,7 @@ def test_ladder_sweep_records_attempts_and_store_keeps_the_better_result(tmp_pat
 
 def test_export_and_import_round_trip(tmp_path):
     db, out, db2 = tmp_path / "a.sqlite", tmp_path / "a.jsonl.gz", tmp_path / "b.sqlite"
-    ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, formulation=LEGACY)
+    ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, refine=False, formulation=LEGACY)
     with ResultStore(db) as store:
         assert store.export_rows(out) == 2
         before = store.points(with_gait=True)
@@ -115,13 +115,14 @@ def test_retry_infeasible_searches_stored_infeasible_points_again(tmp_path):
     db = tmp_path / "r.sqlite"
     import sqlite3
 
-    first = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False)
+    first = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, refine=False)
     assert len(first.done) == 1
     with sqlite3.connect(db) as c:  # as if the point had ended infeasible
         c.execute("UPDATE points SET feasible=0")
-    again = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False)
+    again = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, refine=False)
     assert not again.done and len(again.skipped) == 1
-    retried = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, retry_infeasible=True)
+    retried = ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, refine=False,
+                       retry_infeasible=True)
     assert len(retried.done) == 1
 
 

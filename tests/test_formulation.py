@@ -259,7 +259,7 @@ def test_the_cost_option_changes_the_cost_of_transport_and_nothing_else():
     grid)."""
     from recheck import recheck
 
-    r = ps.search_gait("rigid", 7.5, 1.5, budget=60, rng=0, progress=False)
+    r = ps.search_gait("rigid", 7.5, 1.5, budget=60, rng=0, progress=False, refine=False)
     x = r.x
     a = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, cost="kinetic_energy")
     b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4)  # the default: actuator work

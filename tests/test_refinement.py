@@ -26,7 +26,7 @@ POINT = ("rigid", 7.5, 1.5)
 @pytest.fixture(scope="module")
 def annealed():
     """A quick default-formulation search (feasible) to refine."""
-    r = ps.search_gait(*POINT, budget="quick", rng=0, progress=False)
+    r = ps.search_gait(*POINT, budget="quick", rng=0, progress=False, refine=False)
     assert r.best.feasible
     return r
 
@@ -109,7 +109,7 @@ def test_search_with_refine_records_it():
     if r.refinement["improved"]:
         assert r.best.cost_of_transport < r.refinement["cost_of_transport_before"]
         assert any(h["stage"] == "refinement" for h in r.history)
-    plain = ps.search_gait(*POINT, budget=60, rng=1, progress=False)
+    plain = ps.search_gait(*POINT, budget=60, rng=1, progress=False, refine=False)
     assert plain.refinement is None
     assert plain.best.cost_of_transport == pytest.approx(r.refinement["cost_of_transport_before"], rel=1e-12)
 
@@ -303,3 +303,22 @@ def test_exact_gradients_reach_a_cheaper_gait_in_fewer_evaluations(annealed):
     assert exact.gait.cost_of_transport <= diff.gait.cost_of_transport * 1.05
     with pytest.raises(PinospineError, match="gradients must be one of 'exact', 'differences'"):
         ps.refine_gait(*POINT, annealed.x, gradients="adjoint")
+
+
+def test_refinement_is_the_default_of_the_search_the_sweep_and_the_cli():
+    """Annealing + refinement won the measurement (docs/search.md), so it is what a search, a
+    sweep and their commands do unless told otherwise; ``--no-refine`` / ``refine=False`` give
+    annealing alone."""
+    import inspect
+
+    from pinospine.cli import build_parser
+    from pinospine.continuation import PointPolicy
+
+    assert inspect.signature(ps.search_gait).parameters["refine"].default is True
+    assert inspect.signature(ps.sweep).parameters["refine"].default is True
+    assert PointPolicy().refine is True
+    parser = build_parser()
+    base = {"search": ["search", "--speed", "7.5", "--stride-frequency", "1.5"], "sweep": ["sweep"], "demo": ["demo"]}
+    for cmd, argv in base.items():
+        assert parser.parse_args(argv).refine is True, cmd
+        assert parser.parse_args([*argv, "--no-refine"]).refine is False, cmd

@@ -32,7 +32,8 @@ def db(tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("report") / "results.sqlite"
     with ResultStore(path) as store:
         for model, speed, sf, mapping in POINTS:
-            r = ps.search_gait(model, speed, sf, budget="quick", rng=0, progress=False, torque_mapping=mapping)
+            r = ps.search_gait(model, speed, sf, budget="quick", rng=0, progress=False, refine=False,
+                               torque_mapping=mapping)
             store.put_point(search_rows(r, budget="quick", rng=0))
     return path
 

@@ -266,16 +266,21 @@ def test_shipped_seeds_are_froude_scaled_for_a_derived_model():
         np.testing.assert_allclose(e["decision"][-2:], np.clip(b["decision"][-2:] * k, -60, 60))
 
 
-def test_builtin_search_is_bit_identical():
-    r = ps.search_gait("rigid", 7.5, 1.5, budget="quick", rng=0, progress=False,
+def test_builtin_search_keeps_its_fingerprint():
+    """The quick annealing at the rigid reference point ends where it always has. Not to the
+    last bit across machines: numpy's OpenBLAS picks its kernels by CPU (measured: an AMD EPYC
+    without AVX-512 ends at 0.15144624335968981, 3e-14 from the machines the fingerprint was
+    taken on); any change to the search or the evaluation moves it by far more."""
+    r = ps.search_gait("rigid", 7.5, 1.5, budget="quick", rng=0, progress=False, refine=False,
                        formulation=pinospine.formulation.LEGACY)
-    assert r.best.cost_of_transport == 0.1514462433596655
+    assert r.best.cost_of_transport == pytest.approx(0.1514462433596655, rel=1e-12, abs=0.0)
 
 
 def test_sweep_takes_a_derived_model_by_name(tmp_path, monkeypatch):
     """The sweep's grid for a derived name is the scaled one; the points are searched by name
     (here with a 6-evaluation budget: the pipeline, not the optimum)."""
-    rep = ps.sweep(["solo12"], preset="quick", budget=6, db=tmp_path / "r.sqlite", workers=1, progress=False)
+    rep = ps.sweep(["solo12"], preset="quick", budget=6, db=tmp_path / "r.sqlite", workers=1, progress=False,
+                   refine=False)
     assert not rep.failed
     assert {(d["model"], d["speed"], d["stride_frequency"]) for d in rep.done} == {
         ("solo12", 5.477, 2.054), ("solo12", 5.477, 2.876)}
@@ -298,7 +303,7 @@ def test_cli_models_list_and_derive(tmp_path, capsys):
     assert main(["info", "--model", "anymal_b"]) == 0
     assert "anymal_b" in capsys.readouterr().out
     db = tmp_path / "r.sqlite"
-    assert main(["sweep", "--model", "solo12_spine", "--budget", "4", "--workers", "1", "--db", str(db),
+    assert main(["sweep", "--model", "solo12_spine", "--budget", "4", "--no-refine", "--workers", "1", "--db", str(db),
                  "--quiet"]) == 0
     with ps.ResultStore(db) as store:
         assert {(r["model"], r["speed"], r["stride_frequency"]) for r in store.points()} == {

@@ -14,11 +14,11 @@ from pinospine.search import budget_split, penalised
 
 @pytest.fixture(scope="module")
 def small_search():
-    return ps.search_gait("articulated", 7.5, 3.0, budget=12, rng=3, progress=False)
+    return ps.search_gait("articulated", 7.5, 3.0, budget=12, rng=3, progress=False, refine=False)
 
 
 def test_same_inputs_same_result(small_search):
-    again = ps.search_gait("articulated", 7.5, 3.0, budget=12, rng=3, progress=False)
+    again = ps.search_gait("articulated", 7.5, 3.0, budget=12, rng=3, progress=False, refine=False)
     np.testing.assert_array_equal(again.x, small_search.x)
     assert again.best.selection_objective == small_search.best.selection_objective
     assert [h["objective"] for h in again.history] == [h["objective"] for h in small_search.history]
@@ -47,7 +47,7 @@ def test_best_rechecks_independently(small_search):
 def test_neighbour_seed_is_used():
     m = ps.load_model("rigid")
     x = ps.default_seed(m, 7.5, 1.5, extended_share=0.1)
-    r = ps.search_gait(m, 7.5, 1.5, seed=[("neighbour", x)], budget=6, rng=0, progress=False)
+    r = ps.search_gait(m, 7.5, 1.5, seed=[("neighbour", x)], budget=6, rng=0, progress=False, refine=False)
     assert r.seed_origin in ("builtin", "library", "neighbour")
 
 

@@ -34,6 +34,7 @@ def test_quick_search_finds_feasible_gait_at_reference_point(kind, speed, sf, fo
     r = ps.search_gait(kind, speed, sf, budget="quick", rng=0, progress=False, formulation=formulation)
     assert r.best.feasible, [v.to_dict() for v in r.best.violations]
     assert r.seed_origin == "library"
+    assert r.refinement is not None  # the default search ends with the local refinement
     # stage 2 starts from stage 1's best and keeps it feasible, so its CoT can only go down;
     # the result is never dearer than the feasible seed it started from
     assert r.stages["selection"].feasible

@@ -19,7 +19,7 @@ def root(tmp_path_factory):
     p = study.paths("legacy", root)
     p["db"].parent.mkdir(parents=True)
     ps.sweep(["rigid", "articulated"], [7.5], {"rigid": [1.5], "articulated": [3.0]}, budget=4, db=p["db"],
-             workers=1, progress=False, formulation=study.VARIANTS["legacy"].formulation)
+             workers=1, progress=False, refine=False, formulation=study.VARIANTS["legacy"].formulation)
     assert study.write_outputs("legacy", root) == 2
     return root
 

@@ -47,7 +47,8 @@ def rows(db):
 def test_resume_after_kill(tmp_path):
     db = tmp_path / "sweep.sqlite"
     args = [str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5",
-            "--stride-frequencies", "1.5,1.8,2.1", "--budget", "6", "--workers", "1", "--db", str(db), "--quiet"]
+            "--stride-frequencies", "1.5,1.8,2.1", "--budget", "6",
+            "--no-refine", "--workers", "1", "--db", str(db), "--quiet"]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.time() + 240
     while time.time() < deadline:
@@ -88,7 +89,8 @@ def test_dask_worker_killed_mid_sweep(tmp_path):
         time.sleep(5)
         db = tmp_path / "dask.sqlite"
         sweep = subprocess.Popen([str(BIN / "pinospine"), "sweep", "--model", "articulated", "--speeds", "7.5",
-                                  "--stride-frequencies", "3.0,3.3,3.6,3.9,4.2", "--budget", "30", "--db", str(db),
+                                  "--stride-frequencies", "3.0,3.3,3.6,3.9,4.2", "--budget", "30",
+                                  "--no-refine", "--db", str(db),
                                   "--scheduler", f"tcp://127.0.0.1:{port}", "--quiet"],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         deadline = time.time() + 120
@@ -139,7 +141,8 @@ def test_two_local_workers_store_every_point(tmp_path):
     spawned) stores every point once (two stage rows each), and the point that has no neighbour's
     seed in either order (the longest, taken first) ends where a one-worker sweep ends it."""
     db2, db1 = tmp_path / "two.sqlite", tmp_path / "one.sqlite"
-    kw = dict(models=["rigid"], speeds=[7.5], stride_frequencies=[1.5, 1.8, 2.1], budget=4, progress=False)
+    kw = dict(models=["rigid"], speeds=[7.5], stride_frequencies=[1.5, 1.8, 2.1], budget=4, progress=False,
+              refine=False)
     r2 = ps.sweep(db=db2, workers=2, **kw)
     assert not r2.failed and len(r2.done) == 3
     assert len(rows(db2)) == len(set(rows(db2))) == 6
@@ -156,7 +159,7 @@ def test_killing_the_coordinator_leaves_no_worker_behind(tmp_path):
     psutil = pytest.importorskip("psutil")
     db = tmp_path / "k.sqlite"
     proc = subprocess.Popen([str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5",
-                             "--stride-frequencies", "1.5,1.8,2.1", "--budget", "3000", "--workers", "2",
+                             "--stride-frequencies", "1.5,1.8,2.1", "--budget", "3000", "--no-refine", "--workers", "2",
                              "--db", str(db), "--quiet", "--timing", "mean_speed", "--no-joint-limits"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -182,7 +185,8 @@ def test_two_sweeps_on_one_database_share_the_points(tmp_path):
     point is computed once, by one of them, and both end with every point stored."""
     db = tmp_path / "shared.sqlite"
     args = [str(BIN / "pinospine"), "sweep", "--model", "rigid", "--speeds", "7.5,8.0",
-            "--stride-frequencies", "1.5,1.8", "--budget", "20", "--workers", "1", "--db", str(db), "--quiet",
+            "--stride-frequencies", "1.5,1.8", "--budget", "20",
+            "--no-refine", "--workers", "1", "--db", str(db), "--quiet",
             "--timing", "mean_speed", "--no-joint-limits"]
     a = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(0.5)
@@ -206,7 +210,7 @@ def test_a_point_stored_by_another_sweep_after_the_start_is_not_computed_again(t
     db = tmp_path / "race.sqlite"
     form = Formulation(timing="mean_speed", joint_limits=False)
     ps.sweep(["rigid"], db=db, speeds=[7.5], stride_frequencies=[1.5], budget=20, workers=1,
-             progress=False, timing="mean_speed", joint_limits=False)  # "sweep A" stored the point
+             progress=False, refine=False, timing="mean_speed", joint_limits=False)  # "sweep A" stored the point
     points = [SweepPoint("rigid", 7.5, 1.5)]
     with ResultStore(db) as store:
         report = SweepReport(str(db), formulation=form)

@@ -35,7 +35,7 @@ def main(argv=None) -> int:
         speed, sf = REFERENCE[kind]
         m = ps.load_model(kind)
         r = ps.search_gait(m, speed, sf, budget="standard", rng=args.rng, constructive=True, progress=False,
-                           formulation=form)
+                           formulation=form, refine=False)
         g = ps.evaluate_gait(m, speed, sf, r.x, table=False, samples_per_step=4, formulation=form)
         print(kind, "feasible", g.feasible, "CoT", g.cost_of_transport, file=sys.stderr)
         doc["seeds"].append({

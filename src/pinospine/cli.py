@@ -53,6 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--db", help="results database (default: OUT/results.sqlite)")
     d.add_argument("--budget", default="quick", help="quick|standard|paper|N evaluations (default: %(default)s)")
     d.add_argument("--rng", type=int, default=0, help="random seed (default: %(default)s)")
+    d.add_argument("--refine", action=argparse.BooleanOptionalAction, default=True,
+                   help="end each search with the local refinement (the default); --no-refine: annealing alone")
     d.add_argument("--quiet", action="store_true", help="no progress bars")
     d.set_defaults(func=cmd_demo)
 
@@ -71,8 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--rng", type=int, default=0, help="seed of the annealer (default: %(default)s)")
     s.add_argument("--fixed-torques", action="store_true", help="keep the stance torques at their seed values")
     s.add_argument("--constructive", action="store_true", help="also build a seed stance-first (1-3 minutes)")
-    s.add_argument("--refine", action="store_true",
-                   help="end with the local refinement (SLSQP on the CoT under every constraint)")
+    s.add_argument("--refine", action=argparse.BooleanOptionalAction, default=True,
+                   help="end with the local refinement (SLSQP on the CoT under every constraint; the default); "
+                        "--no-refine: annealing alone")
     s.add_argument("--json", help="write the best gait's JSON here")
     _add_formulation(s)
     s.add_argument("--db", help="also store the point in this results database")
@@ -92,8 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--yes", action="store_true", help="run a grid of more than 1000 points")
     w.add_argument("--retry-infeasible", action="store_true",
                    help="search the stored infeasible points of the grid again instead of skipping them")
-    w.add_argument("--refine", action="store_true",
-                   help="end every point's search with the local refinement (budget labels +refine)")
+    w.add_argument("--refine", action=argparse.BooleanOptionalAction, default=True,
+                   help="end every point's search with the local refinement (budget labels +refine; the default); "
+                        "--no-refine: annealing alone")
     w.add_argument("--db", default=DEFAULT_DB, help="results database (default: %(default)s)")
     w.add_argument("--workers", type=int, help="local worker processes (default: every core)")
     w.add_argument("--scheduler", help="tcp://HOST:PORT of a Dask distributed scheduler")

@@ -158,8 +158,8 @@ def cmd_demo(args) -> int:
             speed, sf = REFERENCE[name]
             if not args.quiet:
                 print(f"searching {name} at {speed} m/s, {sf} strides/s (budget {args.budget}) ...", file=sys.stderr)
-            r = ps.search_gait(name, speed, sf, budget=budget, rng=rng, progress=not args.quiet)
-            store.put_point(search_rows(r, budget=args.budget, rng=rng))
+            r = ps.search_gait(name, speed, sf, budget=budget, rng=rng, progress=not args.quiet, refine=args.refine)
+            store.put_point(search_rows(r, budget=f"{args.budget}{'+refine' if args.refine else ''}", rng=rng))
             r.best.to_json(out / f"{name}_gait.json")
             if r.best.complete:
                 from .plots import save_gait_figures

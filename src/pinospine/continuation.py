@@ -77,15 +77,15 @@ class PointPolicy:
     max_retries : int
         Re-searches of an infeasible point when a neighbour of it becomes feasible.
     refine : bool or int
-        End every search with the local refinement (``search_gait(refine=...)``); the point's
-        budget label then carries ``+refine``.
+        End every search with the local refinement (``search_gait(refine=...)``, the default);
+        the point's budget label then carries ``+refine``.
     """
 
     budgets: tuple = ("quick",)
     rng: int = 0
     constructive: str = "never"
     max_retries: int = 1
-    refine: bool | int = False
+    refine: bool | int = True
 
     def __post_init__(self):
         from .search import budget_split

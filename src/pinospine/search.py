@@ -190,7 +190,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
                 active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False,
                 formulation=None, timing: str | None = None, torque_mapping: str | None = None,
                 joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
-                refine: bool | int = False) -> SearchResult:
+                refine: bool | int = True) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -227,8 +227,12 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         mean-speed timing of their waypoints).
     refine : bool or int
         After the annealing, refine the best gait locally (:func:`pinospine.refine_gait`,
-        SLSQP on the cost of transport under every feasibility check); True uses
-        :data:`pinospine.refinement.BUDGET` evaluations, an integer that many.
+        SLSQP on the cost of transport under every feasibility check, with the stride's exact
+        gradients); True (default) uses :data:`pinospine.refinement.BUDGET` evaluations, an
+        integer that many, False ends with the annealing. Refining is the default because
+        it was measured to win: at the 12 convergence points annealing alone at the standard
+        budget lands a median 3.9-10 times above the best found, quick annealing + refinement
+        within 1 % of it in 33 of 36 searches (docs/search.md).
 
     Returns
     -------

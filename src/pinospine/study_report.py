@@ -77,6 +77,11 @@ def impulse_limited_cot(rows: list[dict], model: str, speed: float, limit: float
     return float(x), float(a2 * x + b2)
 
 
+def stance_ms(row: dict) -> float:
+    """Mean duration of the stride's two stances (ms): the stance fraction of the period, halved."""
+    return 1e3 * row["stance_fraction"] / row["stride_frequency"] / 2.0
+
+
 def other_cot(row: dict, measure: str) -> float:
     """The cost of transport of a stored gait under ``measure`` (``"actuator_work"``,
     ``"kinetic_energy_work"`` or ``"joint_work"``, all in the summary): that work over m g SL (the
@@ -106,7 +111,7 @@ def variant_section(name: str, rows: list[dict]) -> str:
     others = [mv for c, mv in measures.items() if c != f.cost]
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
-              "largest work share"] + [label for _, label in others]
+              "mean stance ms", "largest work share"] + [label for _, label in others]
     table = []
     for m in MODELS:
         for s in v.speeds():
@@ -119,15 +124,53 @@ def variant_section(name: str, rows: list[dict]) -> str:
                           _f(b["stride_frequency"], "g"), _f(abs(b["max_vertical_impulse"]), ".1f"),
                           f"{_f(b['max_impulsive_torque'], '.2f')} ({b['max_impulsive_torque_joint']}@"
                           f"{b['max_impulsive_torque_where']})", _f(b["midflight_joint_impulse"], ".2f"),
-                          _f(b["stance_fraction"], ".2f"),
+                          _f(b["stance_fraction"], ".2f"), _f(stance_ms(b), ".1f"),
                           f"{b['dominant_part']} {_f(100 * b['dominant_share'], '.0f')} %"]
                          + [_f(other_cot(b, metric), ".4f") for metric, _ in others])
     lines.append(_table(header, table))
     lines.append("")
     lines.append(ratio_table(rows, v.speeds()))
     lines.append("")
+    matched = matched_table(rows, v.speeds(), {m: v.frequencies(m) for m in MODELS})
+    if matched:
+        lines += ["At the same stride frequency (the grid points both backs computed, both feasible), and whether "
+                  "each back's best gait sits at an edge of its stride-frequency range (where the true optimum may "
+                  "lie beyond it):", "", matched, ""]
     lines.append(answer(name, rows, v.speeds()))
     return "\n".join(lines)
+
+
+def matched_table(rows: list[dict], speeds, frequencies: dict[str, tuple]) -> str:
+    """Per speed, the articulated/rigid CoT ratio at every stride frequency both models have a
+    feasible stored gait at (how many, at how many the spine is cheaper, median and range), and
+    whether each model's best gait of the speed is at the lowest or highest stride frequency of
+    its grid. Empty when the two grids share no stride frequency."""
+    shared = {round(f, 6) for f in frequencies["rigid"]} & {round(f, 6) for f in frequencies["articulated"]}
+    if not shared:
+        return ""
+    feas = {(r["model"], r["speed"], round(r["stride_frequency"], 6)): r for r in rows
+            if r["feasible"] and math.isfinite(r["cost_of_transport"]) and r["cost_of_transport"] > 0}
+    best = best_by_speed(rows)
+
+    def edge(m, sp):
+        b = best.get((m, sp))
+        if b is None:
+            return "–"
+        f = round(b["stride_frequency"], 6)
+        lo, hi = round(min(frequencies[m]), 6), round(max(frequencies[m]), 6)
+        return f"{_f(f, 'g')} (top)" if f == hi else f"{_f(f, 'g')} (bottom)" if f == lo else f"{_f(f, 'g')}"
+
+    table = []
+    for sp in speeds:
+        rr = [feas[("articulated", sp, f)]["cost_of_transport"] / feas[("rigid", sp, f)]["cost_of_transport"]
+              for f in sorted(shared) if ("articulated", sp, f) in feas and ("rigid", sp, f) in feas]
+        table.append([_f(sp, "g"), str(len(rr)), str(sum(1 for x in rr if x < 1.0)),
+                      _f(float(np.median(rr)), ".2f") if rr else "–",
+                      f"{_f(min(rr), '.2f')}–{_f(max(rr), '.2f')}" if rr else "–", edge("rigid", sp),
+                      edge("articulated", sp)])
+    return _table(["speed m/s", "shared stride frequencies, both feasible", "spine cheaper at",
+                   "median articulated / rigid CoT", "range", "rigid best at SF 1/s", "articulated best at SF 1/s"],
+                  table)
 
 
 def ratios(rows: list[dict], speeds, impulse_limit: float | None = None) -> dict[float, float]:
@@ -220,6 +263,7 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
                 continue
             cot = np.mean([b["cost_of_transport"] for b in bs])
             stance = np.mean([b["stance_fraction"] for b in bs])
+            stance_t = np.mean([stance_ms(b) for b in bs])
             mid = np.nanmean([b["midflight_joint_impulse"] for b in bs])
             imp = np.mean([abs(b["max_vertical_impulse"]) for b in bs])
             ratio = [b.get("actuator_work", math.nan) / b["kinetic_energy_work"] for b in bs
@@ -232,10 +276,10 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
             for b in bs:
                 parts[b["dominant_part"]] += 1
             dom = ", ".join(f"{k} ×{n}" for k, n in sorted(parts.items(), key=lambda kv: -kv[1]))
-            table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(imp, ".1f"), _f(mid, ".2f"),
-                          dom, _f(cancel, ".1f"), _f(ground_share, ".1f")])
+            table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(stance_t, ".1f"),
+                          _f(imp, ".1f"), _f(mid, ".2f"), dom, _f(cancel, ".1f"), _f(ground_share, ".1f")])
     return _table(["variant", "model", "speeds with a gait", "mean best CoT", "mean stance fraction",
-                   "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
+                   "mean stance ms", "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
                    "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work",
                    "mean ground's positive work / joints' work"], table)
 

@@ -162,7 +162,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
           budgets=None,
           max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False,
-          retry_infeasible: bool = False, refine: bool | int = False) -> SweepReport:
+          retry_infeasible: bool = False, refine: bool | int = True) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -210,8 +210,9 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         Seconds: no point is started after this (the points in progress finish and are stored;
         the rest stay for a rerun, listed in ``report.pending``). For sweeps split into chunks.
     refine : bool or int
-        End every search with the local refinement (:func:`pinospine.refine_gait`; True: its
-        default budget, an integer: that many evaluations); budget labels carry ``+refine``.
+        End every search with the local refinement (:func:`pinospine.refine_gait`; True, the
+        default: its default budget, an integer: that many evaluations, False: annealing
+        alone); budget labels carry ``+refine``.
     """
     models = tuple(models)
     for mname in models:

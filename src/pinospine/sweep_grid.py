@@ -28,7 +28,12 @@ PRESETS = {
               "budgets": ("quick",)},
     "standard": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("quick", "standard"),
                  "fallback": True},
-    "paper": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("standard", "paper"),
+    # the paper preset's quality comes from the local refinement every search ends with (the
+    # default), not from a larger first annealing: quick annealing + refinement reaches the best
+    # CoT found at a convergence point in 33 of 36 searches, the standard annealing alone in none
+    # (docs/search.md); so it starts at quick and escalates further than the standard preset
+    # while a point stays infeasible
+    "paper": {"speeds": PAPER_SPEEDS, "frequencies": PAPER_FREQUENCIES, "budgets": ("quick", "standard", "paper"),
               "fallback": True},
 }
 
