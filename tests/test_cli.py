@@ -85,12 +85,13 @@ def test_formulation_flags_reach_the_result(tmp_path, capsys):
     js, db = tmp_path / "g.json", tmp_path / "r.sqlite"
     code = main(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5", "--budget", "4",
                  "--no-refine", "--timing", "mean_speed", "--no-joint-limits", "--torque-mapping", "dissertation",
-                 "--force-limit", "50", "--cost", "kinetic_energy", "--json", str(js), "--db", str(db), "--quiet"])
+                 "--force-limit", "50", "--cost", "kinetic_energy", "--min-stance", "0.02", "--json", str(js),
+                 "--db", str(db), "--quiet"])
     assert code == 0
     doc = json.loads(js.read_text())
     # (eq. 3.11's cost is the one a formulation object without "cost" means)
     assert doc["formulation"] == {"timing": "mean_speed", "torque_mapping": "dissertation", "joint_limits": False,
-                                  "force_limit": 50.0}
+                                  "force_limit": 50.0, "min_stance": 0.02}
     assert doc["physical"] is False and "NON-PHYSICAL" in capsys.readouterr().out
     assert main(["show", "--db", str(db)]) == 0
     assert "NON-PHYSICAL" in capsys.readouterr().out

@@ -21,7 +21,9 @@ def test_defaults_and_keys():
     assert LEGACY == Formulation("mean_speed", "physical", False, None, "kinetic_energy")
     # cost is written unless it is eq. 3.11's: a formulation object without it (every document
     # and stored point made before the option, and the eq. 3.11 variants' since) means eq. 3.11
-    assert tuple(DEFAULT.to_dict()) == KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit", "cost")
+    # min_stance is written only when given: every key made before the option is unchanged
+    assert KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
+    assert tuple(DEFAULT.to_dict()) == KEYS[:5]
     assert DEFAULT.cost == "actuator_work"
     assert DEFAULT.key() == ('{"cost":"actuator_work","force_limit":null,"joint_limits":true,"timing":"free",'
                              '"torque_mapping":"physical"}')
@@ -43,6 +45,10 @@ def test_defaults_and_keys():
     ({"joint_limits": "yes"}, "True or False"),
     ({"force_limit": -5.0}, "positive number"),
     ({"cost": "metabolic"}, "'actuator_work', 'kinetic_energy'"),
+    ({"min_stance": 0.0}, "min_stance must be None or a duration"),
+    ({"min_stance": 2.0}, r"min_stance must be None or a duration in s in \(0, 0.5\]"),
+    ({"min_stance": float("nan")}, "min_stance must be None"),
+    ({"min_stance": True}, "min_stance must be None"),
 ])
 def test_unknown_values_are_refused_naming_the_choices(kw, names):
     with pytest.raises(ValueError, match=names):
@@ -279,3 +285,37 @@ def test_the_cost_option_changes_the_cost_of_transport_and_nothing_else():
     out = recheck(json.loads(b.to_json()))
     assert out["cost_of_transport"] == pytest.approx(b.cost_of_transport, rel=1e-4)
     recheck(json.loads(a.to_json()))
+
+
+def test_min_stance_adds_its_check_and_changes_nothing_else():
+    """The shortest-stance option: the same stride evaluated with and without it has the same
+    states, checks, metrics and cost; it adds one ``stance_duration`` check per stance (a
+    violation where the stance is shorter), whose gradient is the stance duration's; its key
+    and document record it and read back."""
+    m = ps.load_model("rigid")
+    x = ps.default_seed(m, 7.5, 1.5)
+    names = ps.decision_names(m)
+    x[names.index("timing.T2")] = 0.012  # a 12 ms front stance
+    a = ps.evaluate_gait(m, 7.5, 1.5, x, table=False)
+    b = ps.evaluate_gait(m, 7.5, 1.5, x, table=False, min_stance=0.02, gradients=True)
+    assert a.complete and b.complete
+    assert a.cost_of_transport == b.cost_of_transport and a.metrics["durations"] == b.metrics["durations"]
+    extra = [c for c in b.constraint_values if c.name == "stance_duration"]
+    assert [(c.where, c.side, c.bound) for c in extra] == [("2", "lower", 0.02), ("4", "lower", 0.02)]
+    assert [c for c in b.constraint_values if c.name != "stance_duration"] == list(a.constraint_values)
+    assert extra[0].value == pytest.approx(0.012)
+    new = [v for v in b.violations if v not in a.violations]
+    assert [(v.name, v.where) for v in new] == [("stance_duration", "2")] + (
+        [("stance_duration", "4")] if extra[1].value < 0.02 else [])
+    assert not b.feasible
+    np.testing.assert_array_equal(b.gradients["stance_duration@2"], b.gradients["duration@2"])
+    assert np.count_nonzero(b.gradients["stance_duration@2"]) >= 1
+    form = Formulation(min_stance=0.02)
+    assert b.formulation == form and "stances >= 20 ms" in form.label()
+    assert json.loads(form.key())["min_stance"] == 0.02 and formulation(form.key()) == form
+    d = json.loads(b.to_json(trajectories=False))
+    assert d["formulation"]["min_stance"] == 0.02
+    assert ps.load_gait(d).formulation == d["formulation"]
+    again = ps.reevaluate(d)
+    assert [(v.name, v.where) for v in again.violations if v.name == "stance_duration"] == [
+        (v.name, v.where) for v in b.violations if v.name == "stance_duration"]

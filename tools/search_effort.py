@@ -57,6 +57,42 @@ def table(path: Path = CSV) -> str:
     return "\n".join(out) + "\n"
 
 
+PAPER_BLOCK = re.compile(r"(<!-- paper-comparison -->\n)(?P<body>.*?)(<!-- end paper-comparison -->)", re.S)
+
+
+def paper_table(path: Path = CSV) -> str:
+    """Annealing at the paper budget against quick annealing + refinement, search by search (the
+    same point and annealer seed, the same starts): per model, the pairs, how often each ended
+    feasible, the median evaluations and wall time of each, and the median and worst ratio of the
+    refined search's CoT to the paper annealing's (feasible pairs), with how many came within 1 %
+    of it or below."""
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    by = {(r["model"], r["speed"], r["stride_frequency"], r["rng"], r["budget"]): r for r in rows}
+    out = ["| model | pairs (points) | feasible: paper / quick+refine | median evaluations: paper / quick+refine | "
+           "median wall time s: paper / quick+refine | quick+refine CoT / paper CoT: median (worst) | "
+           "quick+refine within 1 % of paper or below |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for model in ("rigid", "articulated"):
+        pairs = [(r, by.get((model, r["speed"], r["stride_frequency"], r["rng"], "quick+refine")))
+                 for (mm, _, _, _, b), r in by.items() if mm == model and b == "paper"]
+        pairs = [(a, b) for a, b in pairs if b is not None]
+        if not pairs:
+            continue
+        points = {(a["speed"], a["stride_frequency"]) for a, _ in pairs}
+        both = [(a, b) for a, b in pairs if a["feasible"] == "1" and b["feasible"] == "1"]
+        ratios = [float(b["cost_of_transport"]) / float(a["cost_of_transport"]) for a, b in both]
+
+        def med(key, which, pairs=pairs):
+            return statistics.median(float(p[which][key]) for p in pairs)
+
+        out.append(f"| {model} | {len(pairs)} ({len(points)}) | {sum(a['feasible'] == '1' for a, _ in pairs)} / "
+                   f"{sum(b['feasible'] == '1' for _, b in pairs)} | {med('evaluations', 0):.0f} / "
+                   f"{med('evaluations', 1):.0f} | {med('wall_time', 0):.0f} / {med('wall_time', 1):.0f} | "
+                   + (f"{statistics.median(ratios):.2f} ({max(ratios):.2f}) | {sum(x <= 1.01 for x in ratios)} of "
+                      f"{len(ratios)} |" if ratios else "– | – |"))
+    return "\n".join(out) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="exit 1 when docs/search.md's table is stale")
@@ -67,10 +103,14 @@ def main(argv=None) -> int:
         print(f"{DOC}: no <!-- search-effort --> block", file=sys.stderr)
         return 1
     body = table()
+    new = text[:m.start("body")] + body + text[m.end("body"):]
+    p = PAPER_BLOCK.search(new)
+    if p is not None:
+        new = new[:p.start("body")] + paper_table() + new[p.end("body"):]
     if args.check:
-        return 0 if m.group("body") == body else 1
-    DOC.write_text(text[:m.start("body")] + body + text[m.end("body"):])
-    print(f"rewrote the search-effort table in {DOC}")
+        return 0 if new == text else 1
+    DOC.write_text(new)
+    print(f"rewrote the search-effort tables in {DOC}")
     return 0
 
 

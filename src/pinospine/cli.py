@@ -30,6 +30,8 @@ def _add_formulation(p: argparse.ArgumentParser) -> None:
                    help="how hip torques act; 'dissertation' is Appendix B's NON-PHYSICAL mapping (default: physical)")
     g.add_argument("--no-joint-limits", action="store_true", help="no anatomical joint ranges")
     g.add_argument("--force-limit", metavar="N_S", help="enforce |foot impulse| <= N_S N*s (e.g. 50, §3.1.8.1)")
+    g.add_argument("--min-stance", metavar="S",
+                   help="each stance lasts at least S seconds (e.g. 0.02; default: only the 1 ms floor of every phase)")
     g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work"],
                    help="what the CoT measures: every actuator's absolute work (the ground's positive work "
                         "charged to them), eq. 3.11's kinetic-energy changes (the dissertation's), or the "

@@ -104,8 +104,15 @@ def _formulation(args):
     from pinospine.formulation import formulation
 
     fl = _finite(args.force_limit, "force-limit") if args.force_limit is not None else ...
-    return formulation(None, timing=args.timing, torque_mapping=args.torque_mapping,
-                       joint_limits=False if args.no_joint_limits else None, force_limit=fl, cost=args.cost)
+    ms = _finite(args.min_stance, "min-stance") if getattr(args, "min_stance", None) is not None else ...
+    try:
+        return formulation(None, timing=args.timing, torque_mapping=args.torque_mapping,
+                           joint_limits=False if args.no_joint_limits else None, force_limit=fl, cost=args.cost,
+                           min_stance=ms)
+    except PinospineError as exc:
+        if "min_stance" in str(exc):
+            raise PinospineError(f"--min-stance: {exc}") from exc
+        raise
 
 
 def _open_store(path):

@@ -51,7 +51,8 @@ def cmd_play(args) -> int:
     html_path = _output_file(args.html, "--html")
     point = {"--model": args.model, "--speed": args.speed, "--stride-frequency": args.stride_frequency}
     flags = [f for f, v in (("--timing", args.timing), ("--torque-mapping", args.torque_mapping), ("--cost", args.cost),
-                            ("--no-joint-limits", args.no_joint_limits), ("--force-limit", args.force_limit)) if v]
+                            ("--no-joint-limits", args.no_joint_limits), ("--force-limit", args.force_limit),
+                            ("--min-stance", getattr(args, "min_stance", None))) if v]
     if args.db is None:
         if args.gait is None:
             raise PinospineError("gait: expected a gait JSON file, or --db with --model, --speed and "

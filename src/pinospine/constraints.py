@@ -172,6 +172,9 @@ def _rows() -> tuple[Constraint, ...]:
     c = Constraint
     return (
         c("duration", "lower", MIN_DURATION, 0.05, "phase", "closure", "s", "every phase lasts at least 1 ms"),
+        c("stance_duration", "lower", None, 0.005, "2, 4", "added", "s",
+          "each stance lasts at least min_stance, only when min_stance is given (the 1 ms of duration is a "
+          "numerical floor)"),
         c("duration_limit", "upper", MAX_DURATION, 0.05, "phase", "closure", "s",
           "no phase lasts more than 2 s (the grid's longest stride lasts 1.1 s); not integrated when longer"),
         c("apex_height", "lower", 0.0, 0.05, "1a", "closure", "m",

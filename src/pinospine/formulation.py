@@ -24,6 +24,13 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
 ``force_limit``
     ``None`` (default): the foot impulse magnitude is reported only; a number (N*s, e.g. the
     50 of §3.1.8.1) makes it a constraint.
+``min_stance``
+    ``None`` (default): a stance, like every phase, lasts at least 1 ms (``MIN_DURATION``, a
+    numerical floor). A number (s) makes each stance (phases 2 and 4) last at least that long
+    (the check ``stance_duration``): the model's transitions are impulses, so nothing else in it
+    stops a stance from shrinking to that floor, and the study's cheapest gaits do
+    (docs/formulation.md, "Shortest stance"). Written to the JSON ``formulation`` object and
+    the store key only when given.
 ``cost``
     What the cost of transport divides by ``m g SL``. ``"actuator_work"`` (default): the
     absolute work of every actuator — each joint's impulse at each transition and each stance
@@ -56,7 +63,8 @@ TIMINGS = ("free", "mean_speed")
 TORQUE_MAPPINGS = ("physical", "dissertation")
 COSTS = ("actuator_work", "kinetic_energy", "joint_work")
 KINETIC_ENERGY = "kinetic_energy"  # eq. 3.11; what a formulation dict without "cost" means
-KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost")
+KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
+MAX_MIN_STANCE = 0.5  # s: a longer shortest stance than any stride of the grid could hold
 
 
 @dataclass(frozen=True)
@@ -69,6 +77,7 @@ class Formulation:
     joint_limits: bool = True
     force_limit: float | None = None
     cost: str = "actuator_work"
+    min_stance: float | None = None
 
     def __post_init__(self):
         if self.timing not in TIMINGS:
@@ -85,6 +94,13 @@ class Formulation:
             object.__setattr__(self, "force_limit", float(fl))
         if self.cost not in COSTS:
             raise PinospineError(f"cost must be one of {', '.join(map(repr, COSTS))}; got {self.cost!r}")
+        ms = self.min_stance
+        if ms is not None:
+            if (isinstance(ms, bool) or not isinstance(ms, int | float) or not math.isfinite(ms) or ms <= 0
+                    or ms > MAX_MIN_STANCE):
+                raise PinospineError(f"min_stance must be None or a duration in s in (0, {MAX_MIN_STANCE:g}]; "
+                                     f"got {ms!r}")
+            object.__setattr__(self, "min_stance", float(ms))
 
     @property
     def physical(self) -> bool:
@@ -97,6 +113,8 @@ class Formulation:
         d = asdict(self)
         if d["cost"] == KINETIC_ENERGY:
             del d["cost"]
+        if d["min_stance"] is None:  # (every formulation made before the option: the key is unchanged)
+            del d["min_stance"]
         return d
 
     def key(self) -> str:
@@ -111,6 +129,8 @@ class Formulation:
             parts.append("dissertation torque mapping (NON-PHYSICAL)")
         if self.force_limit is not None:
             parts.append(f"force limit {self.force_limit:g} N*s")
+        if self.min_stance is not None:
+            parts.append(f"stances >= {1e3 * self.min_stance:g} ms")
         if self.cost == KINETIC_ENERGY:
             parts.append("eq. 3.11 CoT")
         elif self.cost == "joint_work":
@@ -126,7 +146,7 @@ LEGACY = Formulation(timing="mean_speed", torque_mapping="physical", joint_limit
 
 
 def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=None, force_limit=...,
-                cost=None) -> Formulation:
+                cost=None, min_stance=...) -> Formulation:
     """A :class:`Formulation` from ``value`` (a Formulation, a dict with its keys, its
     :meth:`~Formulation.key` text, or None for the default) with the keyword options given
     (not None) replacing its fields. Unknown keys or values raise ``PinospineError`` naming
@@ -152,6 +172,8 @@ def formulation(value=None, *, timing=None, torque_mapping=None, joint_limits=No
                                  ("joint_limits", joint_limits), ("cost", cost)) if v is not None}
     if force_limit is not ...:
         changes["force_limit"] = force_limit
+    if min_stance is not ...:
+        changes["min_stance"] = min_stance
     if not changes:
         return base
     return replace(base, **changes)

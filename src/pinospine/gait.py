@@ -43,7 +43,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
                   closure: str = "solve", table: FixedPointTable | None | bool = None,
                   samples_per_step: int = 2, force_limit: float | None = None, formulation=None,
                   timing: str | None = None, torque_mapping: str | None = None,
-                  joint_limits: bool | None = None, cost: str | None = None, gradients: bool = False) -> GaitResult:
+                  joint_limits: bool | None = None, cost: str | None = None, gradients: bool = False,
+                  min_stance: float | None = None) -> GaitResult:
     """Evaluate one stride of the bound from a decision vector.
 
     Parameters
@@ -76,6 +77,9 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     timing : {"free", "mean_speed"}, optional
     torque_mapping : {"physical", "dissertation"}, optional
     joint_limits : bool, optional
+    min_stance : float, optional
+        Each stance lasts at least this long (s; check ``stance_duration``); by default only
+        the 1 ms floor of every phase.
     gradients : bool
         Also the exact derivatives by ``x`` of the cost of transport, SM, the work measures and
         every constraint check (``GaitResult.gradients``, :func:`pinospine.stride_gradients.stride_gradients`;
@@ -94,7 +98,8 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
         raise PinospineError(f"gradients must be True or False, got {gradients!r}")
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             cost=cost,
-                            force_limit=... if force_limit is None else force_limit)
+                            force_limit=... if force_limit is None else force_limit,
+                            min_stance=... if min_stance is None else min_stance)
     m = model_for(m, form)
     d = split(m, x, form.timing)
     angles, foot_front, x_torques = d.angles, d.foot_front, d.torques

@@ -190,7 +190,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
                 active_torques: dict | None = None, samples_per_step: int = 1, constructive: bool = False,
                 formulation=None, timing: str | None = None, torque_mapping: str | None = None,
                 joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
-                refine: bool | int = True) -> SearchResult:
+                refine: bool | int = True, min_stance: float | None = None) -> SearchResult:
     """Search a bounding gait at one speed and stride frequency.
 
     Parameters
@@ -221,7 +221,7 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
     constructive : bool
         Also build a seed stance-first with :func:`pinospine.seeding.constructive_seed`
         (about 1-3 minutes; finds feasible gaits where the other seeds are far from it).
-    formulation, timing, torque_mapping, joint_limits, force_limit
+    formulation, timing, torque_mapping, joint_limits, force_limit, cost, min_stance
         The modelling choices (:func:`pinospine.evaluate_gait`, :mod:`pinospine.formulation`).
         Seeds in either decision layout are converted to the formulation's (free timing: the
         mean-speed timing of their waypoints).
@@ -257,7 +257,8 @@ def search_gait(model, speed: float, stride_frequency: float, seed=None, budget=
         raise PinospineError(f"refine must be True, False or a positive number of evaluations, got {refine!r}")
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             cost=cost,
-                            force_limit=... if force_limit is None else force_limit)
+                            force_limit=... if force_limit is None else force_limit,
+                            min_stance=... if min_stance is None else min_stance)
     torques = default_torques(m)  # DEFAULT_TORQUES; a derived robot's scaled by M g L (docs/robots.md)
     if active_torques:
         torques.update(_checks.torques("active_torques", active_torques, ("hip_rear", "hip_front")))

@@ -108,14 +108,24 @@ class StrideProblem:
             self.metrics["phase_speeds"] = geometry.phase_speeds
         self.closure_key = self.hint = None
         self.checks: list[Check] = list(geometry.checks)  # every constraint check, satisfied or not
+        # the formulation's shortest stance: checked here (the geometry knows no formulation),
+        # reported whether or not the stride completes
+        self.stance_violations: list[Violation] = []
+        if formulation.min_stance is not None:
+            shortest = CONSTRAINTS["stance_duration"]
+            for lab in ("2", "4"):
+                t = float(geometry.durations[lab])
+                self.checks.append(Check("stance_duration", lab, "lower", t, formulation.min_stance))
+                if shortest.violated(t, formulation.min_stance):
+                    self.stance_violations.append(Violation("stance_duration", lab, t, formulation.min_stance))
 
     # ------------------------------------------------------------------ results without dynamics
     def incomplete(self, violations: list[Violation], decision: np.ndarray | None = None,
                    phases: dict | None = None) -> GaitResult:
         """The result of a stride that did not complete, with its reasons (and, with joint
         ranges, the waypoints' range excess, so that incomplete strides rank by it too)."""
+        violations = list(violations) + [v for v in self.stance_violations if v not in violations]
         if self.formulation.joint_limits:
-            violations = list(violations)
             for label, q in self.geo.configs.items():
                 for where, value, bound in joint_range_violations(self.m.coordinates, label, q[None, :]):
                     violations.append(Violation("joint_range", where, value, bound))
@@ -427,7 +437,7 @@ class StrideProblem:
     def assemble(self, cfg: dict, fps: dict[str, FixedPoint], decision: np.ndarray, dl: float) -> GaitResult:
         """A complete stride's result: trajectories, constraints, energetics (eqs. 3.11-3.12)."""
         m, geo = self.m, self.geo
-        viol: list[Violation] = []
+        viol: list[Violation] = list(self.stance_violations)
         phases = self.trajectories(cfg, fps)
         metrics = self.metrics
         metrics["refined_max_step"] = {lab: h for lab, h in self.steps.items() if h is not None}

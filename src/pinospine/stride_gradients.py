@@ -375,6 +375,9 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     _ca, dca, _fa, dfa = body_offset_jacobians(m, cfg["1a"][2:])
     drise = dh - (dca[1] - dfa["rear"][1]) @ sel["1a"]
     put("apex_height", "1a", "lower", drise)
+    if form.min_stance is not None:
+        for lab in ("2", "4"):
+            put("stance_duration", lab, "lower", dT[lab])
     for lab in PHASE_LABELS:
         put("duration", lab, "lower", dT[lab])
         put("duration_limit", lab, "upper", dT[lab])

@@ -63,6 +63,12 @@ class Variant:
 # in running dogs (about 2-4 strides/s); it is in the grid to find where the model's cost turns
 # up, not as a claim that such strides are anatomical.
 _ABOVE = (4.8, 5.1, 5.4, 5.7, 6.0)
+# The `min_stance` variant's shortest stance (s): 20 x the numerical floor of every phase, about
+# the median stance of the study's mean-speed-timing optima (`legacy`, `dissertation_mapping`:
+# 9-27 ms), the shortest stance the constructive seeds accept (seeding.STANCE_MIN_DURATION), and
+# still 3-5 times shorter than a running dog's foot contact (about 60-100 ms at 6-9 m/s): a bound
+# on the impulsive idealisation, not an anatomical value.
+MIN_STANCE = 0.02
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default", DEFAULT, False,
@@ -109,6 +115,12 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "refinement by exact gradients (the quick budget, escalated while infeasible, neighbours' gaits as "
             "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
             refine=True),
+    Variant("min_stance", Formulation(min_stance=MIN_STANCE), True,
+            "the default with every stance lasting at least 20 ms (`min_stance=0.02`), on every other speed and on "
+            "stride frequencies 0.9-5.7 /s for both backs: the cheapest gaits of `common_grid` shrink their stances "
+            "to 1-5 ms, down to the 1 ms numerical floor of every phase (docs/formulation.md, \"Shortest stance\")",
+            refine=True, baseline="common_grid",
+            extra_frequencies=(("rigid", (3.3, 3.9, 4.5, 5.1, 5.7)), ("articulated", (0.9, 1.5, 5.1, 5.7)))),
     Variant("default_paper", DEFAULT, False,
             "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
             "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "

@@ -162,7 +162,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
           joint_limits: bool | None = None, force_limit: float | None = None, cost: str | None = None,
           budgets=None,
           max_retries: int | None = None, time_limit: float | None = None, allow_large: bool = False,
-          retry_infeasible: bool = False, refine: bool | int = True) -> SweepReport:
+          retry_infeasible: bool = False, refine: bool | int = True, min_stance: float | None = None) -> SweepReport:
     """Run (or resume) a sweep and store every finished point in ``db``.
 
     Parameters
@@ -192,7 +192,7 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
         point): True = always; ``"fallback"`` = on the last rung of a point without a feasible
         neighbour; False (default) = the preset's choice (fallback for the standard and paper
         ladders, never for quick or a single ``budget``).
-    formulation, timing, torque_mapping, joint_limits, force_limit
+    formulation, timing, torque_mapping, joint_limits, force_limit, cost, min_stance
         The modelling choices (:mod:`pinospine.formulation`); the store keys points by them.
     budgets : sequence, optional
         The escalating per-point budget ladder (:class:`pinospine.continuation.PointPolicy`).
@@ -231,7 +231,8 @@ def sweep(models=("rigid", "articulated"), speeds=None, stride_frequencies=None,
     policy = PointPolicy(budgets=ladder, rng=rng, constructive=constructive, max_retries=retries, refine=refine)
     form = make_formulation(formulation, timing=timing, torque_mapping=torque_mapping, joint_limits=joint_limits,
                             cost=cost,
-                            force_limit=... if force_limit is None else force_limit)
+                            force_limit=... if force_limit is None else force_limit,
+                            min_stance=... if min_stance is None else min_stance)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise PinospineError(f"workers must be a positive integer, got {workers!r}")
     points = grid(models, speeds, stride_frequencies, preset)
