@@ -304,9 +304,10 @@ def test_min_stance_adds_its_check_and_changes_nothing_else():
     assert [(c.where, c.side, c.bound) for c in extra] == [("2", "lower", 0.02), ("4", "lower", 0.02)]
     assert [c for c in b.constraint_values if c.name != "stance_duration"] == list(a.constraint_values)
     assert extra[0].value == pytest.approx(0.012)
+    assert extra[1].value == pytest.approx(b.metrics["durations"]["4"])
     new = [v for v in b.violations if v not in a.violations]
     assert [(v.name, v.where) for v in new] == [("stance_duration", "2")] + (
-        [("stance_duration", "4")] if extra[1].value < 0.02 else [])
+        [("stance_duration", "4")] if b.metrics["durations"]["4"] < 0.02 else [])
     assert not b.feasible
     np.testing.assert_array_equal(b.gradients["stance_duration@2"], b.gradients["duration@2"])
     assert np.count_nonzero(b.gradients["stance_duration@2"]) >= 1
@@ -319,3 +320,30 @@ def test_min_stance_adds_its_check_and_changes_nothing_else():
     again = ps.reevaluate(d)
     assert [(v.name, v.where) for v in again.violations if v.name == "stance_duration"] == [
         (v.name, v.where) for v in b.violations if v.name == "stance_duration"]
+
+
+def test_min_stance_seeds_get_long_enough_stances_and_the_sweep_stores_the_option(tmp_path):
+    """A free-timing search under min_stance also starts from each candidate with its stances
+    raised to the bound (the timing bounds are relative to the start), and a sweep given the
+    keyword stores its points under that formulation."""
+    from pinospine.decision import decision_size, default_torques
+    from pinospine.search import _seeds
+
+    m = ps.load_model("rigid")
+    i = decision_size(m)
+    form = Formulation(min_stance=0.05)
+    seeds = _seeds(m, 7.0, 5.1, [("neighbour@7,4.8", ps.default_seed(m, 7.0, 4.8))], default_torques(m),
+                   decision_size(m, timing="free"), form)
+    plain = [(o, x) for o, x in seeds if "+stance" not in o]
+    raised = [(o, x) for o, x in seeds if "+stance" in o]
+    assert len(raised) == sum(1 for _, x in plain if min(x[i], x[i + 1]) < 0.05) > 0
+    assert ("neighbour+stance@7,4.8" in [o for o, _ in raised])
+    for _, x in raised:
+        assert min(x[i], x[i + 1]) >= 0.05
+    assert not any("+stance" in o for o, _ in _seeds(m, 7.0, 5.1, None, default_torques(m),
+                                                       decision_size(m, timing="free"), DEFAULT))
+    db = tmp_path / "r.sqlite"
+    ps.sweep(["rigid"], [7.5], [1.5], budget=4, db=db, workers=1, progress=False, refine=False, min_stance=0.02)
+    with ResultStore(db) as store:
+        assert store.has("rigid", 7.5, 1.5, formulation=Formulation(min_stance=0.02))
+        assert not store.has("rigid", 7.5, 1.5, formulation=DEFAULT)

@@ -100,3 +100,38 @@ def test_convergence_refuses_unknown_budgets_and_models(tmp_path):
     assert set(study.CONVERGENCE_PAPER_POINTS) == set(study.CONVERGENCE_POINTS)
     for m, pts in study.CONVERGENCE_PAPER_POINTS.items():
         assert set(pts) <= set(study.CONVERGENCE_POINTS[m])
+
+
+def _row(model, speed, sf, cot, feasible=True, stance=0.1, imp=20.0):
+    return {"model": model, "speed": speed, "stride_frequency": sf, "feasible": 1.0 if feasible else 0.0,
+            "cost_of_transport": cot, "stance_fraction": stance, "max_vertical_impulse": imp}
+
+
+def test_matched_table_compares_the_shared_stride_frequencies_and_flags_the_edges():
+    rows = [_row("rigid", 6.0, 1.5, 0.2), _row("rigid", 6.0, 3.0, 0.1), _row("rigid", 6.0, 2.1, 0.4),
+            _row("articulated", 6.0, 1.5, 0.1), _row("articulated", 6.0, 3.0, 0.15),
+            _row("articulated", 6.0, 2.2, 0.01), _row("articulated", 6.0, 2.6, 0.5, feasible=False)]
+    text = study_report.matched_table(rows, (6.0,), {"rigid": (1.5, 2.1, 3.0), "articulated": (1.5, 2.2, 2.6, 3.0)})
+    line = [r for r in text.splitlines() if r.startswith("| 6 |")][0]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    # shared 1.5 and 3.0: ratios 0.5 and 1.5 -> median 1.00, cheaper at one; rigid best at 3.0 = its
+    # top, articulated best at 2.2 (not an edge of 1.5-3.0)
+    assert cells == ["6", "2", "1", "1.00", "0.50–1.50", "3 (top)", "2.2"]
+    assert study_report.matched_table(rows, (6.0,), {"rigid": (1.2,), "articulated": (2.2,)}) == ""
+    assert study_report.stance_ms(_row("rigid", 6.0, 2.0, 0.1, stance=0.1)) == pytest.approx(25.0)
+
+
+def test_option_section_compares_a_variant_with_its_baseline_at_the_points_feasible_in_both():
+    base = [_row("rigid", 6.0, 1.5, 0.2), _row("rigid", 6.0, 2.1, 0.1), _row("articulated", 6.0, 2.2, 0.1),
+            _row("articulated", 6.0, 2.66, 0.05, feasible=False)]
+    var = [_row("rigid", 6.0, 1.5, 0.1), _row("rigid", 6.0, 2.1, 0.3), _row("articulated", 6.0, 2.2, 0.2),
+           _row("articulated", 6.0, 2.66, 0.01)]
+    text = study_report.option_section({"mean_speed": var, "default_searched": base})
+    rigid = [r for r in text.splitlines() if r.startswith("| `mean_speed` | rigid")][0]
+    assert "| 2 (+0, −0) | 1.75 | 0.50–3.00 |" in rigid  # ratios 0.5 and 3.0: median 1.75
+    art = [r for r in text.splitlines() if r.startswith("| `mean_speed` | articulated")][0]
+    assert "| 1 (+1, −0) | 2.00 |" in art
+    # the per-speed ratio over the points feasible in both: articulated 0.2 / rigid 0.1 under the
+    # variant, 0.1 / 0.1 under the baseline (the 2.66 point, feasible in the variant only, is left out)
+    assert "`mean_speed` against `default_searched`: 6: 2.00 (1.00) m/s" in text
+    assert study_report.option_section({}).startswith("Not computed yet")

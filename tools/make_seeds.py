@@ -2,7 +2,7 @@
 (``python tools/make_seeds.py [--formulation JSON] [--speed 7.5]``).
 
 Each seed is the best gait of ``search_gait(model, v, SF, budget="standard", rng=0,
-constructive=True, formulation=...)`` at the model's reference point (the constructive seed
+constructive=True, formulation=..., refine=False)`` at the model's reference point (the constructive seed
 builds the stances first and keeps the knee directions when the formulation has joint ranges),
 in the formulation's decision layout with the torques, recorded with its formulation. Seeds
 are inputs to the search, not results: ``tests/test_seeds.py`` re-evaluates every entry from
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
             "decision": [float(v) for v in r.x], "found_feasible": bool(g.feasible),
             "cost_of_transport_when_found": g.cost_of_transport, "formulation": form.to_dict(),
             "note": f"best of pinospine.search_gait({kind!r}, {speed}, {sf}, budget='standard', rng={args.rng}, "
-                    "constructive=True, formulation=...); tools/make_seeds.py",
+                    "constructive=True, formulation=..., refine=False); tools/make_seeds.py",
         })
     PATH.write_text(json.dumps(doc, indent=1) + "\n")
     return 0

@@ -90,6 +90,8 @@ def paper_table(path: Path = CSV) -> str:
                    f"{med('evaluations', 1):.0f} | {med('wall_time', 0):.0f} / {med('wall_time', 1):.0f} | "
                    + (f"{statistics.median(ratios):.2f} ({max(ratios):.2f}) | {sum(x <= 1.01 for x in ratios)} of "
                       f"{len(ratios)} |" if ratios else "– | – |"))
+    if len(out) == 2:
+        return "Not computed yet (`pinospine study convergence default --budgets paper --paper-points`).\n"
     return "\n".join(out) + "\n"
 
 

@@ -152,8 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("variant", nargs="*", default=["default"], help="variant names (pinospine.study.VARIANTS)")
     st.add_argument("--minutes", type=float, default=60.0, help="no point starts after this (default: %(default)s)")
     st.add_argument("--workers", type=int, help="local worker processes (default: every core)")
-    st.add_argument("--preset", default="standard", choices=["quick", "standard", "paper"],
-                    help="budget ladder (default: %(default)s)")
+    st.add_argument("--preset", choices=["quick", "standard", "paper"],
+                    help="budget ladder (default: the variant's own, else standard)")
     st.add_argument("--retry-infeasible", action="store_true",
                     help="run: search the stored infeasible points again (e.g. with --preset paper)")
     st.add_argument("--neighbours", action="store_true",

@@ -64,7 +64,7 @@ TORQUE_MAPPINGS = ("physical", "dissertation")
 COSTS = ("actuator_work", "kinetic_energy", "joint_work")
 KINETIC_ENERGY = "kinetic_energy"  # eq. 3.11; what a formulation dict without "cost" means
 KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
-MAX_MIN_STANCE = 0.5  # s: a longer shortest stance than any stride of the grid could hold
+MAX_MIN_STANCE = 0.5  # s: the validator's cap (two such stances fill most of the grid's longest, 1.11 s, stride)
 
 
 @dataclass(frozen=True)

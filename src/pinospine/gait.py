@@ -73,7 +73,7 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     formulation : Formulation, dict or None
         The modelling choices (:mod:`pinospine.formulation`; default: free timing, physical
         torque mapping, joint limits, no force limit). ``timing``, ``torque_mapping``,
-        ``joint_limits`` and ``force_limit``, when given, replace its fields.
+        ``joint_limits``, ``force_limit``, ``cost`` and ``min_stance``, when given, replace its fields.
     timing : {"free", "mean_speed"}, optional
     torque_mapping : {"physical", "dissertation"}, optional
     joint_limits : bool, optional

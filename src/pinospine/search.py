@@ -371,7 +371,7 @@ def _seeds(m, speed, sf, seed, torques, base, form: Formulation) -> list[tuple[s
         out += [("library", x) for x in timed_candidates(m, speed, sf, e["decision"], form.timing,
                                                          at=(e["speed"], e["stride_frequency"]))]
     if seed is None:
-        return out
+        return _long_enough_stances(m, out, form)
     items = seed if isinstance(seed, list) else [seed]
     legacy = decision_size(m)
     for item in items:
@@ -393,4 +393,23 @@ def _seeds(m, speed, sf, seed, torques, base, form: Formulation) -> list[tuple[s
                 at = None
         for c in timed_candidates(m, speed, sf, x, form.timing, at=at):
             out.append((origin, _with_torques(c, tq, base) if len(c) == base + 2 else np.concatenate([c, tq])))
+    return _long_enough_stances(m, out, form)
+
+
+def _long_enough_stances(m, candidates: list[tuple[str, np.ndarray]], form: Formulation):
+    """With free timing and a shortest stance (``form.min_stance``), each candidate whose T2 or
+    T4 is shorter gets a copy with them raised to it (origin ``...+stance``; the gathered flight
+    gives up the time; a neighbour's keeps its ``@SPEED,SF`` last): the search's timing bounds
+    are relative to its start, so a seed with 10 ms stances could not otherwise reach a 60 ms
+    bound."""
+    if form.min_stance is None or form.timing != "free":
+        return candidates
+    i = decision_size(m)  # timing.T2, timing.T4 follow the mean-speed layout's values
+    out = list(candidates)
+    for origin, x in candidates:
+        if min(x[i], x[i + 1]) < form.min_stance:
+            y = x.copy()
+            y[i], y[i + 1] = max(x[i], form.min_stance), max(x[i + 1], form.min_stance)
+            head, at, where = origin.partition("@")
+            out.append((f"{head}+stance{at}{where}", y))
     return out

@@ -46,6 +46,8 @@ class Variant:
     # the variant this one changes one modelling choice of: the report compares the two at
     # the grid points both computed (docs/study.md, "Each option against the default")
     baseline: str | None = None
+    # the sweep preset (budget ladder) it is computed with; None: the one `study run` is given
+    preset: str | None = None
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
@@ -124,7 +126,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default_paper", DEFAULT, False,
             "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
             "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "
-            "the end-to-end measurement of the paper preset (docs/search.md)", refine=True),
+            "the end-to-end measurement of the paper preset (docs/search.md)", refine=True, preset="paper"),
     Variant("common_grid", DEFAULT, False,
             "`default_searched` with the stride-frequency ranges of the two backs extended over each other's "
             "(rigid up to 4.5 /s, articulated down to 0.9 /s) and then both up to 6.0 /s: the dissertation's grids "
@@ -155,12 +157,17 @@ def paths(name: str, root: str | Path = ".") -> dict[str, Path]:
 
 
 def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
-                preset: str = "standard", models=("rigid", "articulated"), progress: bool = True,
+                preset: str | None = None, models=("rigid", "articulated"), progress: bool = True,
                 rng: int = 0, retry_infeasible: bool = False) -> dict:
     """Compute (or continue) variant ``name`` for at most ``minutes`` (no point starts after
-    that), then write its CSV summary and compressed export. ``retry_infeasible``: search the
-    stored infeasible points again (e.g. with ``preset="paper"``). Returns what was done."""
+    that), then write its CSV summary and compressed export. ``preset``: the budget ladder
+    (default: the variant's own, else ``"standard"``; a variant that has its own refuses
+    another). ``retry_infeasible``: search the stored infeasible points again (e.g. with
+    ``preset="paper"``). Returns what was done."""
     v = variant(name)
+    if v.preset is not None and preset is not None and preset != v.preset:
+        raise PinospineError(f"variant {name!r} is computed with the {v.preset!r} preset; got preset={preset!r}")
+    preset = preset or v.preset or "standard"
     p = paths(name, root)
     p["db"].parent.mkdir(parents=True, exist_ok=True)
     p["csv"].parent.mkdir(parents=True, exist_ok=True)

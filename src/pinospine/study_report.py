@@ -412,9 +412,11 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
     for name, v in VARIANTS.items():
         if v.baseline is None or not all_rows.get(name) or not all_rows.get(v.baseline):
             continue
-        base = {(r["model"], r["speed"], r["stride_frequency"]): r for r in all_rows[v.baseline]}
-        pairs = [(r, base[k]) for r in all_rows[name]
-                 if (k := (r["model"], r["speed"], r["stride_frequency"])) in base]
+        def key(r):
+            return r["model"], round(r["speed"], 6), round(r["stride_frequency"], 6)
+
+        base = {key(r): r for r in all_rows[v.baseline]}
+        pairs = [(r, base[key(r)]) for r in all_rows[name] if key(r) in base]
         for m in MODELS:
             both = [(a, b) for a, b in pairs if a["model"] == m and a["feasible"] and b["feasible"]
                     and a["cost_of_transport"] > 0 and b["cost_of_transport"] > 0]
@@ -429,8 +431,9 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
                           f"{_f(float(np.mean([b['stance_fraction'] for _, b in both])), '.2f')}",
                           f"{_f(float(np.mean([abs(a['max_vertical_impulse']) for a, _ in both])), '.1f')} / "
                           f"{_f(float(np.mean([abs(b['max_vertical_impulse']) for _, b in both])), '.1f')}"])
-        on = [a for a, _ in pairs]
-        off = [b for _, b in pairs]
+        same = [(a, b) for a, b in pairs if a["feasible"] and b["feasible"]]  # the points feasible in both
+        on = [a for a, _ in same]
+        off = [b for _, b in same]
         bo, bb = best_by_speed(on), best_by_speed(off)
         cells = []
         for sp in sorted({r["speed"] for r in on}):
@@ -441,8 +444,8 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
     return (_table(["variant", "model", "points feasible in both (+ only in the variant, − only in the baseline)",
                     "median CoT variant / baseline", "range", "mean stance fraction (variant / baseline)",
                     "mean max vertical impulse N·s (variant / baseline)"], table)
-            + "\n\nArticulated/rigid ratio of the best CoT per speed over the same points, under the variant "
-              "(and under its baseline):\n\n" + "\n".join(ratios))
+            + "\n\nArticulated/rigid ratio of the best CoT per speed over the points feasible in both, under the "
+              "variant (and under its baseline):\n\n" + "\n".join(ratios))
 
 
 def render(root: str | Path = ".") -> str:
@@ -459,12 +462,20 @@ def render(root: str | Path = ".") -> str:
              "annealer seed while infeasible; a constructive seed on the last rung of a point with no feasible "
              "neighbour; neighbours' gaits as seeds in both directions; one retry after a neighbour becomes "
              "feasible).", ""]
-    refined = sum(1 for rows in all_rows.values() for r in rows if "+refine" in str(r.get("budget", "")))
+    # a pass's label adds "+refine" to the search's; a variant searched with the refinement
+    # already has one "+refine" from its searches
+    def passed(name, r):
+        return str(r.get("budget", "")).count("+refine") > (1 if VARIANTS[name].refine else 0)
+
+    refined = sum(1 for name, rows in all_rows.items() for r in rows if passed(name, r))
+    searched = [name for name, v in VARIANTS.items() if v.refine and all_rows[name]]
+    if searched:
+        lines += ["Every search of " + ", ".join(f"`{n}`" for n in searched) + " ended with the local refinement "
+                  "(SLSQP on the CoT under every feasibility check; docs/search.md, \"Local refinement\").", ""]
     if refined:
-        lines += [f"{refined} stored points (budget label `...+refine`) were then refined locally by "
-                  "`pinospine study refine VARIANT` (SLSQP on the CoT under every feasibility check, from the "
-                  "point's own gait and, with `--neighbours`, its feasible neighbours'; docs/search.md, \"Local "
-                  "refinement\"); a refined gait replaced the stored one only when feasible and cheaper.", ""]
+        lines += [f"{refined} stored points were then refined locally by `pinospine study refine VARIANT` (from the "
+                  "point's own gait and, with `--neighbours`, its feasible neighbours'); a refined gait replaced the "
+                  "stored one only when feasible and cheaper.", ""]
     lines += ["## Status", ""]
     st = []
     for name, v in VARIANTS.items():

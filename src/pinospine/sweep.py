@@ -116,7 +116,7 @@ def run_point(model: str, speed: float, stride_frequency: float, budget, rng: in
     r, i = best
     wall = time.perf_counter() - t0
     origin = r.seed_origin
-    seed_point = origin.split("@", 1)[1] if origin.startswith("neighbour@") else None
+    seed_point = origin.split("@", 1)[1] if origin.startswith("neighbour") and "@" in origin else None
     return search_rows(r, budget=attempts[i]["budget"], rng=policy.rng + i, wall_time=wall,
                        restarts=len(attempts) - 1, seed_point=seed_point, attempts=attempts, evaluations=evaluations)
 
