@@ -128,7 +128,7 @@ def test_option_section_compares_a_variant_with_its_baseline_at_the_points_feasi
            _row("articulated", 6.0, 2.66, 0.01)]
     text = study_report.option_section({"mean_speed": var, "default_searched": base})
     rigid = [r for r in text.splitlines() if r.startswith("| `mean_speed` | rigid")][0]
-    assert "| 2 (+0, −0) | 1.75 | 0.50–3.00 |" in rigid  # ratios 0.5 and 3.0: median 1.75
+    assert "| 2 (+0, −0) | 1.75 | 1.12–2.37 | 0.50–3.00 | 0 |" in rigid  # ratios 0.5 and 3.0: median 1.75
     art = [r for r in text.splitlines() if r.startswith("| `mean_speed` | articulated")][0]
     assert "| 1 (+1, −0) | 2.00 |" in art
     # the per-speed ratio over the points feasible in both: articulated 0.2 / rigid 0.1 under the

@@ -126,7 +126,9 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default_paper", DEFAULT, False,
             "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
             "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "
-            "the end-to-end measurement of the paper preset (docs/search.md)", refine=True, preset="paper"),
+            "the end-to-end measurement of the paper preset (docs/search.md); against `default_searched` (the same "
+            "formulation, grid and first rung, another order of neighbours' seeds) it measures how far the search's "
+            "result still moves", refine=True, preset="paper", baseline="default_searched"),
     Variant("common_grid", DEFAULT, False,
             "`default_searched` with the stride-frequency ranges of the two backs extended over each other's "
             "(rigid up to 4.5 /s, articulated down to 0.9 /s) and then both up to 6.0 /s: the dissertation's grids "

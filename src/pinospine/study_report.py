@@ -425,8 +425,11 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
             if not both:
                 continue
             rr = np.array([a["cost_of_transport"] / b["cost_of_transport"] for a, b in both])
+            q1, q3 = np.percentile(rr, [25, 75])
             table.append([f"`{name}`", m, f"{len(both)} (+{only}, −{lost})", _f(float(np.median(rr)), ".2f"),
+                          f"{_f(float(q1), '.2f')}–{_f(float(q3), '.2f')}",
                           f"{_f(float(rr.min()), '.2f')}–{_f(float(rr.max()), '.2f')}",
+                          str(int(np.sum(np.abs(rr - 1.0) <= 0.1))),
                           f"{_f(float(np.mean([a['stance_fraction'] for a, _ in both])), '.2f')} / "
                           f"{_f(float(np.mean([b['stance_fraction'] for _, b in both])), '.2f')}",
                           f"{_f(float(np.mean([abs(a['max_vertical_impulse']) for a, _ in both])), '.1f')} / "
@@ -442,7 +445,8 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
     if not table:
         return "Not computed yet (no variant with a baseline has stored points)."
     return (_table(["variant", "model", "points feasible in both (+ only in the variant, − only in the baseline)",
-                    "median CoT variant / baseline", "range", "mean stance fraction (variant / baseline)",
+                    "median CoT variant / baseline", "middle half", "range", "within 10 %",
+                    "mean stance fraction (variant / baseline)",
                     "mean max vertical impulse N·s (variant / baseline)"], table)
             + "\n\nArticulated/rigid ratio of the best CoT per speed over the points feasible in both, under the "
               "variant (and under its baseline):\n\n" + "\n".join(ratios))
@@ -501,7 +505,10 @@ def render(root: str | Path = ".") -> str:
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
     lines += ["## Each option against the default at the same points", "",
               "Each variant that changes one modelling choice of another (its baseline, both searched from scratch "
-              "with the same pipeline) compared with it at the grid points both computed.", "",
+              "with the same pipeline) compared with it at the grid points both computed. `default_paper` changes "
+              "none: against `default_searched` it is the same computation made again (its sweep took the points "
+              "in another order, so its searches started from other neighbours' gaits), and its row measures how "
+              "far a stored result still moves.", "",
               option_section(all_rows), ""]
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
