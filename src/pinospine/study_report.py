@@ -96,8 +96,10 @@ def variant_section(name: str, rows: list[dict]) -> str:
     v = VARIANTS[name]
     lines = [f"### `{name}` — {v.purpose}", ""]
     f = v.formulation
+    extra = "; ".join(f"{m} {', '.join(_f(x, 'g') for x in fs)}" for m, fs in v.extra_frequencies)
     lines.append(f"Formulation: `{f.key()}`{'' if f.physical else ' — **NON-PHYSICAL**'}; grid: "
-                 f"{'every other speed and stride frequency of' if v.thin else 'all of'} the dissertation's.")
+                 f"{'every other speed and stride frequency of' if v.thin else 'all of'} the dissertation's"
+                 + (f", plus stride frequencies (1/s) {extra}." if extra else "."))
     total = {m: len(v.speeds()) * len(v.frequencies(m)) for m in MODELS}
     done = {m: coverage(rows, m) for m in MODELS}
     lines.append("Stored: " + "; ".join(f"{m} {done[m][1]} of {total[m]} points, {done[m][0]} feasible "
