@@ -14,24 +14,14 @@ from pathlib import Path
 import numpy as np
 
 from .constraints import IMPULSE_LIMIT
+from .markdown_tables import _f, _table
 from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
+from .study_effort import convergence_section, refinement_section
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
 MODELS = ("rigid", "articulated")
 MASS = 24.0  # kg, both built-in models (docs/models.md)
-
-
-def _f(v, spec=".3f") -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "–"
-    return format(v, spec)
-
-
-def _table(header: list[str], rows: list[list[str]]) -> str:
-    out = ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |"]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out)
 
 
 def best_by_speed(rows: list[dict], impulse_limit: float | None = None) -> dict[tuple[str, float], dict]:
@@ -284,119 +274,6 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
                    "mean stance ms", "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
                    "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work",
                    "mean ground's positive work / joints' work"], table)
-
-
-def convergence_section(root: str | Path, variant_name: str = "default") -> str:
-    """Best CoT against search effort at the convergence points (docs/study/convergence-*.csv):
-    per point and budget the least feasible CoT over the annealer seeds and its spread (max -
-    min over the feasible seeds, relative to the least), and how far the least CoT moved from
-    one budget to the next."""
-    import csv
-
-    path = Path(root) / "docs" / "study" / f"convergence-{variant_name}.csv"
-    if not path.exists():
-        return f"Not computed yet (`pinospine study convergence {variant_name}`)."
-    by = defaultdict(list)
-    with path.open(newline="") as f:
-        for r in csv.DictReader(f):
-            by[(r["model"], float(r["speed"]), float(r["stride_frequency"]), r["budget"])].append(r)
-    order = ("quick", "quick+refine", "standard", "standard+refine", "paper", "paper+refine")
-    budgets = [b for b in order if any(k[3] == b for k in by)]
-    # the study's own stored gait at each point (docs/study/<variant>.csv), for comparison
-    study_cot = {(r["model"], r["speed"], r["stride_frequency"]): r["cost_of_transport"]
-                 for r in read_summary(variant_name, root) if r["feasible"] == 1.0}
-    table = []
-    for (m, sp, sf) in sorted({k[:3] for k in by}):
-        every = [float(r["cost_of_transport"]) for b in budgets for r in by.get((m, sp, sf, b), [])
-                 if r["feasible"] == "1"]
-        best_ever = min(every) if every else math.nan
-        cells, prev, moves = [], None, []
-        for b in budgets:
-            rs = by.get((m, sp, sf, b), [])
-            cots = [float(r["cost_of_transport"]) for r in rs if r["feasible"] == "1"]
-            if not rs:
-                cells.append("–")
-                continue
-            if not cots:
-                cells.append(f"none feasible ({len(rs)} rng)")
-                continue
-            lo = min(cots)
-            spread = (max(cots) - lo) / lo if lo > 0 else math.nan
-            ev = sorted(float(r["evaluations"]) for r in rs)[len(rs) // 2]
-            wt = sorted(float(r["wall_time"]) for r in rs)[len(rs) // 2]
-            near = sum(1 for c in cots if c <= 1.01 * best_ever)
-            cells.append(f"{lo:.4f} ({len(cots)}/{len(rs)} rng, spread {100 * spread:.0f} %, {near} within 1 % of "
-                         f"the best found; {ev:.0f} ev., {wt:.0f} s)")
-            if prev is not None:
-                moves.append(f"{100 * (lo - prev) / prev:+.1f} %")
-            prev = lo
-        stored = study_cot.get((m, sp, sf), math.nan)
-        vs = f"{stored:.4f} ({100 * (stored - best_ever) / best_ever:+.0f} % against the best here)" \
-            if math.isfinite(stored) and math.isfinite(best_ever) else "–"
-        table.append([m, _f(sp, "g"), _f(sf, "g")] + cells + [", ".join(moves) or "–", vs])
-    return _table(["model", "speed m/s", "SF 1/s"] + [f"best CoT, {b}" for b in budgets]
-                  + ["change of the best between columns", "the study's stored gait"], table)
-
-
-def refinement_rows(root: str | Path, name: str) -> list[dict]:
-    """Per refined point of variant ``name`` (from its committed export's attempts): model,
-    speed, stride frequency, the CoT before the pass (the stored annealed gait's), after, and
-    the refinement's evaluations."""
-    import gzip
-    import json
-
-    path = paths(name, root)["export"]
-    if not path.exists():
-        return []
-    out = []
-    with gzip.open(path, "rt") as f:
-        for line in f:
-            r = json.loads(line)
-            if r["stage"] != "optimisation" or "+refine" not in str(r.get("budget")):
-                continue
-            tries = [a for a in json.loads(r.get("attempts") or "[]") if a.get("budget") == "refine"]
-            if not tries:
-                continue
-            before = tries[0].get("cost_of_transport_before")
-            searches = [a for a in json.loads(r.get("attempts") or "[]") if a.get("budget") != "refine"]
-            # the annealed gait was feasible when a search attempt of the point was (the store keeps
-            # the best attempt); a pass that made an infeasible point feasible has no ratio
-            was_feasible = tries[0].get("feasible_before", any(a.get("feasible") for a in searches))
-            out.append({"model": r["model"], "speed": r["speed"], "stride_frequency": r["stride_frequency"],
-                        "before": before if was_feasible and before is not None else math.nan,
-                        "made_feasible": bool(r["feasible"]) and not was_feasible,
-                        "after": r["cost_of_transport"] if r["feasible"] else math.nan,
-                        "feasible": bool(r["feasible"]), "evaluations": sum(a["evaluations"] for a in tries)})
-    return out
-
-
-def refinement_section(root: str | Path = ".") -> str:
-    """What the refinement pass changed, per variant and model: points refined, points whose
-    gait it made cheaper, and the median and range of the after/before CoT ratio."""
-    table = []
-    for name in VARIANTS:
-        if VARIANTS[name].source is not None:  # its starts were another variant's gaits, under another measure
-            continue
-        rows = refinement_rows(root, name)
-        for m in MODELS:
-            rs = [r for r in rows if r["model"] == m]
-            if not rs:
-                continue
-            pairs = [(r["before"], r["after"]) for r in rs
-                     if r["before"] is not None and math.isfinite(r["before"] or math.nan)
-                     and math.isfinite(r["after"])]
-            ratio = np.array([a / b for b, a in pairs if b > 0])
-            cheaper = int(np.sum(ratio < 1 - 1e-9)) if len(ratio) else 0
-            ev = np.median([r["evaluations"] for r in rs])
-            made = sum(r["made_feasible"] for r in rs)
-            table.append([f"`{name}`", m, str(len(rs)), str(cheaper), str(made),
-                          _f(float(np.median(ratio)), ".2f") if len(ratio) else "–",
-                          f"{_f(float(ratio.min()), '.2f')}–{_f(float(ratio.max()), '.2f')}" if len(ratio) else "–",
-                          f"{ev:.0f}"])
-    if not table:
-        return "No refinement pass yet (`pinospine study refine VARIANT`)."
-    return _table(["variant", "model", "points refined", "made cheaper", "made feasible", "median CoT after / before",
-                   "range", "median evaluations"], table)
 
 
 def _back_ratio(best: dict, speed: float) -> float:
