@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from .coordinates import FEET
 from .cycle import WAYPOINTS
+from .derivative_workspace import workspace
 from .models import GRAVITY
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
@@ -54,7 +55,7 @@ def body_offset_jacobians(model, angles: np.ndarray) -> tuple[np.ndarray, np.nda
                                                                  dict[str, np.ndarray]]:
     """Centre of mass and feet ``[x, z]`` relative to the base point at ``angles`` and their
     derivatives by the angles: ``(c, dc (2, n-2), f, df {foot: (2, n-2)})``."""
-    mdl, data = model.pin_model, model.pin_model.createData()
+    mdl, data = model.pin_model, workspace(model).data
     q = np.concatenate([[0.0, 0.0], angles])
     qp = model.cmap.P @ q
     P = model.cmap.P

@@ -32,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from . import _checks
+from .derivative_workspace import workspace
 from .fixed_points import FixedPoint
 from .phases import check_phase, engine, n_steps_for
 
@@ -70,9 +71,9 @@ class FixedPointDerivatives:
 
 def torque_matrix(model, phase: str) -> np.ndarray:
     """The phase system's generalized force per N·m of each public joint torque, ``(n_sys, nj)``
-    (the map is linear: column ``j`` is the system torque of a unit torque on joint ``j``)."""
-    eng = engine(model)
-    return np.column_stack([np.asarray(eng.system_torque(phase, {j: 1.0}), dtype=float) for j in model.joints])
+    (the map is linear: column ``j`` is the system torque of a unit torque on joint ``j``).
+    Built once per model (:mod:`pinospine.derivative_workspace`) and returned read-only."""
+    return workspace(model).torque_matrices[check_phase(phase)]
 
 
 def fixed_point_derivatives(model, fp: FixedPoint, q_start, q_end, torques=None, *,

@@ -36,6 +36,7 @@ from .constraints import FRICTION, IMPULSE_LIMIT, joint_quantities
 from .coordinates import FEET
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .decision import decision_size, split
+from .derivative_workspace import mass_matrix_products, workspace
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import GRAVITY, load_model
 from .phase_derivatives import _stance_thesis, fixed_point_derivatives, torque_matrix
@@ -50,35 +51,12 @@ _LINKS = {"1b2": ("1b", "2", "2"), "23": ("2", "3", "3"), "34": ("3", "4", "4"),
           "1a1b": ("1a", "1b", "1b")}  # transition -> (phase before, phase after, configuration)
 
 
-def _ke(mdl, data, P, q, qd):
-    """Kinetic energy of thesis ``(q, qd)`` and its gradients ``(ke, d/dq (n,), d/dqd (n,))``."""
-    qp, vp = P @ q, P @ qd
-    M = pin.crba(mdl, data, qp)
-    M = np.triu(M) + np.triu(M, 1).T
-    dtau, _, _ = pin.computeRNEADerivatives(mdl, data, qp, np.zeros(mdl.nv), vp)
-    dMv = dtau - pin.computeGeneralizedGravityDerivatives(mdl, data, qp)  # d(M(q) v)/dq at fixed v
-    return 0.5 * float(vp @ M @ vp), 0.5 * (vp @ dMv) @ P, (M @ vp) @ P
-
-
-def _jacobian_derivatives(mdl, data, qp, fid):
-    """``dJ/dq_k`` (nv, 3, nv) of a frame's world-aligned linear Jacobian: the Jacobian's time
-    variation along a unit velocity is its directional derivative. ``d(J(q) v)/dq`` at fixed
-    ``v`` is then ``einsum("kij,j->ik", dJ, v)`` (linear in ``v``)."""
-    out = np.empty((mdl.nv, 3, mdl.nv))
-    e = np.zeros(mdl.nv)
-    for k in range(mdl.nv):
-        e[:] = 0.0
-        e[k] = 1.0
-        pin.computeJointJacobiansTimeVariation(mdl, data, qp, e)
-        pin.updateFramePlacements(mdl, data)
-        out[k] = pin.getFrameJacobianTimeVariation(mdl, data, fid, _LWA)[:3]
-    return out
-
-
-def _frame_jacobian(mdl, data, qp, fid):
-    pin.computeJointJacobians(mdl, data, qp)
-    pin.updateFramePlacements(mdl, data)
-    return pin.getFrameJacobian(mdl, data, fid, _LWA)
+def _ke(ws, P, q, qd):
+    """Kinetic energy of thesis ``(q, qd)`` and its gradients ``(ke, d/dq (n,), d/dqd (n,))``:
+    ``M v`` and ``d(M v)/dq`` from one gravity-free inverse-dynamics derivative."""
+    vp = P @ qd
+    Mv, dMv, _M = mass_matrix_products(ws, P @ q, vp)
+    return 0.5 * float(vp @ Mv), 0.5 * (vp @ dMv) @ P, Mv @ P
 
 
 class _Chain:
@@ -128,7 +106,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         raise ValueError(f"model: a {m.kind} model with {m.n} coordinates; g is a {g.kind} stride of "
                          f"{len(g.coordinates)}")
     eng = engine(m)
-    mdl, data = m.pin_model, m.pin_model.createData()
+    ws = workspace(m)
+    mdl, data = m.pin_model, ws.data
     P, n, na, nj = m.cmap.P, m.n, m.n - 2, len(m.joints)
     x = np.asarray(g.decision, dtype=float)
     N = len(x)
@@ -272,7 +251,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
             dq_th = np.einsum("ij,kjw->kiw", m.cmap.P_inv, dQ)
         else:
             st = eng.stance[FOOT_OF[kind]]
-            smdl, sdata = st.model, st.model.createData()
+            smdl, sdata = st.model, ws.stance_data[FOOT_OF[kind]]
             frames = {f: st.frames[f"foot_{f}"] for f in FEET}
             dq_th = np.zeros((len(dQ), n, W))
             dq_th[:, 2:] = np.einsum("ij,kjw->kiw", st.S_inv, dQ)
@@ -286,7 +265,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
                 put("swing_foot_clearance", f"{lab}:{f}", "lower", np.zeros(W))
                 continue
             k = int(idx[np.argmin(z[idx])])
-            J = _frame_jacobian(smdl, sdata, fl.Q[k], frames[f])
+            J = pin.computeFrameJacobian(smdl, sdata, fl.Q[k], frames[f], _LWA)
             put("swing_foot_clearance", f"{lab}:{f}", "lower", J[2] @ dQ[k])
         if stance_foot:
             fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
@@ -312,10 +291,13 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
                     dr = np.sign(fx[k]) * dfx / fz[k] - abs(fx[k]) * dfz / fz[k] ** 2
             put("stance_friction", lab, "upper", dr)
         if form.joint_limits:
-            qs = joint_quantities(m.coordinates, tr.q)
-            for name, values in qs.items():
-                for side, k in (("lower", int(np.argmin(values))), ("upper", int(np.argmax(values)))):
-                    put("joint_range", f"{lab}:{name}", side, joint_quantities(m.coordinates, dq_th[k].T)[name])
+            # the quantities are linear in q: their derivatives at every sample in one call
+            K = len(dq_th)
+            dqs = joint_quantities(m.coordinates, dq_th.transpose(0, 2, 1).reshape(K * W, n))
+            for name, values in joint_quantities(m.coordinates, tr.q).items():
+                d_all = dqs[name].reshape(K, W)
+                put("joint_range", f"{lab}:{name}", "lower", d_all[int(np.argmin(values))])
+                put("joint_range", f"{lab}:{name}", "upper", d_all[int(np.argmax(values))])
 
     # ---------------------------------------------------------------- 5. transitions
     trans = {}
@@ -330,15 +312,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         X = td.impulses
         dX = td.d_q @ dq + td.d_qd_before @ dqb + td.d_qd_after @ dqa
         vbar, dvbar = 0.5 * (qd_b + qd_a), 0.5 * (dqb + dqa)
-        C = m.impulse_columns(q, foot)
+        C = td.columns
         rates = C.T @ vbar
         drates = C.T @ dvbar
         dvf = {}
         if foot is not None:
-            qp = P @ q
-            fid = m.foot_frame[foot]
-            Jf = (_frame_jacobian(mdl, data, qp, fid) @ P)[_XZ]
-            dJ = _jacobian_derivatives(mdl, data, qp, fid)
+            Jf, dJ = td.foot_jacobian, td.foot_jacobian_derivatives
 
             def dvel_dq(v, dJ=dJ):  # d(J_foot(q) v)/dq in thesis coordinates (x, z rows)
                 return (np.einsum("kij,j->ik", dJ, P @ v) @ P)[_XZ]
@@ -348,8 +327,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
             drates[nj:nj + 2] += dvel_dq(vbar) @ dq
             vf_b = Jf @ qd_b
         works, dworks = X * rates, dX * rates[:, None] + X[:, None] * drates
-        ke_b = _ke(mdl, data, P, q, qd_b)
-        ke_a = _ke(mdl, data, P, q, qd_a)
+        ke_b = _ke(ws, P, q, qd_b)
+        ke_a = _ke(ws, P, q, qd_a)
         ddke = (ke_a[1] - ke_b[1]) @ dq + ke_a[2] @ dqa - ke_b[2] @ dqb
         trans[label] = (X, dX, works, dworks, ke_a[0] - ke_b[0], ddke)
         if foot is None:
@@ -439,8 +418,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         dqd_end = _stance_thesis(st, fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
         dq_end = np.zeros((n, W))
         dq_end[2:] = st.S_inv @ dQ[-1]
-        ke1 = _ke(mdl, data, P, qK, np.asarray(p.qd1, dtype=float))
-        ke0 = _ke(mdl, data, P, cfg[lab], np.asarray(p.qd0, dtype=float))
+        ke1 = _ke(ws, P, qK, np.asarray(p.qd1, dtype=float))
+        ke0 = _ke(ws, P, cfg[lab], np.asarray(p.qd0, dtype=float))
         dke = ke1[0] - ke0[0]
         ddke = ke1[1] @ dq_end + ke1[2] @ dqd_end - ke0[1] @ dcfg[lab] - ke0[2] @ dqd0[lab]
         ke_parts[lab], dke_parts[lab] = abs(dke), np.sign(dke) * ddke
@@ -452,17 +431,15 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     d_joint = d_act - dcharged
     total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint}[form.cost]
     weight = m.total_mass * GRAVITY
-    out["cost_of_transport"] = ch.total(total / (weight * sl))
-    out["selection_objective"] = ch.total(sm_grad)
-    out["actuator_work"] = ch.total(d_act)
-    out["kinetic_energy_work"] = ch.total(d_ke)
-    out["joint_work"] = ch.total(d_joint)
-    for key, grad in terms.items():
-        out[key] = ch.total(grad)
+    rows = {"cost_of_transport": total / (weight * sl), "selection_objective": sm_grad, "actuator_work": d_act,
+            "kinetic_energy_work": d_ke, "joint_work": d_joint, **terms}
     for c, key in zip(checks, keys, strict=True):
         grad = grads.get((c.name, c.where, c.side))
         if grad is not None:
-            out[key] = ch.total(grad)
+            rows[key] = grad
+    # delta eliminated from every row at once (ch.total of the stacked rows)
+    stacked = ch.total(np.array(list(rows.values()), dtype=float))
+    out.update(zip(rows, stacked, strict=True))
     return out
 
 

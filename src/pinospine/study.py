@@ -71,6 +71,9 @@ _ABOVE = (4.8, 5.1, 5.4, 5.7, 6.0)
 # still 3-5 times shorter than a running dog's foot contact (about 60-100 ms at 6-9 m/s): a bound
 # on the impulsive idealisation, not an anatomical value.
 MIN_STANCE = 0.02
+# the stride frequencies the `min_stance` variants add to every other one of the dissertation's grid:
+# 0.9-5.7 /s for both backs (the range of `common_grid`, every other frequency)
+_MIN_STANCE_EXTRA = (("rigid", (3.3, 3.9, 4.5, 5.1, 5.7)), ("articulated", (0.9, 1.5, 5.1, 5.7)))
 
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default", DEFAULT, False,
@@ -121,8 +124,16 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "the default with every stance lasting at least 20 ms (`min_stance=0.02`), on every other speed and on "
             "stride frequencies 0.9-5.7 /s for both backs: the cheapest gaits of `common_grid` shrink their stances "
             "to 1-5 ms, down to the 1 ms numerical floor of every phase (docs/formulation.md, \"Shortest stance\")",
-            refine=True, baseline="common_grid",
-            extra_frequencies=(("rigid", (3.3, 3.9, 4.5, 5.1, 5.7)), ("articulated", (0.9, 1.5, 5.1, 5.7)))),
+            refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
+    # the same bound halved and doubled: how the answer moves with the bound (the 40 ms one is about half a
+    # running dog's foot contact at these speeds); same grid, same baseline
+    Variant("min_stance_10ms", Formulation(min_stance=MIN_STANCE / 2), True,
+            "`min_stance` with the bound halved: every stance lasting at least 10 ms (`min_stance=0.01`)",
+            refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
+    Variant("min_stance_40ms", Formulation(min_stance=2 * MIN_STANCE), True,
+            "`min_stance` with the bound doubled: every stance lasting at least 40 ms (`min_stance=0.04`), about "
+            "half a running dog's foot contact at these speeds",
+            refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
     Variant("default_paper", DEFAULT, False,
             "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
             "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "

@@ -10,9 +10,9 @@ Differentiating,
     C dX = P^T (d(M a)/dq_pin - d(J_foot^T F)/dq_pin) P dq + P^T M P (dqd+ - dqd-)
 
 with ``a = P (qd+ - qd-)`` and ``F`` the foot force in ``X``. Both derivatives by the
-configuration come from Pinocchio: ``d(M a)/dq`` is ``computeRNEADerivatives`` at zero velocity
-less ``computeGeneralizedGravityDerivatives`` (the Coriolis term is quadratic in the velocity,
-so its derivative vanishes there); ``d(J^T F)/dq_k = Jdot(q, e_k)^T F`` with
+configuration come from Pinocchio: ``d(M a)/dq`` is ``computeRNEADerivatives`` of the gravity-free
+model at zero velocity (:func:`pinospine.derivative_workspace.mass_matrix_products`; the
+Coriolis term is quadratic in the velocity, so its derivative vanishes there); ``d(J^T F)/dq_k = Jdot(q, e_k)^T F`` with
 ``getFrameJacobianTimeVariation`` (a Jacobian's time variation along a unit velocity is its
 directional derivative). The ankle column (the shank's world rotation row) and the joint
 columns do not depend on ``q`` in the plane.
@@ -27,6 +27,7 @@ import pinocchio as pin
 
 from . import _checks
 from .coordinates import FEET
+from .derivative_workspace import mass_matrix_products, workspace
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -46,6 +47,15 @@ class TransitionDerivatives:
         (per m/s, rad/s).
     names : tuple of str
         The name of each impulse: the joint names, then ``force_x``, ``force_z``, ``ankle``.
+    columns : (n, k) ndarray
+        The impulse columns ``C(q)`` (:meth:`pinospine.QuadrupedModel.impulse_columns`).
+    foot_jacobian : (2, n) ndarray or None
+        At a stance transition, the foot's world ``x, z`` velocity per thesis velocity (the
+        transposed force columns of ``C``); None at mid-flight.
+    foot_jacobian_derivatives : (nv, 3, nv) ndarray or None
+        At a stance transition, ``dJ/dq_k`` of the foot frame's world-aligned linear Jacobian in
+        Pinocchio coordinates (``[k]`` is its time variation along the unit velocity ``e_k``):
+        ``d(J(q) v)/dq = einsum("kij,j->ik", dJ, v)``. None at mid-flight.
     """
 
     impulses: np.ndarray
@@ -53,6 +63,9 @@ class TransitionDerivatives:
     d_qd_before: np.ndarray
     d_qd_after: np.ndarray
     names: tuple[str, ...]
+    columns: np.ndarray | None = None
+    foot_jacobian: np.ndarray | None = None
+    foot_jacobian_derivatives: np.ndarray | None = None
 
 
 def transition_derivatives(model, q, qd_before, qd_after, foot: str | None = None) -> TransitionDerivatives:
@@ -80,41 +93,39 @@ def transition_derivatives(model, q, qd_before, qd_after, foot: str | None = Non
     if foot is not None and foot not in FEET:
         raise ValueError(f"foot must be one of {', '.join(FEET)} or None; got {foot!r}")
     P = model.cmap.P
-    mdl, data = model.pin_model, model.pin_model.createData()
+    ws = workspace(model)
+    mdl, data = model.pin_model, ws.data
     qp = P @ q
-    a = P @ (qd_a - qd_b)
-    M = pin.crba(mdl, data, qp)
-    M = np.triu(M) + np.triu(M, 1).T
-    zero = np.zeros(mdl.nv)
-    dtau_dq, _, _ = pin.computeRNEADerivatives(mdl, data, qp, zero, a)
-    dMa_dq = dtau_dq - pin.computeGeneralizedGravityDerivatives(mdl, data, qp)
+    Ma, dMa_dq, M = mass_matrix_products(ws, qp, P @ (qd_a - qd_b))
     MP = P.T @ M @ P
-    rhs = P.T @ (M @ a)
+    rhs = P.T @ Ma
     nj = len(model.joints)
-    joint_cols = np.array(model.cmap.joint_columns, dtype=float)
     if foot is None:
-        L = np.linalg.pinv(joint_cols)
+        L = model._joint_lstsq  # (C^T C)^-1 C^T of the constant joint columns C, as transition_impulses
         X = L @ rhs
         d_q = L @ P.T @ dMa_dq @ P
         d_v = L @ MP
         names = tuple(model.joints)
+        C, Jf, dJ = np.array(model.cmap.joint_columns, dtype=float), None, None
     else:
-        C = model.impulse_columns(q, foot)
+        C = model._impulse_columns(qp, foot)
         X = np.linalg.solve(C, rhs)
         fid = model.foot_frame[foot]
         F6 = np.zeros(6)
         F6[[0, 2]] = X[nj:nj + 2]
-        H = np.empty((mdl.nv, mdl.nv))
+        dJ = np.empty((mdl.nv, 3, mdl.nv))
+        e = np.zeros(mdl.nv)
         for k in range(mdl.nv):
-            e = np.zeros(mdl.nv)
+            e[:] = 0.0
             e[k] = 1.0
             pin.computeJointJacobiansTimeVariation(mdl, data, qp, e)
-            pin.updateFramePlacements(mdl, data)
-            H[:, k] = pin.getFrameJacobianTimeVariation(mdl, data, fid, _LWA).T @ F6
-        d_q = np.linalg.solve(C, P.T @ (dMa_dq - H) @ P)
-        d_v = np.linalg.solve(C, MP)
+            pin.updateFramePlacement(mdl, data, fid)
+            dJ[k] = pin.getFrameJacobianTimeVariation(mdl, data, fid, _LWA)[:3]
+        H = np.einsum("kij,i->jk", dJ, F6[:3])  # H[:, k] = dJ_k^T F: d(J^T F)/dq_k at fixed F
+        Jf = C[:, nj:nj + 2].T
+        d_q, d_v = np.split(np.linalg.solve(C, np.hstack([P.T @ (dMa_dq - H) @ P, MP])), 2, axis=1)
         names = tuple(model.joints) + ("force_x", "force_z", "ankle")
-    return TransitionDerivatives(np.asarray(X, dtype=float), d_q, -d_v, d_v.copy(), names)
+    return TransitionDerivatives(np.asarray(X, dtype=float), d_q, -d_v, d_v.copy(), names, C, Jf, dJ)
 
 
 __all__ = ["TransitionDerivatives", "transition_derivatives"]
