@@ -16,13 +16,15 @@
 
 // The parts (cpp/kernel/): common.hpp (includes, aliases), spec.hpp (reading the model spec),
 // system.hpp (the System: integrator core and declarations), shooting.hpp, newton.hpp,
-// outputs.hpp (samples, geometry, jumps, nearest rows), debug.hpp (tests and benchmarks only).
+// outputs.hpp (samples, geometry, jumps, nearest rows), model_calls.hpp (the public model API's
+// calls in thesis coordinates), debug.hpp (tests and benchmarks only).
 #include "kernel/common.hpp"
 #include "kernel/spec.hpp"
 #include "kernel/system.hpp"
 #include "kernel/shooting.hpp"
 #include "kernel/newton.hpp"
 #include "kernel/outputs.hpp"
+#include "kernel/model_calls.hpp"
 #include "kernel/debug.hpp"
 
 NB_MODULE(_kernel, m)
@@ -47,6 +49,29 @@ NB_MODULE(_kernel, m)
   m.def("nearest_rows", &nearest_rows, "F"_a, "norms"_a, "x"_a, "k"_a,
         "The k rows of F nearest to x (squared distance), as pinospine.fixed_points._Bank.nearest "
         "ranks them; returns (indices, squared distances), nearest first.");
+
+  nb::class_<ModelCalls>(m, "ModelCalls")
+    .def(nb::init<nb::dict, const MatrixXd &, const MatrixXd &, const RowMatrixXd &,
+                  const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> &, const MatrixXd &,
+                  const MatrixXd &>(),
+         "spec"_a, "P"_a, "Pinv"_a, "feet"_a, "ankle"_a, "JC"_a, "L"_a,
+         "pinospine.QuadrupedModel's public calls in thesis coordinates on the flight model rebuilt "
+         "from spec (joint for joint): P, Pinv thesis <-> Pinocchio coordinates, feet (2 x 4) rows "
+         "rear, front (joint, local x, y, z), ankle (2,) each foot's lower-leg joint, JC the stance "
+         "impulse system's joint columns, L the mid-flight least-squares joint impulses. A vector "
+         "of another length or with a non-finite entry raises ValueError.")
+    .def_prop_ro("n", &ModelCalls::n)
+    .def("mass_matrix", &ModelCalls::mass_matrix, "q"_a, "P^T M(P q) P.")
+    .def("flight_acceleration", &ModelCalls::flight_acceleration, "q"_a, "qd"_a, "tau"_a,
+         "Pinv aba(P q, P qd, tau), tau in Pinocchio coordinates.")
+    .def("stance_acceleration", &ModelCalls::stance_acceleration, "q"_a, "qd"_a, "foot"_a, "tau"_a,
+         "(qdd, ground force [Fx, Fz], foot velocity [vx, vz]) with foot (0 rear, 1 front) pinned.")
+    .def("com", &ModelCalls::com, "q"_a, "Centre of mass [x, z].")
+    .def("feet", &ModelCalls::feet, "q"_a, "Foot points (rear, front), each [x, z].")
+    .def("kinetic_energy", &ModelCalls::kinetic_energy, "q"_a, "qd"_a, "Kinetic energy (J).")
+    .def("transition_impulses", &ModelCalls::transition_impulses, "q"_a, "qd_before"_a, "qd_after"_a, "foot"_a,
+         "(x, dh): the jump's impulses; foot -1 mid-flight (x the least-squares joint impulses, dh the "
+         "momentum change [dPx, dPz, dL] they cannot make) or 0 / 1 (x joints, Fx, Fz, ankle; dh zero).");
 
   nb::class_<System>(m, "System")
     .def(nb::init<nb::dict, const MatrixXd &, const VectorXd &, const VectorXd &>(), "spec"_a,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -36,6 +38,17 @@ def random_state(m, rng, spread=0.6, vscale=2.0):
     q[2:] = rng.uniform(-spread, spread, m.n - 2)
     qd = rng.normal(0.0, vscale, m.n)
     return q, qd
+
+
+def python_paths(m):
+    """A copy of model ``m`` whose public calls take their Python paths (no compiled calls:
+    ``pinospine.model_fast_paths.init_compiled_calls``), with its own work data and buffers."""
+    twin = copy.copy(m)
+    twin._calls = None
+    twin.pin_data = m.pin_model.createData()
+    twin._buf = tuple(np.empty(m.n + 1) for _ in range(3))
+    twin._bufn = tuple(b[:m.n] for b in twin._buf)
+    return twin
 
 
 def pinned_velocity(m, q, qd, foot):

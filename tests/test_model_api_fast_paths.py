@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import pinned_velocity, random_state
+from conftest import pinned_velocity, python_paths, random_state
 
 import pinospine as ps
 from pinospine.models import with_torque_mapping
@@ -65,8 +65,9 @@ def test_mass_matrix_symmetric_without_symmetrising(model):
 def test_transition_impulses_match_the_jump_reference(model, mapping):
     """The public method's lean path against :meth:`QuadrupedModel._jump` (the reference the
     kernels are tested against): bit-identical at a stance transition, least squares through
-    the precomputed left inverse of the joint columns within 1e-14 of ``lstsq`` at mid-flight."""
-    m = with_torque_mapping(model, mapping)
+    the precomputed left inverse of the joint columns within 1e-14 of ``lstsq`` at mid-flight.
+    (The Python path's; the compiled calls agree with it to rounding: test_model_calls.py.)"""
+    m = python_paths(with_torque_mapping(model, mapping))
     rng = np.random.default_rng(5)
     for _ in range(8):
         q, qd_b = random_state(m, rng, spread=1.0)

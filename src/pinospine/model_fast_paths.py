@@ -72,6 +72,34 @@ def _to_pin(Pe: np.ndarray, value, out: np.ndarray, name: str, n: int) -> None:
         Pe.dot(_checks.vector(name, value, n), out)  # raises for bad input (passes on a mere overflow of the sum)
 
 
+def init_compiled_calls(model) -> None:
+    """Set ``model._calls``: the compiled kernel's ``ModelCalls`` for ``model`` (its public
+    calls made whole in C++, cpp/kernel/model_calls.hpp), or None when the compiled kernel is
+    not built or not wanted (``PINOSPINE_KERNEL=python``): the public methods then take their
+    Python paths, the reference the compiled ones are tested against. Called once per model,
+    and again for a torque-mapping variant (its stance joint columns differ)."""
+    model._calls = None
+    from .kernel import _loader
+
+    module = _loader.load()
+    if module is None or not hasattr(module, "ModelCalls"):
+        return
+    from .kernel.spec import model_spec
+
+    pm = model.pin_model
+    try:
+        spec = model_spec(pm, expand=False)  # joint for joint: the same joint indices as pm
+    except ValueError:  # pragma: no cover - the model's checks admit revolute joints only
+        return
+    feet = np.array([[pm.frames[model.foot_frame[f]].parentJoint, *pm.frames[model.foot_frame[f]].placement.translation]
+                     for f in ("rear", "front")], dtype=float)
+    ankle = np.array([model.foot_joint[f] for f in ("rear", "front")], dtype=np.int64)
+    model._calls = module.ModelCalls(spec, np.ascontiguousarray(model._P, dtype=float),
+                                     np.ascontiguousarray(model._Pinv, dtype=float), feet, ankle,
+                                     np.array(model._stance_joint_columns, dtype=float),
+                                     np.array(model._joint_lstsq, dtype=float))
+
+
 def init_fast_paths(model) -> None:
     """Set ``model``'s constants and work buffers of the public calls' fast paths (once per model,
     by :class:`~pinospine.models.QuadrupedModel`)."""

@@ -26,7 +26,7 @@ from . import _checks
 from ._records import quick_init
 from .coordinates import COORDINATES, FEET, JOINTS, CoordinateMap, build_map
 from .errors import ImpulseError, ModelError
-from .model_fast_paths import _solve, _to_pin, init_fast_paths
+from .model_fast_paths import _solve, _to_pin, init_compiled_calls, init_fast_paths
 from .torque_mapping import model_for, with_torque_mapping  # noqa: F401 (model_for re-exported)
 from .urdf_reading import (  # noqa: F401 (BUILTIN_MODELS, urdf_path re-exported)
     BUILTIN_MODELS,
@@ -40,6 +40,7 @@ GRAVITY = 9.81  # m/s^2, along -z (CONVENTIONS §1)
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]  # rows of a 3-D vector that live in the sagittal plane
 _XZ_INDEX = np.array(_XZ)  # the same as an index array: v[_XZ_INDEX] is a fresh (2,) array, the cheapest copy
+_FOOT_INDEX = {"rear": 0, "front": 1}  # a foot's index in the compiled calls (model_fast_paths.init_compiled_calls)
 _isfinite = math.isfinite
 
 @quick_init
@@ -163,6 +164,7 @@ class QuadrupedModel:
         self._stance_joint_columns = self.cmap.joint_columns
         self._columns_t = self._columns_template()
         self._torso_extra: dict[str, np.ndarray] = {}
+        init_compiled_calls(self)  # self._calls: the public calls in C++, or None (model_fast_paths)
 
     def _columns_template(self) -> np.ndarray:
         """(n, n) C-ordered work array whose row k is column k of :meth:`impulse_columns` with
@@ -208,6 +210,14 @@ class QuadrupedModel:
     # ------------------------------------------------------------------ kinematics
     def feet(self, q) -> dict[str, np.ndarray]:
         """Foot points ``{"rear": [x, z], "front": [x, z]}`` (m, world) at configuration ``q``."""
+        calls = self._calls
+        if calls is not None:
+            try:
+                rear, front = calls.feet(q)
+            except (TypeError, ValueError):
+                pass  # not a finite float vector of length n: the checked path below raises as always
+            else:
+                return {"rear": rear, "front": front}
         n, buf = self.n, self._buf[0]
         _to_pin(self._Pe, q, buf, "q", n)
         m, d, frame = self.pin_model, self.pin_data, self.foot_frame
@@ -257,6 +267,12 @@ class QuadrupedModel:
 
     def com(self, q) -> np.ndarray:
         """Centre of mass ``[x, z]`` (m, world)."""
+        calls = self._calls
+        if calls is not None:
+            try:
+                return calls.com(q)
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
         _to_pin(self._Pe, q, self._buf[0], "q", self.n)
         return pin.centerOfMass(self.pin_model, self.pin_data, self._bufn[0])[_XZ_INDEX]
 
@@ -288,6 +304,12 @@ class QuadrupedModel:
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """Mass matrix (n, n) in thesis coordinates (kg, kg*m, kg*m^2)."""
+        calls = self._calls
+        if calls is not None:
+            try:
+                return calls.mass_matrix(q)
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
         _to_pin(self._Pe, q, self._buf[0], "q", self.n)
         M = pin.crba(self.pin_model, self.pin_data, self._bufn[0])  # a fresh array
         if not self._crba_full:  # pragma: no cover - pin's binding symmetrises (checked per model)
@@ -296,6 +318,13 @@ class QuadrupedModel:
 
     def flight_acceleration(self, q, qd, torques=None) -> np.ndarray:
         """Accelerations (n,) in flight: gravity plus optional joint torques ``{joint: N*m}``."""
+        calls = self._calls
+        if calls is not None:
+            tau = self._tau0 if torques is None else self._tau(torques)
+            try:
+                return calls.flight_acceleration(q, qd, tau)
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
         n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
         _to_pin(Pe, q, buf[0], "q", n)
         _to_pin(Pe, qd, buf[1], "qd", n)
@@ -316,6 +345,18 @@ class QuadrupedModel:
         """
         if foot not in FEET:
             self._foot(foot)  # raises
+        calls = self._calls
+        if calls is not None:
+            tau = self._tau0 if torques is None else self._tau(torques)
+            try:
+                qdd, force, (vx, vz) = calls.stance_acceleration(q, qd, _FOOT_INDEX[foot], tau)
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
+            else:
+                if abs(vx) > 1e-3 or abs(vz) > 1e-3:
+                    raise _checks.PinospineError(f"qd moves the pinned {foot} foot at {[vx, vz]} m/s; a stance "
+                                                 "velocity must give the stance foot zero velocity")
+                return qdd, force
         n, Pe, buf = self.n, self._Pe, self._buf
         _to_pin(Pe, q, buf[0], "q", n)
         _to_pin(Pe, qd, buf[1], "qd", n)
@@ -335,6 +376,12 @@ class QuadrupedModel:
 
     def kinetic_energy(self, q, qd) -> float:
         """Kinetic energy (J)."""
+        calls = self._calls
+        if calls is not None:
+            try:
+                return calls.kinetic_energy(q, qd)
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
         n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
         _to_pin(Pe, q, buf[0], "q", n)
         _to_pin(Pe, qd, buf[1], "qd", n)
@@ -378,6 +425,14 @@ class QuadrupedModel:
         of mass by more than ``tolerance`` (kg*m/s, kg*m^2/s) raises :class:`ImpulseError`;
         below it the least-squares joint impulses are returned with the residual.
         """
+        calls = self._calls
+        if calls is not None and (foot is None or foot in FEET):
+            try:
+                x, dh = calls.transition_impulses(q, qd_before, qd_after, -1 if foot is None else _FOOT_INDEX[foot])
+            except (TypeError, ValueError):
+                pass  # the checked path below raises as always
+            else:
+                return self._impulses(x, dh, foot, tolerance)
         # the lean form of _jump (the reference, which the gait's kernels are tested against):
         # the same operations on the same values, less what only the gait reads
         n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
@@ -419,6 +474,25 @@ class QuadrupedModel:
         sol, x = _solve(cols_t.T, rhs)
         return TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), sol[nj:nj + 2].copy(), x[nj + 2],
                                   np.zeros(3))
+
+    def _impulses(self, x: np.ndarray, dh: np.ndarray, foot: str | None, tolerance) -> TransitionImpulses:
+        """:class:`TransitionImpulses` of the compiled call's ``(x, dh)`` (:meth:`transition_impulses`)."""
+        joints = self.joints
+        xs = x.tolist()
+        if foot is None:
+            dpx, dpz, dl = dh.tolist()
+            if type(tolerance) is float or type(tolerance) is int:
+                ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
+            else:  # anything else compares as it always did
+                ok = np.all(np.abs(dh) <= tolerance)
+            if not ok:
+                raise ImpulseError(
+                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
+                    f"dPx={dpx:.3e} kg*m/s, dPz={dpz:.3e} kg*m/s, dL={dl:.3e} kg*m^2/s (tolerance "
+                    f"{tolerance:g})")
+            return TransitionImpulses(dict(zip(joints, xs, strict=True)), None, None, dh)
+        nj = len(joints)
+        return TransitionImpulses(dict(zip(joints, xs[:nj], strict=True)), x[nj:nj + 2], xs[nj + 2], dh)
 
     def _jump(self, q: np.ndarray, qd_b: np.ndarray, qd_a: np.ndarray, foot: str | None) -> _Jump:
         """Everything the gait reads at one velocity jump, from one pass over Pinocchio (inputs

@@ -42,6 +42,8 @@ def with_torque_mapping(model: QuadrupedModel, torque_mapping: str) -> Quadruped
         return variant
     import copy
 
+    from .model_fast_paths import init_compiled_calls
+
     variant = copy.copy(base)
     variant.pin_data = base.pin_model.createData()
     variant.torque_mapping = mapping
@@ -61,6 +63,7 @@ def with_torque_mapping(model: QuadrupedModel, torque_mapping: str) -> Quadruped
     variant._buf = tuple(np.empty(base.n + 1) for _ in range(3))
     variant._bufn = tuple(b[:base.n] for b in variant._buf)
     variant._torso_extra = extra
+    init_compiled_calls(variant)  # its own compiled calls: the stance joint columns differ
     _VARIANTS[(id(base), mapping)] = variant
     return variant
 

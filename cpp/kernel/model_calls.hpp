@@ -1,0 +1,200 @@
+// pinospine._kernel -- the public model API's calls in thesis coordinates (ModelCalls)
+// One translation unit: cpp/phase_kernel.cpp includes every part, in order.
+//
+// pinospine.QuadrupedModel's public calls (mass_matrix, flight_acceleration, stance_acceleration,
+// com, feet, kinetic_energy, transition_impulses) each map thesis vectors to Pinocchio
+// coordinates, make one to five Pinocchio calls and map the result back. Made from Python, each
+// of those steps costs about a microsecond of interpreter and binding overhead, as much as the
+// Pinocchio call itself (benchmarks/api.py). ModelCalls makes the whole call in C++ on the
+// rebuilt flight model: the Python method validates nothing twice, it calls one of these and
+// only falls back to its checked Python path when this one refuses the input (wrong length, not
+// finite: std::invalid_argument -> ValueError), so every bad-input error stays the Python one.
+#pragma once
+
+#include <pinocchio/algorithm/contact-dynamics.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+
+namespace
+{
+
+class ModelCalls
+{
+public:
+  // spec: the flight model's kernel spec; P (n x n) thesis -> Pinocchio coordinates and Pinv its
+  // inverse; feet (2 x 4) rows rear, front: (joint of the rebuilt model, local x, y, z) of each foot
+  // point; ankle (2,) the rebuilt joint whose rotation is each foot's lower leg; JC (n x nj) the
+  // joint columns of the stance impulse system; L (nj x n) the mid-flight least-squares joint impulses
+  ModelCalls(nb::dict spec, const MatrixXd & P, const MatrixXd & Pinv, const RowMatrixXd & feet,
+             const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> & ankle, const MatrixXd & JC,
+             const MatrixXd & L)
+  : model_(build_model(spec)), data_(model_), n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L)
+  {
+    const Index n = n_;
+    if (P.rows() != n || P.cols() != n || Pinv.rows() != n || Pinv.cols() != n)
+      throw nb::value_error("ModelCalls: P and Pinv must be n x n");
+    if (feet.rows() != 2 || feet.cols() != 4 || ankle.size() != 2)
+      throw nb::value_error("ModelCalls: feet must be 2 x 4 (joint, x, y, z) and ankle (2,)");
+    if (JC.rows() != n || JC.cols() + 3 != n || L.rows() != JC.cols() || L.cols() != n)
+      throw nb::value_error("ModelCalls: JC must be n x (n - 3) and L (n - 3) x n");
+    for (int f = 0; f < 2; ++f)
+    {
+      const long j = static_cast<long>(feet(f, 0)), a = ankle(f);
+      if (j < 1 || j >= static_cast<long>(model_.njoints) || a < 1 || a >= static_cast<long>(model_.njoints))
+        throw nb::value_error("ModelCalls: a foot's joint is not a joint of the model");
+      foot_joint_[f] = static_cast<pinocchio::JointIndex>(j);
+      ankle_joint_[f] = static_cast<pinocchio::JointIndex>(a);
+      foot_at_[f] = SE3(Eigen::Matrix3d::Identity(), feet.row(f).tail<3>().transpose());
+    }
+    qp_.resize(n), vp_.resize(n), vb_.resize(n), zero_ = VectorXd::Zero(n);
+    J_.resize(6, n), Jj_.resize(6, n), cols_.resize(n, n);
+    cols_.leftCols(JC.cols()) = JC;
+  }
+
+  Index n() const { return n_; }
+
+  // P^T M(P q) P (kg, kg m, kg m^2)
+  nb::object mass_matrix(const CRef & q)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_);
+    pinocchio::crba(model_, data_, CRef(qp_), pinocchio::Convention::LOCAL);
+    data_.M.triangularView<Eigen::StrictlyLower>() = data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+    RowMatrixXd out = PT_ * data_.M * P_;
+    return to_numpy(std::move(out));
+  }
+
+  // flight accelerations (thesis): Pinv aba(P q, P qd, tau), tau in Pinocchio coordinates
+  nb::object flight_acceleration(const CRef & q, const CRef & qd, const CRef & tau)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_), map(qd, vp_), check_tau(tau);
+    pinocchio::aba(model_, data_, CRef(qp_), CRef(vp_), tau, pinocchio::Convention::LOCAL);
+    VectorXd out = Pinv_ * data_.ddq;
+    return to_numpy(std::move(out));
+  }
+
+  // (qdd thesis, ground force [Fx, Fz] on the foot, the foot's velocity [vx, vz]) with foot
+  // (0 rear, 1 front) pinned: Pinocchio's KKT contact dynamics, as the Python path
+  nb::tuple stance_acceleration(const CRef & q, const CRef & qd, long foot, const CRef & tau)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int f = check_foot(foot);
+    map(q, qp_), map(qd, vp_), check_tau(tau);
+    pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
+    J_.setZero();
+    pinocchio::getFrameJacobian(model_, data_, foot_joint_[f], foot_at_[f], pinocchio::LOCAL_WORLD_ALIGNED, J_);
+    Eigen::Matrix<double, 2, Eigen::Dynamic> Jc(2, n_);
+    Jc.row(0) = J_.row(0), Jc.row(1) = J_.row(2);
+    const Eigen::Vector2d vfoot = Jc * vp_;
+    pinocchio::forwardKinematics(model_, data_, CRef(qp_), CRef(vp_), CRef(zero_));
+    const pinocchio::Motion acc = pinocchio::getFrameClassicalAcceleration(
+      model_, data_, foot_joint_[f], foot_at_[f], pinocchio::LOCAL_WORLD_ALIGNED);
+    const Eigen::Vector2d gamma(acc.linear()[0], acc.linear()[2]);
+    pinocchio::forwardDynamics(model_, data_, CRef(qp_), CRef(vp_), tau, Jc, gamma, 0.0);
+    VectorXd qdd = Pinv_ * data_.ddq;
+    Eigen::Vector2d force = data_.lambda_c.head<2>();
+    return nb::make_tuple(to_numpy(std::move(qdd)), to_numpy(VectorXd(force)), to_numpy(VectorXd(vfoot)));
+  }
+
+  // centre of mass [x, z] (m, world)
+  nb::object com(const CRef & q)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_);
+    const Eigen::Vector3d c = pinocchio::centerOfMass(model_, data_, CRef(qp_), false);
+    return to_numpy(VectorXd(Eigen::Vector2d(c[0], c[2])));
+  }
+
+  // the foot points (rear, front), each [x, z] (m, world)
+  nb::tuple feet(const CRef & q)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_);
+    pinocchio::forwardKinematics(model_, data_, CRef(qp_));
+    VectorXd out[2];
+    for (int f = 0; f < 2; ++f)
+    {
+      const Eigen::Vector3d p = data_.oMi[foot_joint_[f]].act(foot_at_[f].translation());
+      out[f] = Eigen::Vector2d(p[0], p[2]);
+    }
+    return nb::make_tuple(to_numpy(std::move(out[0])), to_numpy(std::move(out[1])));
+  }
+
+  // kinetic energy (J)
+  double kinetic_energy(const CRef & q, const CRef & qd)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_), map(qd, vp_);
+    return pinocchio::computeKineticEnergy(model_, data_, CRef(qp_), CRef(vp_));
+  }
+
+  // (x, dh): the impulses of the jump qd_before -> qd_after at q; foot -1 (mid-flight: x the nj
+  // least-squares joint impulses, dh = [dPx, dPz, dL] the momentum change they cannot make) or
+  // 0 / 1 (x the n impulses: joints, foot Fx, Fz, ankle; dh zero), as QuadrupedModel._jump
+  nb::tuple transition_impulses(const CRef & q, const CRef & qd_before, const CRef & qd_after, long foot)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int f = foot < 0 ? -1 : check_foot(foot);
+    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
+    pinocchio::crba(model_, data_, CRef(qp_), pinocchio::Convention::LOCAL);
+    data_.M.triangularView<Eigen::StrictlyLower>() = data_.M.transpose().triangularView<Eigen::StrictlyLower>();
+    const VectorXd rhs = PT_ * (data_.M * (vp_ - vb_));
+    const Index nj = JC_.cols();
+    Eigen::Vector3d dh = Eigen::Vector3d::Zero();
+    if (f < 0)
+    {
+      VectorXd x = L_ * rhs;
+      pinocchio::computeCentroidalMomentum(model_, data_, CRef(qp_), CRef(vb_));
+      const pinocchio::Force hb = data_.hg;
+      pinocchio::computeCentroidalMomentum(model_, data_, CRef(qp_), CRef(vp_));
+      const pinocchio::Force & ha = data_.hg;
+      dh << ha.linear()[0] - hb.linear()[0], ha.linear()[2] - hb.linear()[2], -(ha.angular()[1] - hb.angular()[1]);
+      return nb::make_tuple(to_numpy(std::move(x)), to_numpy(VectorXd(dh)));
+    }
+    pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
+    J_.setZero(), Jj_.setZero();
+    pinocchio::getFrameJacobian(model_, data_, foot_joint_[f], foot_at_[f], pinocchio::LOCAL_WORLD_ALIGNED, J_);
+    pinocchio::getJointJacobian(model_, data_, ankle_joint_[f], pinocchio::LOCAL_WORLD_ALIGNED, Jj_);
+    cols_.col(nj) = (J_.row(0) * P_).transpose();
+    cols_.col(nj + 1) = (J_.row(2) * P_).transpose();
+    cols_.col(nj + 2) = -(Jj_.row(4) * P_).transpose(); // counter-clockwise = -(rotation about +y)
+    VectorXd x = cols_.partialPivLu().solve(rhs);
+    return nb::make_tuple(to_numpy(std::move(x)), to_numpy(VectorXd(dh)));
+  }
+
+private:
+  // out = P v, refusing a vector of another length or with a non-finite entry (the Python caller
+  // then takes its checked path, which raises the error it always raised)
+  void map(const CRef & v, VectorXd & out) const
+  {
+    if (v.size() != n_ || !v.allFinite())
+      throw std::invalid_argument("ModelCalls: not a finite vector of length n");
+    out.noalias() = P_ * v;
+  }
+
+  void check_tau(const CRef & tau) const
+  {
+    if (tau.size() != n_)
+      throw std::invalid_argument("ModelCalls: tau must have length n");
+  }
+
+  static int check_foot(long foot)
+  {
+    if (foot != 0 && foot != 1)
+      throw std::invalid_argument("ModelCalls: foot must be 0 (rear) or 1 (front)");
+    return static_cast<int>(foot);
+  }
+
+  Model model_;
+  Data data_;
+  Index n_;
+  MatrixXd P_, PT_, Pinv_, JC_, L_;
+  pinocchio::JointIndex foot_joint_[2] = {0, 0}, ankle_joint_[2] = {0, 0};
+  SE3 foot_at_[2];
+  VectorXd qp_, vp_, vb_, zero_;
+  pinocchio::Data::Matrix6x J_, Jj_;
+  MatrixXd cols_;
+  std::mutex mutex_;
+};
+
+} // namespace
