@@ -135,3 +135,26 @@ def test_option_section_compares_a_variant_with_its_baseline_at_the_points_feasi
     # variant, 0.1 / 0.1 under the baseline (the 2.66 point, feasible in the variant only, is left out)
     assert "`mean_speed` against `default_searched`: 6: 2.00 (1.00) m/s" in text
     assert study_report.option_section({}).startswith("Not computed yet")
+
+
+def test_pooled_section_takes_the_least_cot_of_independent_searches_and_counts_shared_gaits_once():
+    from pinospine.study_effort import pooled_section, pooled_variants
+
+    assert {"default_searched", "default_paper", "common_grid"} <= set(pooled_variants())
+    assert "min_stance" not in pooled_variants() and "legacy" not in pooled_variants()
+    searched = [_row("rigid", 6.0, 1.5, 0.2), _row("rigid", 6.0, 2.1, 0.4), _row("articulated", 6.0, 2.2, 0.1)]
+    paper = [_row("rigid", 6.0, 1.5, 0.1), _row("rigid", 6.0, 2.1, 0.8), _row("articulated", 6.0, 2.2, 0.3)]
+    common = searched + [_row("articulated", 6.0, 5.7, 0.04)]  # default_searched's gaits, one point more
+    text = pooled_section({"default_searched": searched, "default_paper": paper, "common_grid": common})
+    lines = text.splitlines()
+    rigid = [r for r in lines if r.startswith("| rigid | 6 |")][0]
+    assert "| 0.100 | 1.5 | `default_paper` | 2 | 0.100–0.200 |" in rigid
+    art = [r for r in lines if r.startswith("| articulated | 6 |")][0]
+    assert "| 0.040 | 5.7 | `common_grid` | 1 | 0.040–0.040 |" in art
+    assert "6: 0.40 m/s" in text  # 0.04 / 0.1
+    # disagreement: rigid 1.5 (0.2 / 0.1) and 2.1 (0.8 / 0.4): both 2.0; articulated 2.2: 3.0
+    assert "| rigid | 2 | 2.00 | 2.00 | 2.00 |" in text
+    assert "| articulated | 1 | 3.00 | 3.00 | 3.00 |" in text
+    assert "| `default_searched` | rigid | 2 | 1.50 | 1 | 1 |" in text  # 0.2/0.1 and 0.4/0.4
+    assert not any(r.startswith("| `common_grid`") for r in lines)  # its shared gaits count for default_searched
+    assert pooled_section({"default_searched": searched}).startswith("Not computed yet")

@@ -129,3 +129,81 @@ def refinement_section(root: str | Path = ".") -> str:
         return "No refinement pass yet (`pinospine study refine VARIANT`)."
     return _table(["variant", "model", "points refined", "made cheaper", "made feasible", "median CoT after / before",
                    "range", "median evaluations"], table)
+
+
+def pooled_variants(formulation=None) -> list[str]:
+    """The study's variants computed under ``formulation`` (default: the default formulation),
+    each an independent search (or refinement pass) of the same problem at the points it covers."""
+    from .formulation import DEFAULT
+
+    formulation = DEFAULT if formulation is None else formulation
+    return [name for name, v in VARIANTS.items() if v.formulation == formulation]
+
+
+def pooled_section(all_rows: dict[str, list[dict]]) -> str:
+    """Every stored gait of the default formulation pooled over the variants that computed it:
+    per model and speed the least CoT any of them found (its stride frequency, the variant, how
+    many of them found a feasible gait at that point and the range of their CoT there), the
+    articulated/rigid ratio per speed of those least CoT, and per model how far independent
+    searches of one point disagree (max / min CoT over the variants feasible at the point). The
+    same gait stored by two variants (one started from the other's store) counts once."""
+    names = [n for n in pooled_variants() if all_rows.get(n)]
+    if len(names) < 2:
+        return "Not computed yet (fewer than two variants of the default formulation have stored points)."
+    by = defaultdict(list)  # (model, speed, sf) -> [(cot, variant)]
+    for n in names:
+        for r in all_rows[n]:
+            c = r["cost_of_transport"]
+            if not (r["feasible"] and math.isfinite(c) and c > 0):
+                continue
+            found = by[(r["model"], round(r["speed"], 6), round(r["stride_frequency"], 6))]
+            # a variant that started from another's store (common_grid extends default_searched) holds
+            # the same gaits: one search, counted once, under the variant listed first
+            if not any(abs(c - cc) <= 1e-9 * cc for cc, _ in found):
+                found.append((c, n))
+    best = {}
+    for (m, sp, sf), found in by.items():
+        cot, n = min(found)
+        if (m, sp) not in best or cot < best[(m, sp)][0]:
+            best[(m, sp)] = (cot, sf, n, found)
+    speeds = sorted({sp for _, sp in best})
+    table = []
+    for m in MODELS:
+        for sp in speeds:
+            if (m, sp) not in best:
+                table.append([m, _f(sp, "g"), "–", "–", "–", "–", "–"])
+                continue
+            cot, sf, n, found = best[(m, sp)]
+            cots = [c for c, _ in found]
+            table.append([m, _f(sp, "g"), _f(cot, ".3f"), _f(sf, "g"), f"`{n}`", str(len(found)),
+                          f"{_f(min(cots), '.3f')}–{_f(max(cots), '.3f')}"])
+    ratio = []
+    for sp in speeds:
+        a, r = best.get(("articulated", sp)), best.get(("rigid", sp))
+        ratio.append(f"{_f(sp, 'g')}: {_f(a[0] / r[0], '.2f') if a and r else '–'}")
+    spread = []
+    for m in MODELS:
+        s = np.array([max(c for c, _ in f) / min(c for c, _ in f) for (mm, _, _), f in by.items()
+                      if mm == m and len(f) >= 2])
+        if len(s):
+            spread.append([m, str(len(s)), _f(float(np.median(s)), ".2f"), _f(float(np.percentile(s, 90)), ".2f"),
+                           _f(float(s.max()), ".2f")])
+    # each variant against the least CoT of the pooled variants at the points it found feasible
+    agree = []
+    for n in names:
+        for m in MODELS:
+            rr = np.array([c / min(cc for cc, _ in f) for (mm, _, _), f in by.items() if mm == m and len(f) >= 2
+                           for c, nn in f if nn == n])
+            if len(rr):
+                agree.append([f"`{n}`", m, str(len(rr)), _f(float(np.median(rr)), ".2f"),
+                              str(int(np.sum(rr <= 1.01))), str(int(np.sum(rr <= 1.1)))])
+    return ("Variants pooled: " + ", ".join(f"`{n}`" for n in names) + ".\n\n"
+            + _table(["model", "speed (m/s)", "least CoT found", "at stride frequency (/s)", "found by",
+                      "variants feasible at that point", "their CoT there"], table)
+            + "\n\nArticulated/rigid ratio of those least CoT per speed: " + "; ".join(ratio) + " m/s.\n\n"
+            + "How far independent searches of one point disagree (points where at least two of the pooled "
+              "variants found a feasible gait; max / min of their CoT):\n\n"
+            + _table(["model", "points", "median max / min", "90th percentile", "largest"], spread)
+            + "\n\nEach variant against the least CoT of all of them, at those points (a gait two variants share "
+              "counts for the one listed first):\n\n"
+            + _table(["variant", "model", "points", "median CoT / least", "within 1 %", "within 10 %"], agree))

@@ -17,7 +17,7 @@ from .constraints import IMPULSE_LIMIT
 from .markdown_tables import _f, _table
 from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
-from .study_effort import convergence_section, refinement_section
+from .study_effort import convergence_section, pooled_section, refinement_section
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
 MODELS = ("rigid", "articulated")
@@ -389,6 +389,12 @@ def render(root: str | Path = ".") -> str:
               "in another order, so its searches started from other neighbours' gaits), and its row measures how "
               "far a stored result still moves.", "",
               option_section(all_rows), ""]
+    lines += ["## Every search of the default formulation pooled", "",
+              "The variants of the default formulation are independent searches of the same problem (other "
+              "starts, other orders of neighbours' seeds, other budgets); each stored gait is a complete, "
+              "re-checkable stride, so at each point the cheapest of them is the best gait the project knows "
+              "and the disagreement between them is the search noise left in any one variant.", "",
+              pooled_section(all_rows), ""]
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
