@@ -7,7 +7,8 @@ use, ``kernel.flow`` (the full derivative ``d[q1; v1]/d[q0, v0, tau, h]``) and
 ``fixed_point_derivatives`` of the converged fixed point, 20 calls each, ``N`` rounds; each ratio
 (to the plain shoot) is the median over rounds of the ratios within a round, so a shared
 machine's load cancels as far as it can. Then, per model, a warm ``evaluate_gait`` with and
-without ``gradients=True`` (the whole stride's exact gradients), alternating.
+without ``gradients=True`` (the whole stride's exact gradients), alternating, and where the
+gradients' time goes (``stride_gradients`` against the five phases' flows it needs).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+
+import numpy as np
 
 import pinospine as ps
 from pinospine.phase_derivatives import fixed_point_derivatives
@@ -81,6 +84,56 @@ def gait_rows(rounds: int = 7) -> list[dict]:
     return out
 
 
+def gradient_parts(rounds: int = 9) -> list[dict]:
+    """Per built-in model, where a warm ``evaluate_gait(gradients=True)`` spends its time beyond
+    the plain evaluation, alternating in one process (thread CPU time, so a shared machine's
+    other processes count less): the plain evaluation, ``stride_gradients`` of the evaluated
+    stride, and the five phases' ``kernel.flow(grid=True)`` alone (the compiled part the
+    gradients cannot do without); medians (s) and the ratios to the plain evaluation."""
+    from pinospine.cycle import PHASE_KIND, PHASE_LABELS
+    from pinospine.fixed_point_table import FixedPointTable
+    from pinospine.stride_gradients import stride_gradients
+
+    STANCE_TORQUE = {"2": "hip_front", "4": "hip_rear"}  # the stance phases' active torques (stride_gradients)
+    out = []
+    for name in ("rigid", "articulated"):
+        ref = reference(name)
+        m, table = ref.model, FixedPointTable(None)
+        args = (m, ref.speed, ref.stride_frequency, ref.x)
+        g = ps.evaluate_gait(*args, table=table, samples_per_step=1)
+        eng = engine(m)
+        shots = []
+        for lab in PHASE_LABELS:
+            p = g.phases[lab]
+            kind = PHASE_KIND[lab]
+            system = eng.systems[kind]
+            q0 = system.conditions(np.asarray(p.q0, dtype=float), np.asarray(p.q1, dtype=float))[0]
+            torques = {j: g.active_torques[j] for j in ("hip_front", "hip_rear") if j in g.active_torques
+                       and STANCE_TORQUE.get(lab) == j}
+            shots.append((kind, q0, system.velocity(p.qd0), eng.system_torque(kind, torques), p.duration,
+                          len(p.trajectory.t) - 1))
+
+        def flows(shots=shots, k=eng.kernel):
+            for kind, q0, v0, tau, T, steps in shots:
+                k.flow(kind, q0, v0, tau, T, steps, grid=True)
+
+        fns = {"plain": lambda args=args, table=table: ps.evaluate_gait(*args, table=table, samples_per_step=1),
+               "stride_gradients": lambda m=m, g=g: stride_gradients(m, g), "flows": flows}
+        t = {k: [] for k in fns}
+        for _ in range(rounds):
+            for k, f in fns.items():
+                t0 = time.thread_time()
+                for _ in range(5):
+                    f()
+                t[k].append((time.thread_time() - t0) / 5)
+        med = {k: statistics.median(v) for k, v in t.items()}
+        out.append({"model": name, **{f"{k}_s": v for k, v in med.items()},
+                    "gradients/plain": 1.0 + med["stride_gradients"] / med["plain"],
+                    "flows/plain": med["flows"] / med["plain"],
+                    "rest/plain": (med["stride_gradients"] - med["flows"]) / med["plain"]})
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.derivatives", description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=15, help="alternating rounds (default: %(default)s)")
@@ -96,6 +149,14 @@ def main(argv=None) -> int:
     print("| --- | --- | --- | --- |")
     for r in gait_rows():
         print(f"| {r['model']} | {1e3 * r['plain_s']:.2f} ms | {1e3 * r['gradients_s']:.2f} ms | {r['ratio']:.1f}× |")
+    print()
+    print("| model | plain evaluation (thread CPU) | stride_gradients | of which the five flows | "
+          "(plain + stride_gradients) / plain | flows / plain | the rest / plain |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    for r in gradient_parts():
+        print(f"| {r['model']} | {1e3 * r['plain_s']:.2f} ms | {1e3 * r['stride_gradients_s']:.2f} ms | "
+              f"{1e3 * r['flows_s']:.2f} ms | {r['gradients/plain']:.2f}× | {r['flows/plain']:.2f}× | "
+              f"{r['rest/plain']:.2f}× |")
     return 0
 
 
