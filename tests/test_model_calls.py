@@ -94,3 +94,17 @@ def test_array_likes_and_refusals_take_the_python_path(mapped):
         m.com(np.zeros(m.n - 1))
     with pytest.raises(ps.PinospineError, match="^qd must be finite"):
         m.kinetic_energy(q, np.full(m.n, np.nan))
+
+
+def test_a_model_pickles_and_its_copy_rebuilds_its_own_calls(model):
+    """The compiled calls are not pickled: an unpickled (or copied) model rebuilds them from its
+    own state, so a worker process gets the same answers (and a variant keeps its own columns)."""
+    import pickle
+
+    q, qd = random_state(model, np.random.default_rng(12))
+    for m in (model, with_torque_mapping(model, "dissertation")):
+        back = pickle.loads(pickle.dumps(m))
+        assert (back._calls is None) == (m._calls is None) and (m._calls is None or back._calls is not m._calls)
+        np.testing.assert_array_equal(back.mass_matrix(q), m.mass_matrix(q))
+        a, b = back.transition_impulses(q, qd, qd + 0.2, "front"), m.transition_impulses(q, qd, qd + 0.2, "front")
+        assert a.joints == b.joints and a.ankle == b.ankle

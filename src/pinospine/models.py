@@ -166,6 +166,17 @@ class QuadrupedModel:
         self._torso_extra: dict[str, np.ndarray] = {}
         init_compiled_calls(self)  # self._calls: the public calls in C++, or None (model_fast_paths)
 
+    def __getstate__(self) -> dict:
+        # the compiled calls (a C++ object) do not pickle: they are rebuilt where the model is
+        # unpickled (or copied), from the state, for the kernel that process has
+        state = self.__dict__.copy()
+        state["_calls"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        init_compiled_calls(self)
+
     def _columns_template(self) -> np.ndarray:
         """(n, n) C-ordered work array whose row k is column k of :meth:`impulse_columns` with
         a foot: the stance joint columns filled in, the foot's three rows written per call."""
