@@ -156,3 +156,16 @@ def test_api_ab_runs_against_a_revision():
     assert len(rows) == 2 * 9, proc.stdout
     for line in rows:
         assert line.split()[0] in MODELS and line.count("x ") >= 4, line
+
+
+def test_gradients_ab_runs_against_a_revision_and_finds_the_same_gradients():
+    """``python -m benchmarks.gradients_ab``: this checkout's stride gradients against HEAD's
+    (the same code loaded twice: the same entries, differences at rounding level)."""
+    proc = subprocess.run([sys.executable, "-m", "benchmarks.gradients_ab", "--against", "HEAD", "--rounds", "1"],
+                          cwd=str(REPO), capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    rows = [line for line in proc.stdout.splitlines()[2:] if line.startswith("| ")]
+    assert sorted(r.split("|")[1].strip() for r in rows) == sorted(MODELS), proc.stdout
+    for line in rows:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert float(cells[4]) <= 1e-12 and cells[5].startswith("yes"), line
