@@ -53,12 +53,13 @@ NB_MODULE(_kernel, m)
   nb::class_<ModelCalls>(m, "ModelCalls")
     .def(nb::init<nb::dict, const MatrixXd &, const MatrixXd &, const RowMatrixXd &,
                   const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> &, const MatrixXd &,
-                  const MatrixXd &>(),
-         "spec"_a, "P"_a, "Pinv"_a, "feet"_a, "ankle"_a, "JC"_a, "L"_a,
+                  const MatrixXd &, const std::vector<std::string> &>(),
+         "spec"_a, "P"_a, "Pinv"_a, "feet"_a, "ankle"_a, "JC"_a, "L"_a, "joints"_a,
          "pinospine.QuadrupedModel's public calls in thesis coordinates on the flight model rebuilt "
          "from spec (joint for joint): P, Pinv thesis <-> Pinocchio coordinates, feet (2 x 4) rows "
          "rear, front (joint, local x, y, z), ankle (2,) each foot's lower-leg joint, JC the stance "
-         "impulse system's joint columns, L the mid-flight least-squares joint impulses. A vector "
+         "impulse system's joint columns, L the mid-flight least-squares joint impulses, joints their "
+         "names. A vector "
          "of another length or with a non-finite entry raises ValueError.")
     .def_prop_ro("n", &ModelCalls::n)
     .def("mass_matrix", &ModelCalls::mass_matrix, "q"_a, "P^T M(P q) P.")
@@ -67,11 +68,12 @@ NB_MODULE(_kernel, m)
     .def("stance_acceleration", &ModelCalls::stance_acceleration, "q"_a, "qd"_a, "foot"_a, "tau"_a,
          "(qdd, ground force [Fx, Fz], foot velocity [vx, vz]) with foot (0 rear, 1 front) pinned.")
     .def("com", &ModelCalls::com, "q"_a, "Centre of mass [x, z].")
-    .def("feet", &ModelCalls::feet, "q"_a, "Foot points (rear, front), each [x, z].")
+    .def("feet", &ModelCalls::feet, "q"_a, "Foot points {'rear': [x, z], 'front': [x, z]}.")
     .def("kinetic_energy", &ModelCalls::kinetic_energy, "q"_a, "qd"_a, "Kinetic energy (J).")
     .def("transition_impulses", &ModelCalls::transition_impulses, "q"_a, "qd_before"_a, "qd_after"_a, "foot"_a,
-         "(x, dh): the jump's impulses; foot -1 mid-flight (x the least-squares joint impulses, dh the "
-         "momentum change [dPx, dPz, dL] they cannot make) or 0 / 1 (x joints, Fx, Fz, ankle; dh zero).");
+         "(joints, force, ankle, dh), the fields of pinospine.TransitionImpulses; foot -1 mid-flight "
+         "(least-squares joint impulses, None, None, the momentum change [dPx, dPz, dL] they cannot make) "
+         "or 0 / 1 (dh zero).");
 
   nb::class_<System>(m, "System")
     .def(nb::init<nb::dict, const MatrixXd &, const VectorXd &, const VectorXd &>(), "spec"_a,

@@ -47,11 +47,13 @@ def test_fast_paths_agree_with_the_plain_formulas(model, mapping):
         assert m.kinetic_energy(q, qd) == pytest.approx(ref["kinetic_energy"], rel=1e-14)
         for f, p in m.feet(q).items():
             np.testing.assert_allclose(p, ref["feet"][f], rtol=0, atol=1e-15)
-        # lists, tuples and integer arrays take the full check and give the same values
-        np.testing.assert_array_equal(m.mass_matrix(list(q)), m.mass_matrix(q))
-        np.testing.assert_array_equal(m.flight_acceleration(tuple(q), list(qd)), m.flight_acceleration(q, qd))
+        # lists, tuples and integer arrays take the full check and give the same values (to
+        # rounding: with the compiled calls a list takes the Python path, an array the C++ one)
+        np.testing.assert_allclose(m.mass_matrix(list(q)), m.mass_matrix(q), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(m.flight_acceleration(tuple(q), list(qd)), m.flight_acceleration(q, qd),
+                                   rtol=1e-13, atol=1e-12)
         qi = np.arange(m.n)
-        np.testing.assert_array_equal(m.com(qi), m.com(qi.astype(float)))
+        np.testing.assert_allclose(m.com(qi), m.com(qi.astype(float)), rtol=0, atol=1e-15)
 
 
 def test_mass_matrix_symmetric_without_symmetrising(model):

@@ -82,10 +82,10 @@ def test_array_likes_and_refusals_take_the_python_path(mapped):
     and an impossible mid-flight jump raise the Python path's errors."""
     m = mapped
     q, qd = random_state(m, np.random.default_rng(6))
-    np.testing.assert_array_equal(m.mass_matrix(list(q)), m.mass_matrix(q))
-    np.testing.assert_array_equal(m.com(tuple(q)), m.com(q))
+    _close(m.mass_matrix(list(q)), m.mass_matrix(q))
+    _close(m.com(tuple(q)), m.com(q))
     qi = np.arange(m.n)
-    np.testing.assert_array_equal(m.feet(qi)["front"], m.feet(qi.astype(float))["front"])
+    _close(m.feet(qi)["front"], m.feet(qi.astype(float))["front"])
     with pytest.raises(ps.PinospineError, match="moves the pinned front foot"):
         m.stance_acceleration(q, qd + 1.0, "front")
     with pytest.raises(ps.ImpulseError, match="joint impulses alone cannot produce"):

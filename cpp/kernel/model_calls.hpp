@@ -26,9 +26,14 @@ public:
   // joint columns of the stance impulse system; L (nj x n) the mid-flight least-squares joint impulses
   ModelCalls(nb::dict spec, const MatrixXd & P, const MatrixXd & Pinv, const RowMatrixXd & feet,
              const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> & ankle, const MatrixXd & JC,
-             const MatrixXd & L)
+             const MatrixXd & L, const std::vector<std::string> & joints)
   : model_(build_model(spec)), data_(model_), n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L)
   {
+    if (static_cast<Index>(joints.size()) != JC.cols())
+      throw nb::value_error("ModelCalls: one joint name per column of JC");
+    for (const std::string & j : joints)
+      joint_names_.push_back(nb::str(j.c_str()));
+    rear_ = nb::str("rear"), front_ = nb::str("front");
     const Index n = n_;
     if (P.rows() != n || P.cols() != n || Pinv.rows() != n || Pinv.cols() != n)
       throw nb::value_error("ModelCalls: P and Pinv must be n x n");
@@ -47,6 +52,11 @@ public:
     }
     qp_.resize(n), vp_.resize(n), vb_.resize(n), zero_ = VectorXd::Zero(n);
     J_.resize(6, n), Jj_.resize(6, n), cols_.resize(n, n);
+    pcols_.resize(static_cast<size_t>(n));
+    for (Index i = 0; i < n; ++i)
+      for (Index k = 0; k < n; ++k)
+        if (P(k, i) != 0.0)
+          pcols_[static_cast<size_t>(i)].emplace_back(k, P(k, i));
     cols_.leftCols(JC.cols()) = JC;
   }
 
@@ -58,8 +68,19 @@ public:
     std::lock_guard<std::mutex> lock(mutex_);
     map(q, qp_);
     pinocchio::crba(model_, data_, CRef(qp_), pinocchio::Convention::LOCAL);
-    data_.M.triangularView<Eigen::StrictlyLower>() = data_.M.transpose().triangularView<Eigen::StrictlyLower>();
-    RowMatrixXd out = PT_ * data_.M * P_;
+    // P^T M P over P's nonzeros (one or two a column): out(i, j) = sum a b M(k, l) over the
+    // entries a = P(k, i), b = P(l, j); M read from its upper triangle (crba fills that one)
+    RowMatrixXd out(n_, n_);
+    const auto & M = data_.M;
+    for (Index i = 0; i < n_; ++i)
+      for (Index j = i; j < n_; ++j)
+      {
+        double sum = 0.0;
+        for (const auto & [k, a] : pcols_[static_cast<size_t>(i)])
+          for (const auto & [l, b] : pcols_[static_cast<size_t>(j)])
+            sum += a * b * (k <= l ? M(k, l) : M(l, k));
+        out(i, j) = out(j, i) = sum;
+      }
     return to_numpy(std::move(out));
   }
 
@@ -105,8 +126,8 @@ public:
     return to_numpy(VectorXd(Eigen::Vector2d(c[0], c[2])));
   }
 
-  // the foot points (rear, front), each [x, z] (m, world)
-  nb::tuple feet(const CRef & q)
+  // the foot points {"rear": [x, z], "front": [x, z]} (m, world)
+  nb::dict feet(const CRef & q)
   {
     std::lock_guard<std::mutex> lock(mutex_);
     map(q, qp_);
@@ -117,7 +138,10 @@ public:
       const Eigen::Vector3d p = data_.oMi[foot_joint_[f]].act(foot_at_[f].translation());
       out[f] = Eigen::Vector2d(p[0], p[2]);
     }
-    return nb::make_tuple(to_numpy(std::move(out[0])), to_numpy(std::move(out[1])));
+    nb::dict d;
+    d[rear_] = to_numpy(std::move(out[0]));
+    d[front_] = to_numpy(std::move(out[1]));
+    return d;
   }
 
   // kinetic energy (J)
@@ -128,9 +152,10 @@ public:
     return pinocchio::computeKineticEnergy(model_, data_, CRef(qp_), CRef(vp_));
   }
 
-  // (x, dh): the impulses of the jump qd_before -> qd_after at q; foot -1 (mid-flight: x the nj
-  // least-squares joint impulses, dh = [dPx, dPz, dL] the momentum change they cannot make) or
-  // 0 / 1 (x the n impulses: joints, foot Fx, Fz, ankle; dh zero), as QuadrupedModel._jump
+  // (joints, force, ankle, dh): the impulses of the jump qd_before -> qd_after at q, the fields
+  // of pinospine.TransitionImpulses; foot -1 (mid-flight: {joint: least-squares impulse}, None,
+  // None, dh = [dPx, dPz, dL] the momentum change they cannot make) or 0 / 1 ({joint: impulse},
+  // the foot's [Fx, Fz], the ankle impulse, dh zero), as QuadrupedModel._jump
   nb::tuple transition_impulses(const CRef & q, const CRef & qd_before, const CRef & qd_after, long foot)
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -143,13 +168,13 @@ public:
     Eigen::Vector3d dh = Eigen::Vector3d::Zero();
     if (f < 0)
     {
-      VectorXd x = L_ * rhs;
+      const VectorXd x = L_ * rhs;
       pinocchio::computeCentroidalMomentum(model_, data_, CRef(qp_), CRef(vb_));
       const pinocchio::Force hb = data_.hg;
       pinocchio::computeCentroidalMomentum(model_, data_, CRef(qp_), CRef(vp_));
       const pinocchio::Force & ha = data_.hg;
       dh << ha.linear()[0] - hb.linear()[0], ha.linear()[2] - hb.linear()[2], -(ha.angular()[1] - hb.angular()[1]);
-      return nb::make_tuple(to_numpy(std::move(x)), to_numpy(VectorXd(dh)));
+      return nb::make_tuple(joint_dict(x), nb::none(), nb::none(), to_numpy(VectorXd(dh)));
     }
     pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
     J_.setZero(), Jj_.setZero();
@@ -158,11 +183,19 @@ public:
     cols_.col(nj) = (J_.row(0) * P_).transpose();
     cols_.col(nj + 1) = (J_.row(2) * P_).transpose();
     cols_.col(nj + 2) = -(Jj_.row(4) * P_).transpose(); // counter-clockwise = -(rotation about +y)
-    VectorXd x = cols_.partialPivLu().solve(rhs);
-    return nb::make_tuple(to_numpy(std::move(x)), to_numpy(VectorXd(dh)));
+    const VectorXd x = cols_.partialPivLu().solve(rhs);
+    return nb::make_tuple(joint_dict(x), to_numpy(VectorXd(x.segment<2>(nj))), x(nj + 2), to_numpy(VectorXd(dh)));
   }
 
 private:
+  nb::dict joint_dict(const VectorXd & x) const
+  {
+    nb::dict d;
+    for (size_t i = 0; i < joint_names_.size(); ++i)
+      d[joint_names_[i]] = x(static_cast<Index>(i));
+    return d;
+  }
+
   // out = P v, refusing a vector of another length or with a non-finite entry (the Python caller
   // then takes its checked path, which raises the error it always raised)
   void map(const CRef & v, VectorXd & out) const
@@ -194,6 +227,9 @@ private:
   VectorXd qp_, vp_, vb_, zero_;
   pinocchio::Data::Matrix6x J_, Jj_;
   MatrixXd cols_;
+  std::vector<std::vector<std::pair<Index, double>>> pcols_; // P's nonzeros, column by column
+  std::vector<nb::str> joint_names_;
+  nb::str rear_, front_;
   std::mutex mutex_;
 };
 

@@ -224,11 +224,9 @@ class QuadrupedModel:
         calls = self._calls
         if calls is not None:
             try:
-                rear, front = calls.feet(q)
+                return calls.feet(q)
             except (TypeError, ValueError):
                 pass  # not a finite float vector of length n: the checked path below raises as always
-            else:
-                return {"rear": rear, "front": front}
         n, buf = self.n, self._buf[0]
         _to_pin(self._Pe, q, buf, "q", n)
         m, d, frame = self.pin_model, self.pin_data, self.foot_frame
@@ -439,11 +437,14 @@ class QuadrupedModel:
         calls = self._calls
         if calls is not None and (foot is None or foot in FEET):
             try:
-                x, dh = calls.transition_impulses(q, qd_before, qd_after, -1 if foot is None else _FOOT_INDEX[foot])
+                joints, force, ankle, dh = calls.transition_impulses(q, qd_before, qd_after,
+                                                                     -1 if foot is None else _FOOT_INDEX[foot])
             except (TypeError, ValueError):
                 pass  # the checked path below raises as always
             else:
-                return self._impulses(x, dh, foot, tolerance)
+                if foot is None:
+                    self._check_midflight(dh, tolerance)
+                return TransitionImpulses(joints, force, ankle, dh)
         # the lean form of _jump (the reference, which the gait's kernels are tested against):
         # the same operations on the same values, less what only the gait reads
         n, Pe, buf, bufn = self.n, self._Pe, self._buf, self._bufn
@@ -486,24 +487,20 @@ class QuadrupedModel:
         return TransitionImpulses(dict(zip(joints, x[:nj], strict=True)), sol[nj:nj + 2].copy(), x[nj + 2],
                                   np.zeros(3))
 
-    def _impulses(self, x: np.ndarray, dh: np.ndarray, foot: str | None, tolerance) -> TransitionImpulses:
-        """:class:`TransitionImpulses` of the compiled call's ``(x, dh)`` (:meth:`transition_impulses`)."""
-        joints = self.joints
-        xs = x.tolist()
-        if foot is None:
-            dpx, dpz, dl = dh.tolist()
-            if type(tolerance) is float or type(tolerance) is int:
-                ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
-            else:  # anything else compares as it always did
-                ok = np.all(np.abs(dh) <= tolerance)
-            if not ok:
-                raise ImpulseError(
-                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
-                    f"dPx={dpx:.3e} kg*m/s, dPz={dpz:.3e} kg*m/s, dL={dl:.3e} kg*m^2/s (tolerance "
-                    f"{tolerance:g})")
-            return TransitionImpulses(dict(zip(joints, xs, strict=True)), None, None, dh)
-        nj = len(joints)
-        return TransitionImpulses(dict(zip(joints, xs[:nj], strict=True)), x[nj:nj + 2], xs[nj + 2], dh)
+    @staticmethod
+    def _check_midflight(dh: np.ndarray, tolerance) -> None:
+        """Raise :class:`ImpulseError` when the compiled call's mid-flight momentum change ``dh``
+        exceeds ``tolerance`` (:meth:`transition_impulses`)."""
+        dpx, dpz, dl = dh.tolist()
+        if type(tolerance) is float or type(tolerance) is int:
+            ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
+        else:  # anything else compares as it always did
+            ok = np.all(np.abs(dh) <= tolerance)
+        if not ok:
+            raise ImpulseError(
+                "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
+                f"dPx={dpx:.3e} kg*m/s, dPz={dpz:.3e} kg*m/s, dL={dl:.3e} kg*m^2/s (tolerance "
+                f"{tolerance:g})")
 
     def _jump(self, q: np.ndarray, qd_b: np.ndarray, qd_a: np.ndarray, foot: str | None) -> _Jump:
         """Everything the gait reads at one velocity jump, from one pass over Pinocchio (inputs
