@@ -7,8 +7,8 @@ that depend on the model alone: a Pinocchio ``Data`` of the flight model and of 
 tree, the flight model *without gravity* (its recursive Newton–Euler derivatives at zero
 velocity and acceleration ``a`` give ``M a``, ``d(M a)/dq`` and ``M`` in one call, with no
 gravity term to subtract), and each phase's torque
-matrix. :func:`workspace` builds them once per model and keeps them as long
-as the model lives (like :func:`pinospine.phases.engine`).
+matrix. :func:`workspace` builds them once per model and keeps them on the model's
+:func:`pinospine.phases.engine`.
 
 A workspace, like a model's own ``Data``, serves one thread at a time; the searches run in
 processes, each with its own.
@@ -16,7 +16,6 @@ processes, each with its own.
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,21 +51,19 @@ class DerivativeWorkspace:
     lower: tuple
 
 
-_WORKSPACES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def workspace(model) -> DerivativeWorkspace:
-    """The (cached) :class:`DerivativeWorkspace` of a :class:`~pinospine.QuadrupedModel`."""
-    ws = _WORKSPACES.get(model)
-    if ws is None:
-        ws = _WORKSPACES[model] = _build(model)
-    return ws
-
-
-def _build(model) -> DerivativeWorkspace:
+    """The :class:`DerivativeWorkspace` of a :class:`~pinospine.QuadrupedModel`, built on first
+    use and kept on the model's :func:`~pinospine.phases.engine` (so it lives as long as that)."""
     from .phases import engine  # phases imports the model modules: import here, not at the top
 
     eng = engine(model)
+    ws = getattr(eng, "derivative_workspace", None)
+    if ws is None:
+        ws = eng.derivative_workspace = _build(model, eng)
+    return ws
+
+
+def _build(model, eng) -> DerivativeWorkspace:
     mdl = model.pin_model
     free = pin.Model(mdl)
     free.gravity.setZero()

@@ -465,17 +465,8 @@ class QuadrupedModel:
             hb = pin.computeCentroidalMomentum(m, d, qp, vb)  # Force objects: .vector (linear, angular) is
             ha = pin.computeCentroidalMomentum(m, d, qp, va)  # a view into each, so both are kept
             b, a = hb.vector, ha.vector
-            dpx, dpz, dl = a[0] - b[0], a[2] - b[2], (-a[4]) - (-b[4])  # as _momentum_pin(va) - _momentum_pin(vb)
-            dh = np.array([dpx, dpz, dl])
-            if type(tolerance) is float or type(tolerance) is int:
-                ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
-            else:  # anything else compares as it always did
-                ok = np.all(np.abs(dh) <= tolerance)
-            if not ok:
-                raise ImpulseError(
-                    "joint impulses alone cannot produce this mid-flight jump: it changes the momenta by "
-                    f"dPx={dpx:.3e} kg*m/s, dPz={dpz:.3e} kg*m/s, dL={dl:.3e} kg*m^2/s (tolerance "
-                    f"{tolerance:g})")
+            dh = np.array([a[0] - b[0], a[2] - b[2], (-a[4]) - (-b[4])])  # as _momentum_pin(va) - _momentum_pin(vb)
+            self._check_midflight(dh, tolerance)
             return TransitionImpulses(dict(zip(joints, x, strict=True)), None, None, dh)
         pin.computeJointJacobians(m, d, qp)
         pin.updateFramePlacements(m, d)
@@ -489,8 +480,8 @@ class QuadrupedModel:
 
     @staticmethod
     def _check_midflight(dh: np.ndarray, tolerance) -> None:
-        """Raise :class:`ImpulseError` when the compiled call's mid-flight momentum change ``dh``
-        exceeds ``tolerance`` (:meth:`transition_impulses`)."""
+        """Raise :class:`ImpulseError` when a mid-flight momentum change ``dh`` (``[dPx, dPz,
+        dL]``) exceeds ``tolerance`` (:meth:`transition_impulses`)."""
         dpx, dpz, dl = dh.tolist()
         if type(tolerance) is float or type(tolerance) is int:
             ok = abs(dpx) <= tolerance and abs(dpz) <= tolerance and abs(dl) <= tolerance
