@@ -132,15 +132,19 @@ public:
     std::lock_guard<std::mutex> lock(mutex_);
     map(q, qp_);
     pinocchio::forwardKinematics(model_, data_, CRef(qp_));
-    VectorXd out[2];
+    // both points in one heap block: two (2,) arrays over its halves, one owner between them
+    double * buf = new double[4];
     for (int f = 0; f < 2; ++f)
     {
       const Eigen::Vector3d p = data_.oMi[foot_joint_[f]].act(foot_at_[f].translation());
-      out[f] = Eigen::Vector2d(p[0], p[2]);
+      buf[2 * f] = p[0], buf[2 * f + 1] = p[2];
     }
+    nb::capsule owner(buf, [](void * p) noexcept { delete[] static_cast<double *>(p); });
+    size_t shape[1] = {2};
+    using Array = nb::ndarray<nb::numpy, double, nb::ndim<1>>;
     nb::dict d;
-    d[rear_] = to_numpy(std::move(out[0]));
-    d[front_] = to_numpy(std::move(out[1]));
+    d[rear_] = nb::cast(Array(buf, 1, shape, owner), nb::rv_policy::reference);
+    d[front_] = nb::cast(Array(buf + 2, 1, shape, owner), nb::rv_policy::reference);
     return d;
   }
 
