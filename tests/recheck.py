@@ -79,7 +79,15 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             col = np.zeros(n)
             col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
             gen = gen + col * t["impulses"]["ankle"]
-        np.testing.assert_allclose(gen, ref.mass_matrix(q) @ dqd, atol=1e-7, err_msg=t["label"])
+        # to 1e-7 of the jump's largest generalized impulse (1e-7 N*s below 1): the fixed points
+        # meet their end configurations to 1e-10 (fixed_points.TOLERANCE), which leaves the two
+        # flights' velocities at the mid-flight join unequal by ~1e-9 m/s, a linear momentum jump
+        # the joint impulses cannot make (measured: 1.1e-7 kg*m/s vertical at min_stance_40ms's
+        # articulated 6 m/s, 0.9 /s gait, whose flights at the join last 29 ms and 1 ms; M dqd's
+        # largest entry 2.1 N*s)
+        jump = ref.mass_matrix(q) @ dqd
+        np.testing.assert_allclose(gen, jump, rtol=0, atol=1e-7 * max(1.0, float(np.abs(jump).max())),
+                                   err_msg=t["label"])
         mean_rate = 0.5 * (np.array(t["qd_before"]) + np.array(t["qd_after"]))
         joint_signed = 0.0
         for joint, imp in t["impulses"]["joints"].items():  # each joint impulse's work, |.|
