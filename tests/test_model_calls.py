@@ -108,3 +108,19 @@ def test_a_model_pickles_and_its_copy_rebuilds_its_own_calls(model):
         np.testing.assert_array_equal(back.mass_matrix(q), m.mass_matrix(q))
         a, b = back.transition_impulses(q, qd, qd + 0.2, "front"), m.transition_impulses(q, qd, qd + 0.2, "front")
         assert a.joints == b.joints and a.ankle == b.ankle
+
+
+def test_a_bad_torque_with_a_bad_vector_raises_the_python_paths_first_error(mapped):
+    """With the compiled calls a bad torque and a bad vector together still raise the vector's
+    error first, as the Python path checks them (q, qd, then the torques)."""
+    m, py = mapped, python_paths(mapped)
+    q, qd = random_state(m, np.random.default_rng(3))
+    bad = {"elbow": 1.0}
+    for f in (lambda mm: mm.flight_acceleration(np.zeros(m.n - 1), qd, bad),
+              lambda mm: mm.stance_acceleration(q, np.full(m.n, np.nan), "rear", bad),
+              lambda mm: mm.flight_acceleration(q, qd, bad)):
+        with pytest.raises(ps.PinospineError) as a:
+            f(m)
+        with pytest.raises(ps.PinospineError) as b:
+            f(py)
+        assert str(a.value) == str(b.value)

@@ -77,17 +77,20 @@ def _build(model, eng) -> DerivativeWorkspace:
                                np.tril_indices(mdl.nv, -1))
 
 
-def mass_matrix_products(ws: DerivativeWorkspace, qp: np.ndarray, a: np.ndarray
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mass_matrix_products(ws: DerivativeWorkspace, qp: np.ndarray, a: np.ndarray, matrix: bool = True
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """``(M a, d(M a)/dq, M)`` at Pinocchio configuration ``qp`` for a generalized
     acceleration (or velocity) ``a`` (Pinocchio coordinates): one
     ``computeRNEADerivatives`` of the gravity-free model at zero velocity, where the inverse
     dynamics is exactly ``M(q) a`` (the Coriolis term is quadratic in the velocity, so it and
-    its derivative vanish there). Fresh arrays, symmetric ``M``."""
+    its derivative vanish there). Fresh arrays, symmetric ``M`` (None with ``matrix=False``)."""
     mdl, data = ws.free_model, ws.free_data
     dq, _dv, M = pin.computeRNEADerivatives(mdl, data, qp, np.zeros(mdl.nv), a)
-    M = np.array(M)
-    M[ws.lower] = M.T[ws.lower]  # Pinocchio's C++ fills the upper triangle (pin 4.1's binding: both)
+    if matrix:
+        M = np.array(M)
+        M[ws.lower] = M.T[ws.lower]  # Pinocchio's C++ fills the upper triangle (pin 4.1's binding: both)
+    else:
+        M = None
     return data.tau.copy(), np.array(dq), M
 
 

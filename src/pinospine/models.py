@@ -164,9 +164,7 @@ class QuadrupedModel:
         self._torso_extra: dict[str, np.ndarray] = {}
         init_compiled_calls(self)  # self._calls: the public calls in C++, or None (model_fast_paths)
 
-    def __getstate__(self) -> dict:
-        # the compiled calls (a C++ object) do not pickle: they are rebuilt where the model is
-        # unpickled (or copied), from the state, for the kernel that process has
+    def __getstate__(self) -> dict:  # the compiled calls do not pickle: rebuilt where unpickled
         state = self.__dict__.copy()
         state["_calls"] = None
         return state
@@ -174,6 +172,12 @@ class QuadrupedModel:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         init_compiled_calls(self)
+
+    def __copy__(self) -> QuadrupedModel:  # shares the compiled calls (a torque-mapping variant,
+        # whose stance columns differ, builds its own: torque_mapping.with_torque_mapping)
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__)
+        return twin
 
     def _columns_template(self) -> np.ndarray:
         """(n, n) C-ordered work array whose row k is column k of :meth:`impulse_columns` with
@@ -224,7 +228,7 @@ class QuadrupedModel:
             try:
                 return calls.feet(q)
             except (TypeError, ValueError):
-                pass  # not a finite float vector of length n: the checked path below raises as always
+                pass  # not a finite float vector of length n: the checked path below raises
         n, buf = self.n, self._buf[0]
         _to_pin(self._Pe, q, buf, "q", n)
         m, d, frame = self.pin_model, self.pin_data, self.foot_frame
@@ -327,8 +331,8 @@ class QuadrupedModel:
         """Accelerations (n,) in flight: gravity plus optional joint torques ``{joint: N*m}``."""
         calls = self._calls
         if calls is not None:
-            tau = self._tau0 if torques is None else self._tau(torques)
-            try:
+            try:  # a bad torque too (PinospineError): the checked path then checks q, qd first
+                tau = self._tau0 if torques is None else self._tau(torques)
                 return calls.flight_acceleration(q, qd, tau)
             except (TypeError, ValueError):
                 pass  # the checked path below raises as always
@@ -354,8 +358,8 @@ class QuadrupedModel:
             self._foot(foot)  # raises
         calls = self._calls
         if calls is not None:
-            tau = self._tau0 if torques is None else self._tau(torques)
-            try:
+            try:  # a bad torque too, as in flight_acceleration
+                tau = self._tau0 if torques is None else self._tau(torques)
                 qdd, force, (vx, vz) = calls.stance_acceleration(q, qd, _FOOT_INDEX[foot], tau)
             except (TypeError, ValueError):
                 pass  # the checked path below raises as always

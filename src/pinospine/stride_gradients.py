@@ -55,7 +55,7 @@ def _ke(ws, P, q, qd):
     """Kinetic energy of thesis ``(q, qd)`` and its gradients ``(ke, d/dq (n,), d/dqd (n,))``:
     ``M v`` and ``d(M v)/dq`` from one gravity-free inverse-dynamics derivative."""
     vp = P @ qd
-    Mv, dMv, _M = mass_matrix_products(ws, P @ q, vp)
+    Mv, dMv, _ = mass_matrix_products(ws, P @ q, vp, matrix=False)
     return 0.5 * float(vp @ Mv), 0.5 * (vp @ dMv) @ P, Mv @ P
 
 
