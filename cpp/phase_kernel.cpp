@@ -15,13 +15,15 @@
 // (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION): the same machine code pin's Python bindings run.
 
 // The parts (cpp/kernel/): common.hpp (includes, aliases), spec.hpp (reading the model spec),
-// system.hpp (the System: integrator core and declarations), shooting.hpp, newton.hpp,
+// system.hpp (the System: integrator core and declarations), shooting.hpp, gradients.hpp (a fixed
+// point's derivatives along input directions), newton.hpp,
 // outputs.hpp (samples, geometry, jumps, nearest rows), model_calls.hpp (the public model API's
 // calls in thesis coordinates), debug.hpp (tests and benchmarks only).
 #include "kernel/common.hpp"
 #include "kernel/spec.hpp"
 #include "kernel/system.hpp"
 #include "kernel/shooting.hpp"
+#include "kernel/gradients.hpp"
 #include "kernel/newton.hpp"
 #include "kernel/outputs.hpp"
 #include "kernel/model_calls.hpp"
@@ -70,6 +72,19 @@ NB_MODULE(_kernel, m)
     .def("com", &ModelCalls::com, "q"_a, "Centre of mass [x, z].")
     .def("feet", &ModelCalls::feet, "q"_a, "Foot points {'rear': [x, z], 'front': [x, z]}.")
     .def("kinetic_energy", &ModelCalls::kinetic_energy, "q"_a, "qd"_a, "Kinetic energy (J).")
+    .def("transition_derivatives", &ModelCalls::transition_derivatives, "q"_a, "qd_before"_a, "qd_after"_a,
+         "foot"_a,
+         "A stance transition's impulses and their exact derivatives (pinospine.transition_derivatives): "
+         "(X, d_q, d_qd_after, C, dJ), foot 0 / 1.")
+    .def("transition_chain", &ModelCalls::transition_chain, "q"_a, "qd_before"_a, "qd_after"_a, "foot"_a, "dq"_a,
+         "dqb"_a, "dqa"_a,
+         "What the stride gradients read at a stance transition along W directions (dq, dqb, dqa n x W): "
+         "(X, dX, works, dworks, dke, ddke, dvf_before, dvf_after, vf_before).")
+    .def("body_offsets", &ModelCalls::body_offsets, "angles"_a,
+         "(c, dc, f, df): the centre of mass and the feet [x, z] relative to the base point at thesis "
+         "angles, and their derivatives by the angles.")
+    .def("kinetic_energy_gradient", &ModelCalls::kinetic_energy_gradient, "q"_a, "qd"_a,
+         "(kinetic energy (J), its gradient by q, by qd), thesis coordinates.")
     .def("transition_impulses", &ModelCalls::transition_impulses, "q"_a, "qd_before"_a, "qd_after"_a, "foot"_a,
          "(joints, force, ankle, dh), the fields of pinospine.TransitionImpulses; foot -1 mid-flight "
          "(least-squares joint impulses, None, None, the momentum change [dPx, dPz, dL] they cannot make) "
@@ -102,6 +117,11 @@ NB_MODULE(_kernel, m)
          "The RK map's exact first derivatives: returns (q1, v1, D, Q, V, G), D = d[q1; v1]/d[q0, "
          "v0, tau, h] (2n x (3n + 1), h the step); with grid, Q, V and G (each grid point's state "
          "and C-order flattened D), else None.")
+    .def("fixed_point_directions", &System::fixed_point_directions, "q0"_a, "v0"_a, "tau"_a, "duration"_a,
+         "n_steps"_a, "dq0"_a, "dtarget"_a, "dtau"_a, "dduration"_a, "grid_steps"_a,
+         "A converged fixed point's derivatives along W input directions (dq0, dtarget, dtau n x W, "
+         "dduration (W,)): returns (Q, V, dQ, dV, q1, v1, dq1, dv1, dv0), dQ and dV (k + 1) x nW on a grid of "
+         "grid_steps steps (pinospine.kernel.base.Kernel.fixed_point_directions).")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("samples", &System::samples, "Q"_a, "V"_a, "tau"_a, "points"_a, "force_joint"_a,

@@ -48,6 +48,8 @@ def python_paths(m):
     twin.pin_data = m.pin_model.createData()
     twin._buf = tuple(np.empty(m.n + 1) for _ in range(3))
     twin._bufn = tuple(b[:m.n] for b in twin._buf)
+    if m.physical_model is m:  # a physical model is its own physical variant: so is the twin
+        twin.physical_model = twin
     return twin
 
 

@@ -13,6 +13,8 @@
 
 #include <pinocchio/algorithm/contact-dynamics.hpp>
 #include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/kinematics-derivatives.hpp>
 
 namespace
 {
@@ -27,7 +29,8 @@ public:
   ModelCalls(nb::dict spec, const MatrixXd & P, const MatrixXd & Pinv, const RowMatrixXd & feet,
              const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> & ankle, const MatrixXd & JC,
              const MatrixXd & L, const std::vector<std::string> & joints)
-  : model_(build_model(spec)), data_(model_), n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L)
+  : model_(with_feet(build_model(spec), feet)), data_(model_), free_model_(gravity_free(model_)), free_data_(free_model_)
+  , n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L)
   {
     if (static_cast<Index>(joints.size()) != JC.cols())
       throw nb::value_error("ModelCalls: one joint name per column of JC");
@@ -49,6 +52,7 @@ public:
       foot_joint_[f] = static_cast<pinocchio::JointIndex>(j);
       ankle_joint_[f] = static_cast<pinocchio::JointIndex>(a);
       foot_at_[f] = SE3(Eigen::Matrix3d::Identity(), feet.row(f).tail<3>().transpose());
+      foot_frame_[f] = model_.getFrameId(f == 0 ? "pinospine_foot_rear" : "pinospine_foot_front");
     }
     qp_.resize(n), vp_.resize(n), vb_.resize(n), zero_ = VectorXd::Zero(n);
     J_.resize(6, n), Jj_.resize(6, n), cols_.resize(n, n);
@@ -180,15 +184,142 @@ public:
       dh << ha.linear()[0] - hb.linear()[0], ha.linear()[2] - hb.linear()[2], -(ha.angular()[1] - hb.angular()[1]);
       return nb::make_tuple(joint_dict(x), nb::none(), nb::none(), to_numpy(VectorXd(dh)));
     }
-    pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
-    J_.setZero(), Jj_.setZero();
-    pinocchio::getFrameJacobian(model_, data_, foot_joint_[f], foot_at_[f], pinocchio::LOCAL_WORLD_ALIGNED, J_);
-    pinocchio::getJointJacobian(model_, data_, ankle_joint_[f], pinocchio::LOCAL_WORLD_ALIGNED, Jj_);
-    cols_.col(nj) = (J_.row(0) * P_).transpose();
-    cols_.col(nj + 1) = (J_.row(2) * P_).transpose();
-    cols_.col(nj + 2) = -(Jj_.row(4) * P_).transpose(); // counter-clockwise = -(rotation about +y)
+    fill_columns(f);
     const VectorXd x = cols_.partialPivLu().solve(rhs);
     return nb::make_tuple(joint_dict(x), to_numpy(VectorXd(x.segment<2>(nj))), x(nj + 2), to_numpy(VectorXd(dh)));
+  }
+
+  // The exact derivatives of a stance transition's impulses (pinospine.transition_derivatives,
+  // the reference): X solves C(q) X = P^T M(P q) P (qd_after - qd_before); with a = P (qd_after -
+  // qd_before), C dX = P^T (d(M a)/dq - d(J_foot^T F)/dq) P dq + P^T M P (dqd_after - dqd_before).
+  // d(M a)/dq from the gravity-free model's RNEA derivatives at zero velocity; d(J^T F)/dq_k =
+  // dJ_k^T F, dJ_k the foot frame's world-aligned Jacobian time variation along the unit velocity
+  // e_k. Returns (X (n,), d_q (n x n), d_qd_after (n x n; d_qd_before is its negative), C (n x n),
+  // dJ (nv x 3nv: row k the C-order 3 x nv linear part of dJ_k)).
+  nb::tuple transition_derivatives(const CRef & q, const CRef & qd_before, const CRef & qd_after, long foot)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int f = check_foot(foot);
+    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
+    const Index n = n_;
+    VectorXd x;
+    MatrixXd dq, dv;
+    RowMatrixXd dJ(n, 3 * n);
+    impulse_derivatives(f, x, dq, dv, dJ);
+    MatrixXd C = cols_;
+    return nb::make_tuple(to_numpy(std::move(x)), to_numpy(std::move(dq)), to_numpy(std::move(dv)),
+                          to_numpy(std::move(C)), to_numpy(std::move(dJ)));
+  }
+
+  // Everything the stride gradients read at a stance transition, along W directions of its state
+  // (pinospine.stride_gradients, section 5, whose Python is the reference): dq, dqd_before,
+  // dqd_after (n x W, thesis) the directions of the configuration and the two velocities.
+  // Returns (X (n,), dX (n x W): the impulses of transition_derivatives; works (n,), dworks:
+  // each impulse times the mean rate it acts on (C^T of the mean velocity; the foot rows' rates
+  // move with q too); dke, ddke (W,): the kinetic energy's change and its derivative; dvf_before,
+  // dvf_after (2 x W), vf_before (2,): the foot's world [vx, vz] velocity before and after).
+  nb::tuple transition_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, long foot,
+                             const MatrixXd & dq, const MatrixXd & dqb, const MatrixXd & dqa)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const int f = check_foot(foot);
+    const Index n = n_, nj = JC_.cols(), W = dq.cols();
+    if (dq.rows() != n || dqb.rows() != n || dqa.rows() != n || dqb.cols() != W || dqa.cols() != W)
+      throw std::invalid_argument("ModelCalls: dq, dqb and dqa must be n x W");
+    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
+    VectorXd x;
+    MatrixXd Dq, Dv;
+    RowMatrixXd dJ(n, 3 * n);
+    impulse_derivatives(f, x, Dq, Dv, dJ);
+    const MatrixXd dX = Dq * dq + Dv * (dqa - dqb);
+    // the foot's velocity rows and their derivative by q: d(J(q) v)/dq_k = dJ_k v (x, z rows)
+    auto dvel_dq = [&](const VectorXd & v_thesis) {
+      const VectorXd vp = P_ * v_thesis;
+      MatrixXd M(2, n);
+      for (Index k = 0; k < n; ++k)
+      {
+        const Eigen::Map<const RowMatrixXd> dJk(dJ.row(k).data(), 3, n);
+        M(0, k) = dJk.row(0).dot(vp);
+        M(1, k) = dJk.row(2).dot(vp);
+      }
+      return MatrixXd(M * P_);
+    };
+    const VectorXd qb = qd_before, qa = qd_after, vbar = 0.5 * (qb + qa);
+    const MatrixXd Jf = cols_.middleCols(nj, 2).transpose();
+    VectorXd rates = cols_.transpose() * vbar;
+    MatrixXd drates = cols_.transpose() * (0.5 * (dqb + dqa));
+    drates.middleRows(nj, 2) += dvel_dq(vbar) * dq;
+    MatrixXd dvf_b = Jf * dqb + dvel_dq(qb) * dq, dvf_a = Jf * dqa + dvel_dq(qa) * dq;
+    VectorXd vf_b = Jf * qb;
+    VectorXd works = x.cwiseProduct(rates);
+    MatrixXd dworks = rates.asDiagonal() * dX;
+    dworks += x.asDiagonal() * drates;
+    // the kinetic energy before and after, and the change's derivative
+    double ke[2];
+    VectorXd gq[2], gv[2];
+    const VectorXd * vs[2] = {&qb, &qa};
+    for (int i = 0; i < 2; ++i)
+    {
+      vb_.noalias() = P_ * *vs[i];
+      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
+      ke[i] = 0.5 * vb_.dot(free_data_.tau);
+      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
+      gv[i] = P_.transpose() * free_data_.tau;
+    }
+    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    return nb::make_tuple(to_numpy(std::move(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
+                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)),
+                          to_numpy(std::move(dvf_b)), to_numpy(std::move(dvf_a)), to_numpy(std::move(vf_b)));
+  }
+
+  // The centre of mass and the feet [x, z] relative to the base point at thesis angles (the
+  // base at the origin) and their derivatives by the angles (pinospine.geometry_derivatives.
+  // body_offset_jacobians, the reference): (c (2,), dc (2 x (n - 2)), f (2 x 2: rows rear,
+  // front), df (4 x (n - 2): rows rear x, rear z, front x, front z)).
+  nb::tuple body_offsets(const CRef & angles)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const Index n = n_;
+    if (angles.size() != n - 2 || !angles.allFinite())
+      throw std::invalid_argument("ModelCalls: angles must be n - 2 finite values");
+    VectorXd q = VectorXd::Zero(n);
+    q.tail(n - 2) = angles;
+    qp_.noalias() = P_ * q;
+    pinocchio::jacobianCenterOfMass(model_, data_, CRef(qp_), false);
+    const MatrixXd JcP = data_.Jcom * P_;
+    VectorXd c(2);
+    c << data_.com[0][0], data_.com[0][2];
+    MatrixXd dc(2, n - 2);
+    dc.row(0) = JcP.row(0).tail(n - 2), dc.row(1) = JcP.row(2).tail(n - 2);
+    pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
+    RowMatrixXd f(2, 2);
+    MatrixXd df(4, n - 2);
+    for (int k = 0; k < 2; ++k)
+    {
+      const pinocchio::SE3 & M = pinocchio::updateFramePlacement(model_, data_, foot_frame_[k]);
+      f(k, 0) = M.translation()[0], f(k, 1) = M.translation()[2];
+      J_.setZero();
+      pinocchio::getFrameJacobian(model_, data_, foot_frame_[k], pinocchio::LOCAL_WORLD_ALIGNED, J_);
+      const MatrixXd JP = J_ * P_;
+      df.row(2 * k) = JP.row(0).tail(n - 2), df.row(2 * k + 1) = JP.row(2).tail(n - 2);
+    }
+    return nb::make_tuple(to_numpy(std::move(c)), to_numpy(std::move(dc)), to_numpy(std::move(f)),
+                          to_numpy(std::move(df)));
+  }
+
+  // The kinetic energy (J) at thesis (q, qd) and its gradients by q and qd, (ke, dke/dq (n,),
+  // dke/dqd (n,)): M v and d(M v)/dq from one gravity-free RNEA derivative at zero velocity
+  // (pinospine.stride_gradients._ke, the reference)
+  nb::tuple kinetic_energy_gradient(const CRef & q, const CRef & qd)
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    map(q, qp_), map(qd, vp_);
+    pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vp_));
+    const VectorXd & Mv = free_data_.tau;
+    const double ke = 0.5 * vp_.dot(Mv);
+    VectorXd dq = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vp_));
+    VectorXd dqd = P_.transpose() * Mv;
+    return nb::make_tuple(ke, to_numpy(std::move(dq)), to_numpy(std::move(dqd)));
   }
 
 private:
@@ -198,6 +329,84 @@ private:
     for (size_t i = 0; i < joint_names_.size(); ++i)
       d[joint_names_[i]] = x(static_cast<Index>(i));
     return d;
+  }
+
+  // At qp_ (configuration), vb_, vp_ (velocities before and after, Pinocchio coordinates), foot
+  // f: the impulses x of the stance jump and their derivatives by the thesis configuration (dq)
+  // and by the velocity after (dv; by the velocity before: -dv), and the foot frame's Jacobian
+  // time variation along each unit velocity (dJ, row k the C-order 3 x nv linear part).
+  void impulse_derivatives(int f, VectorXd & x, MatrixXd & dq, MatrixXd & dv, RowMatrixXd & dJ)
+  {
+    const Index n = n_, nj = JC_.cols();
+    const VectorXd a = vp_ - vb_;
+    pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(a));
+    MatrixXd M = free_data_.M;
+    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+    const VectorXd rhs = PT_ * free_data_.tau;
+    fill_columns(f);
+    const Eigen::PartialPivLU<MatrixXd> lu(cols_);
+    x = lu.solve(rhs);
+    const Eigen::Vector3d F(x(nj), 0.0, x(nj + 1));
+    MatrixXd H(n, n);
+    pinocchio::Data::Matrix6x dJk(6, n);
+    VectorXd e = VectorXd::Zero(n);
+    for (Index k = 0; k < n; ++k)
+    {
+      e.setZero();
+      e(k) = 1.0;
+      pinocchio::computeJointJacobiansTimeVariation(model_, data_, CRef(qp_), CRef(e));
+      pinocchio::updateFramePlacement(model_, data_, foot_frame_[f]);
+      dJk.setZero();
+      pinocchio::getFrameJacobianTimeVariation(model_, data_, foot_frame_[f], pinocchio::LOCAL_WORLD_ALIGNED, dJk);
+      Eigen::Map<RowMatrixXd>(dJ.row(k).data(), 3, n) = dJk.topRows(3);
+      H.col(k) = dJk.topRows(3).transpose() * F; // d(J^T F)/dq_k at fixed F
+    }
+    MatrixXd B(n, 2 * n);
+    B.leftCols(n) = PT_ * (free_data_.dtau_dq - H) * P_;
+    B.rightCols(n) = PT_ * M * P_;
+    const MatrixXd d = lu.solve(B);
+    dq = d.leftCols(n);
+    dv = d.rightCols(n);
+  }
+
+  // the stance impulse system's columns at qp_ with foot f: the joint columns, the foot's world
+  // x and z velocity rows and the ankle column (counter-clockwise = -(rotation about +y))
+  void fill_columns(int f)
+  {
+    const Index nj = JC_.cols();
+    pinocchio::computeJointJacobians(model_, data_, CRef(qp_));
+    J_.setZero(), Jj_.setZero();
+    pinocchio::getFrameJacobian(model_, data_, foot_joint_[f], foot_at_[f], pinocchio::LOCAL_WORLD_ALIGNED, J_);
+    pinocchio::getJointJacobian(model_, data_, ankle_joint_[f], pinocchio::LOCAL_WORLD_ALIGNED, Jj_);
+    cols_.col(nj) = (J_.row(0) * P_).transpose();
+    cols_.col(nj + 1) = (J_.row(2) * P_).transpose();
+    cols_.col(nj + 2) = -(Jj_.row(4) * P_).transpose();
+  }
+
+  // the rebuilt model with a frame at each foot point (feet: rows rear, front (joint, x, y, z)),
+  // for the Jacobians' time variation (pinocchio::getFrameJacobianTimeVariation takes a frame)
+  static Model with_feet(Model model, const RowMatrixXd & feet)
+  {
+    if (feet.rows() != 2 || feet.cols() != 4)
+      throw nb::value_error("ModelCalls: feet must be 2 x 4 (joint, x, y, z) and ankle (2,)");
+    for (int f = 0; f < 2; ++f)
+    {
+      const long j = static_cast<long>(feet(f, 0));
+      if (j < 1 || j >= static_cast<long>(model.njoints))
+        throw nb::value_error("ModelCalls: a foot's joint is not a joint of the model");
+      const auto parent = static_cast<pinocchio::JointIndex>(j);
+      model.addFrame(pinocchio::Frame(f == 0 ? "pinospine_foot_rear" : "pinospine_foot_front", parent,
+                                      SE3(Eigen::Matrix3d::Identity(), feet.row(f).tail<3>().transpose()),
+                                      pinocchio::OP_FRAME));
+    }
+    return model;
+  }
+
+  static Model gravity_free(const Model & model)
+  {
+    Model free = model;
+    free.gravity.setZero();
+    return free;
   }
 
   // out = P v, refusing a vector of another length or with a non-finite entry (the Python caller
@@ -224,9 +433,12 @@ private:
 
   Model model_;
   Data data_;
+  Model free_model_; // gravity set to zero: RNEA at zero velocity is M(q) a
+  Data free_data_;
   Index n_;
   MatrixXd P_, PT_, Pinv_, JC_, L_;
   pinocchio::JointIndex foot_joint_[2] = {0, 0}, ankle_joint_[2] = {0, 0};
+  pinocchio::FrameIndex foot_frame_[2] = {0, 0};
   SE3 foot_at_[2];
   VectorXd qp_, vp_, vb_, zero_;
   pinocchio::Data::Matrix6x J_, Jj_;

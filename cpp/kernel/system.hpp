@@ -223,6 +223,18 @@ public:
   // flattening of that point's D). Returns (q1, v1, D, Q or None, V or None, G or None).
   nb::tuple flow(const CRef & q0, const CRef & v0, const CRef & tau, double duration, long n_steps, bool grid);
 
+  // A converged fixed point's derivatives along W input directions, in one call (the stride
+  // gradients, pinospine.kernel.base.Kernel.fixed_point_directions): with the flow's D at
+  // (q0, v0) over n_steps, dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT^T), A =
+  // dq1/dv0 (dq0, dtarget, dtau: n x W; dduration: W), and every grid point's state derivative
+  // dX_k = G_k [dq0; dv0; dtau; dT^T / steps] on a grid of grid_steps (the solve's own, or the
+  // trajectory's finer one: integrated again from the same start). Returns (Q, V: (k + 1) x n,
+  // dQ, dV: (k + 1) x nW (row k the C-order n x W derivative at grid point k), q1, v1: the
+  // solve's end state, dq1, dv1: its derivatives (n x W), dv0 (n x W)).
+  nb::tuple fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
+                                   long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
+                                   const MatrixXd & dtau, const CRef & dduration, long grid_steps);
+
   // Outputs along a trajectory, one row per state (Q, V: k x n, the system's coordinates):
   //   P, Pd (k x 3p): world position and world-aligned linear velocity of p points fixed to
   //     bodies -- point r = (joint, x, y, z) is at local position (x, y, z) in that joint's

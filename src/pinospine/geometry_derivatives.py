@@ -54,7 +54,17 @@ class GeometryDerivatives:
 def body_offset_jacobians(model, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray],
                                                                  dict[str, np.ndarray]]:
     """Centre of mass and feet ``[x, z]`` relative to the base point at ``angles`` and their
-    derivatives by the angles: ``(c, dc (2, n-2), f, df {foot: (2, n-2)})``."""
+    derivatives by the angles: ``(c, dc (2, n-2), f, df {foot: (2, n-2)})`` (in one C++ call with
+    the model's compiled calls, ``ModelCalls.body_offsets``; the Pinocchio calls below are its
+    reference)."""
+    calls = getattr(model, "_calls", None)
+    if calls is not None:
+        try:
+            c, dc, f2, df4 = calls.body_offsets(angles)
+        except ValueError:  # another length or a non-finite angle: the Python path's own outcome
+            pass
+        else:
+            return c, dc, {"rear": f2[0], "front": f2[1]}, {"rear": df4[:2], "front": df4[2:]}
     mdl, data = model.pin_model, workspace(model).data
     q = np.concatenate([[0.0, 0.0], angles])
     qp = model.cmap.P @ q

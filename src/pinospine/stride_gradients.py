@@ -39,7 +39,7 @@ from .decision import decision_size, split
 from .derivative_workspace import mass_matrix_products, workspace
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import GRAVITY, load_model
-from .phase_derivatives import _stance_thesis, fixed_point_derivatives, torque_matrix
+from .phase_derivatives import _stance_thesis, torque_matrix
 from .phases import FOOT_OF, engine, n_steps_for
 from .stride import MOMENT_ARM
 from .torque_mapping import model_for
@@ -47,16 +47,61 @@ from .transition_derivatives import transition_derivatives
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]
+_FOOT_INDEX = {"rear": 0, "front": 1}  # a foot's index in the compiled calls (ModelCalls)
 _LINKS = {"1b2": ("1b", "2", "2"), "23": ("2", "3", "3"), "34": ("3", "4", "4"), "41a": ("4", "1a", "1a"),
           "1a1b": ("1a", "1b", "1b")}  # transition -> (phase before, phase after, configuration)
 
 
-def _ke(ws, P, q, qd):
+def _ke(ws, P, q, qd, calls=None):
     """Kinetic energy of thesis ``(q, qd)`` and its gradients ``(ke, d/dq (n,), d/dqd (n,))``:
-    ``M v`` and ``d(M v)/dq`` from one gravity-free inverse-dynamics derivative."""
+    ``M v`` and ``d(M v)/dq`` from one gravity-free inverse-dynamics derivative (in one C++ call
+    with the model's compiled calls, ``ModelCalls.kinetic_energy_gradient``; this is its reference)."""
+    if calls is not None:
+        try:
+            return calls.kinetic_energy_gradient(q, qd)
+        except ValueError:  # a non-finite state: the Python path propagates it
+            pass
     vp = P @ qd
     Mv, dMv, _ = mass_matrix_products(ws, P @ q, vp, matrix=False)
     return 0.5 * float(vp @ Mv), 0.5 * (vp @ dMv) @ P, Mv @ P
+
+
+def _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa):
+    """What the gradients read at a transition along the ``W`` columns ``dq, dqb, dqa`` (n, W) of
+    its configuration and velocities before and after: ``(X, dX, works, dworks, dke, ddke,
+    dvf_before, dvf_after, vf_before)`` — the impulses, each impulse's work (times the mean rate it
+    acts on), the kinetic energy's change, and at a stance transition the foot's world velocity
+    ``[vx, vz]`` before and after (None at mid-flight). A stance transition takes one C++ call
+    with the model's compiled calls (``ModelCalls.transition_chain``); this is its reference."""
+    P, nj = m.cmap.P, len(m.joints)
+    if foot is not None and m._calls is not None:
+        try:
+            return m._calls.transition_chain(q, qd_b, qd_a, _FOOT_INDEX[foot], dq, dqb, dqa)
+        except ValueError:  # a non-finite entry: the Python path propagates it
+            pass
+    td = transition_derivatives(m, q, qd_b, qd_a, foot)
+    X = td.impulses
+    dX = td.d_q @ dq + td.d_qd_before @ dqb + td.d_qd_after @ dqa
+    vbar, dvbar = 0.5 * (qd_b + qd_a), 0.5 * (dqb + dqa)
+    C = td.columns
+    rates = C.T @ vbar
+    drates = C.T @ dvbar
+    dvf_b = dvf_a = vf_b = None
+    if foot is not None:
+        Jf, dJ = td.foot_jacobian, td.foot_jacobian_derivatives
+
+        def dvel_dq(v):  # d(J_foot(q) v)/dq in thesis coordinates (x, z rows)
+            return (np.einsum("kij,j->ik", dJ, P @ v) @ P)[_XZ]
+
+        dvf_b = Jf @ dqb + dvel_dq(qd_b) @ dq
+        dvf_a = Jf @ dqa + dvel_dq(qd_a) @ dq
+        drates[nj:nj + 2] += dvel_dq(vbar) @ dq
+        vf_b = Jf @ qd_b
+    works, dworks = X * rates, dX * rates[:, None] + X[:, None] * drates
+    ke_b = _ke(ws, P, q, qd_b, m._calls)
+    ke_a = _ke(ws, P, q, qd_a, m._calls)
+    ddke = (ke_a[1] - ke_b[1]) @ dq + ke_a[2] @ dqa - ke_b[2] @ dqb
+    return X, dX, works, dworks, ke_a[0] - ke_b[0], ddke, dvf_b, dvf_a, vf_b
 
 
 class _Chain:
@@ -160,34 +205,38 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     stance_torque = {"2": {"hip_front": G["hip_front"]}, "4": {"hip_rear": G["hip_rear"]}}
 
     # ---------------------------------------------------------------- 3. fixed points
-    # each phase's shot on its trajectory's grid, with every grid point's derivatives (the
-    # fixed point's own when the trajectory is the converged shot's grid)
-    flows = {}
+    # each phase's fixed point differentiated along the W columns in one kernel call
+    # (Kernel.fixed_point_directions: the flow, the implicit function theorem, and every grid
+    # point of the phase's trajectory, the solve's own grid or the finer one it was sampled on)
+    dqd0, dqd1, dtorq, samples = {}, {}, {}, {}
     for lab in PHASE_LABELS:
         p = g.phases[lab]
         kind = PHASE_KIND[lab]
         system = eng.systems[kind]
         a, b = ends[lab]
-        tau = eng.system_torque(kind, stance_torque.get(lab, {}))
-        q0s = system.conditions(cfg[a], cfg[b])[0]
-        flows[lab] = (eng.kernel.flow(kind, q0s, system.velocity(p.qd0), tau, p.duration, len(p.trajectory.t) - 1,
-                                      grid=True), tau)
-    dqd0, dqd1, dtorq = {}, {}, {}
-    for lab in PHASE_LABELS:
-        a, b = ends[lab]
-        q_end = cfg[b] + (shift if lab == "1a" else 0.0)
         tq = stance_torque.get(lab, {})
-        fl = flows[lab][0]
-        same = fl.n_steps == n_steps_for(g.phases[lab].duration, steps.get(lab), PHASE_KIND[lab])
-        fpd = fixed_point_derivatives(m, g.phases[lab].fixed_point, cfg[a], q_end, tq, max_step=steps.get(lab),
-                                      flow=fl if same else None)
-        inputs = np.zeros((2 * n + 1 + nj, W))
-        inputs[:n], inputs[n:2 * n], inputs[2 * n] = dcfg[a], dcfg[b], dT[lab]
+        tau = eng.system_torque(kind, tq)
+        q0s = system.conditions(cfg[a], cfg[b])[0]
+        v0s = system.velocity(p.qd0)
         dt_j = np.zeros((nj, W))
         for j in tq:
             dt_j[m.joints.index(j)] = dG[j]
-        inputs[2 * n + 1:] = dt_j
-        dqd0[lab], dqd1[lab], dtorq[lab] = fpd.d_qd0 @ inputs, fpd.d_qd1 @ inputs, dt_j
+        dtau = torque_matrix(m, kind) @ dt_j
+        if kind == "flight":
+            dq0s, dtarget = P @ dcfg[a], P @ dcfg[b]  # the end's shift by a stride is constant
+        else:
+            S = system.st.S
+            dq0s, dtarget = S @ dcfg[a][2:], S @ dcfg[b][2:]
+        fd = eng.kernel.fixed_point_directions(kind, q0s, v0s, tau, p.duration,
+                                               n_steps_for(p.duration, steps.get(lab), kind), dq0s, dtarget, dtau,
+                                               dT[lab], grid_steps=len(p.trajectory.t) - 1)
+        if kind == "flight":
+            dqd0[lab], dqd1[lab] = m.cmap.P_inv @ fd.dv0, m.cmap.P_inv @ fd.dv1
+        else:
+            dqd0[lab] = _stance_thesis(system.st, q0s, v0s, dq0s, fd.dv0)
+            dqd1[lab] = _stance_thesis(system.st, fd.q1, fd.v1, fd.dq1, fd.dv1)
+        dtorq[lab] = dt_j
+        samples[lab] = (fd, fd.dQ, fd.dV, tau, dtau, len(q0s))
 
     # the closure: DL = L(apex, qd0 of 1b) - L(rear lift-off, qd0 of 1a)
     def d_momentum(q, qd, dq, dqd):
@@ -210,28 +259,6 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     out: dict[str, np.ndarray] = {}
 
     # ---------------------------------------------------------------- 4. trajectories
-    samples = {}
-    for lab in PHASE_LABELS:
-        p = g.phases[lab]
-        tr = p.trajectory
-        kind = PHASE_KIND[lab]
-        system = eng.systems[kind]
-        a = ends[lab][0]
-        K = len(tr.t) - 1
-        fl, tau = flows[lab]
-        if kind == "flight":
-            dq0s, dv0s = P @ dcfg[a], P @ dqd0[lab]
-        else:
-            S = system.st.S
-            dq0s, dv0s = S @ dcfg[a][2:], S @ dqd0[lab][2:]
-        dtau = torque_matrix(m, kind) @ dtorq[lab]
-        ms = len(fl.q1)
-        Gk = fl.G
-        dX = (np.einsum("kij,jw->kiw", Gk[:, :, :ms], dq0s) + np.einsum("kij,jw->kiw", Gk[:, :, ms:2 * ms], dv0s)
-              + np.einsum("kij,jw->kiw", Gk[:, :, 2 * ms:3 * ms], dtau)
-              + Gk[:, :, -1][:, :, None] * (dT[lab] / K)[None, None, :])
-        samples[lab] = (fl, dX[:, :ms], dX[:, ms:], tau, dtau, ms)
-
     checks = list(g.constraint_values)
     keys = gradient_keys(checks)
     grads: dict[tuple, np.ndarray] = {}  # (name, where, side) -> (W,)
@@ -248,13 +275,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         if kind == "flight":
             smdl, sdata = mdl, data
             frames = {f: m.foot_frame[f] for f in FEET}
-            dq_th = np.einsum("ij,kjw->kiw", m.cmap.P_inv, dQ)
+            to_thesis = m.cmap.P_inv  # the samples' configuration derivatives -> thesis (all n rows)
         else:
             st = eng.stance[FOOT_OF[kind]]
             smdl, sdata = st.model, ws.stance_data[FOOT_OF[kind]]
             frames = {f: st.frames[f"foot_{f}"] for f in FEET}
-            dq_th = np.zeros((len(dQ), n, W))
-            dq_th[:, 2:] = np.einsum("ij,kjw->kiw", st.S_inv, dQ)
+            to_thesis = None  # a stance tree's angles: S^-1 (the base rows follow the foot: zero)
         feet = tr.feet if tr.feet is not None else m.feet_along(tr.q)
         for f in FEET:
             if f == stance_foot:
@@ -291,13 +317,21 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
                     dr = np.sign(fx[k]) * dfx / fz[k] - abs(fx[k]) * dfz / fz[k] ** 2
             put("stance_friction", lab, "upper", dr)
         if form.joint_limits:
-            # the quantities are linear in q: their derivatives at every sample in one call
-            K = len(dq_th)
-            dqs = joint_quantities(m.coordinates, dq_th.transpose(0, 2, 1).reshape(K * W, n))
-            for name, values in joint_quantities(m.coordinates, tr.q).items():
-                d_all = dqs[name].reshape(K, W)
-                put("joint_range", f"{lab}:{name}", "lower", d_all[int(np.argmin(values))])
-                put("joint_range", f"{lab}:{name}", "upper", d_all[int(np.argmax(values))])
+            # the quantities are linear in q: their derivatives at the extreme samples only
+            values = joint_quantities(m.coordinates, tr.q)
+            ext = {name: (int(np.argmin(v)), int(np.argmax(v))) for name, v in values.items()}
+            ks = sorted({k for pair in ext.values() for k in pair})
+            if to_thesis is not None:
+                dth = np.einsum("ij,kjw->kiw", to_thesis, dQ[ks])
+            else:
+                dth = np.zeros((len(ks), n, W))
+                dth[:, 2:] = np.einsum("ij,kjw->kiw", st.S_inv, dQ[ks])
+            dqs = joint_quantities(m.coordinates, dth.transpose(0, 2, 1).reshape(len(ks) * W, n))
+            row = {k: i for i, k in enumerate(ks)}
+            for name, (k_lo, k_hi) in ext.items():
+                d_all = dqs[name].reshape(len(ks), W)
+                put("joint_range", f"{lab}:{name}", "lower", d_all[row[k_lo]])
+                put("joint_range", f"{lab}:{name}", "upper", d_all[row[k_hi]])
 
     # ---------------------------------------------------------------- 5. transitions
     trans = {}
@@ -308,29 +342,9 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         dq = dcfg[at]
         qd_b, qd_a = np.asarray(t.qd_before, dtype=float), np.asarray(t.qd_after, dtype=float)
         dqb, dqa = dqd1[before], dqd0[after]
-        td = transition_derivatives(m, q, qd_b, qd_a, foot)
-        X = td.impulses
-        dX = td.d_q @ dq + td.d_qd_before @ dqb + td.d_qd_after @ dqa
-        vbar, dvbar = 0.5 * (qd_b + qd_a), 0.5 * (dqb + dqa)
-        C = td.columns
-        rates = C.T @ vbar
-        drates = C.T @ dvbar
-        dvf = {}
-        if foot is not None:
-            Jf, dJ = td.foot_jacobian, td.foot_jacobian_derivatives
-
-            def dvel_dq(v, dJ=dJ):  # d(J_foot(q) v)/dq in thesis coordinates (x, z rows)
-                return (np.einsum("kij,j->ik", dJ, P @ v) @ P)[_XZ]
-
-            for side, v, dv in (("before", qd_b, dqb), ("after", qd_a, dqa)):
-                dvf[side] = Jf @ dv + dvel_dq(v) @ dq
-            drates[nj:nj + 2] += dvel_dq(vbar) @ dq
-            vf_b = Jf @ qd_b
-        works, dworks = X * rates, dX * rates[:, None] + X[:, None] * drates
-        ke_b = _ke(ws, P, q, qd_b)
-        ke_a = _ke(ws, P, q, qd_a)
-        ddke = (ke_a[1] - ke_b[1]) @ dq + ke_a[2] @ dqa - ke_b[2] @ dqb
-        trans[label] = (X, dX, works, dworks, ke_a[0] - ke_b[0], ddke)
+        X, dX, works, dworks, dke, ddke, dvf_b, dvf_a, vf_b = _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb,
+                                                                                dqa)
+        trans[label] = (X, dX, works, dworks, dke, ddke)
         if foot is None:
             continue
         ix, iz, ank = X[nj], X[nj + 1], X[nj + 2]
@@ -344,11 +358,11 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         mag = math.hypot(ix, iz)
         put("impulse_magnitude", label, "upper", (ix * dix + iz * diz) / mag if mag > 0 else np.zeros(W))
         if label in TOUCHDOWNS:
-            put("touchdown_direction", label, "upper", dvf["before"][1])
+            put("touchdown_direction", label, "upper", dvf_b[1])
         else:
-            put("liftoff_direction", label, "lower", dvf["after"][1])
+            put("liftoff_direction", label, "lower", dvf_a[1])
         if label == "1b2":
-            put("touchdown_foot_velocity", "1b2", "upper", np.sign(vf_b[0]) * dvf["before"][0])
+            put("touchdown_foot_velocity", "1b2", "upper", np.sign(vf_b[0]) * dvf_b[0])
 
     # geometry checks and the closure
     _ca, dca, _fa, dfa = body_offset_jacobians(m, cfg["1a"][2:])
@@ -418,8 +432,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         dqd_end = _stance_thesis(st, fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
         dq_end = np.zeros((n, W))
         dq_end[2:] = st.S_inv @ dQ[-1]
-        ke1 = _ke(ws, P, qK, np.asarray(p.qd1, dtype=float))
-        ke0 = _ke(ws, P, cfg[lab], np.asarray(p.qd0, dtype=float))
+        ke1 = _ke(ws, P, qK, np.asarray(p.qd1, dtype=float), m._calls)
+        ke0 = _ke(ws, P, cfg[lab], np.asarray(p.qd0, dtype=float), m._calls)
         dke = ke1[0] - ke0[0]
         ddke = ke1[1] @ dq_end + ke1[2] @ dqd_end - ke0[1] @ dcfg[lab] - ke0[2] @ dqd0[lab]
         ke_parts[lab], dke_parts[lab] = abs(dke), np.sign(dke) * ddke

@@ -29,6 +29,8 @@ from . import _checks
 from .coordinates import FEET
 from .derivative_workspace import mass_matrix_products, workspace
 
+_FOOT_INDEX = {"rear": 0, "front": 1}  # a foot's index in the compiled calls (ModelCalls)
+
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
 
@@ -92,6 +94,19 @@ def transition_derivatives(model, q, qd_before, qd_after, foot: str | None = Non
     qd_a = _checks.vector("qd_after", qd_after, n)
     if foot is not None and foot not in FEET:
         raise ValueError(f"foot must be one of {', '.join(FEET)} or None; got {foot!r}")
+    calls = model._calls
+    if foot is not None and calls is not None:
+        # the compiled path (cpp/kernel/model_calls.hpp, ModelCalls.transition_derivatives): the same
+        # Pinocchio calls in one C++ call; the Python below is its reference (tests/test_model_calls.py)
+        try:
+            X, d_q, d_v, C, dJ = calls.transition_derivatives(q, qd_b, qd_a, _FOOT_INDEX[foot])
+        except ValueError:  # a non-finite entry: the Python path propagates it
+            pass
+        else:
+            nv, nj = len(q), len(model.joints)
+            return TransitionDerivatives(X, d_q, -d_v, d_v.copy(),
+                                         tuple(model.joints) + ("force_x", "force_z", "ankle"), C,
+                                         C[:, nj:nj + 2].T, dJ.reshape(nv, 3, nv))
     P = model.cmap.P
     ws = workspace(model)
     mdl, data = model.pin_model, ws.data

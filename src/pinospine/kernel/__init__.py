@@ -6,7 +6,7 @@ read in one place, :func:`~pinospine.kernel.base.kernel_choice` (``PINOSPINE_KER
 from __future__ import annotations
 
 from ..errors import PinospineError
-from .base import Flow, Kernel, Shot, Tableau, kernel_choice, reason, tableau
+from .base import FixedPointDirections, Flow, Kernel, Shot, Tableau, kernel_choice, reason, tableau
 from .python import PythonKernel, nearest_rows_numpy
 
 
@@ -47,5 +47,5 @@ def default_nearest_rows():
     return rank
 
 
-__all__ = ["Flow", "Kernel", "PythonKernel", "Shot", "Tableau", "default_nearest_rows", "kernel_choice", "make_kernel",
-           "nearest_rows_numpy", "reason", "tableau"]
+__all__ = ["FixedPointDirections", "Flow", "Kernel", "PythonKernel", "Shot", "Tableau", "default_nearest_rows",
+           "kernel_choice", "make_kernel", "nearest_rows_numpy", "reason", "tableau"]

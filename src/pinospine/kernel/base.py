@@ -120,6 +120,29 @@ class Flow:
         return self.D[:, -1] / self.n_steps
 
 
+@dataclass(frozen=True, eq=False)
+class FixedPointDirections:
+    """A converged fixed point's derivatives along ``W`` input directions
+    (:meth:`Kernel.fixed_point_directions`; the phase system's coordinates).
+
+    ``Q, V`` ``(k + 1, n)``: the states on the grid of ``n_steps`` steps from the fixed point's
+    start; ``dQ, dV`` ``(k + 1, n, W)``: their derivatives along the directions; ``dq1, dv1``
+    ``(n, W)``: the derivatives of ``q1, v1`` ``(n,)``, the solve's end state (on the solve's own
+    grid: ``Q[-1], V[-1]`` and ``dQ[-1], dV[-1]`` when the two grids are one); ``dv0`` ``(n, W)``:
+    the start velocity's."""
+
+    Q: np.ndarray
+    V: np.ndarray
+    dQ: np.ndarray
+    dV: np.ndarray
+    q1: np.ndarray
+    v1: np.ndarray
+    dq1: np.ndarray
+    dv1: np.ndarray
+    dv0: np.ndarray
+    n_steps: int
+
+
 class Kernel(abc.ABC):
     """What a phase kernel computes (system names: ``flight``, ``front_stance``,
     ``rear_stance``; every array in the system's own, Pinocchio, coordinates)."""
@@ -138,6 +161,38 @@ class Kernel(abc.ABC):
         """The shot of :meth:`shoot` with the exact derivatives of the discrete map with respect
         to the initial state, the torques and the step (:class:`Flow`); with ``grid`` also at
         every grid point."""
+
+    def fixed_point_directions(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, dtau: np.ndarray,
+                               dduration: np.ndarray, grid_steps: int | None = None) -> FixedPointDirections:
+        """A converged fixed point ``q1(q0, v0, tau, T) = target`` differentiated along ``W``
+        directions of its inputs (the stride gradients' phase step,
+        :func:`pinospine.stride_gradients.stride_gradients`): with ``D`` of :meth:`flow` over
+        ``n_steps``, ``dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dduration)``
+        (``A = dq1/dv0``; the implicit function theorem, as
+        :func:`pinospine.phase_derivatives.fixed_point_derivatives`), then every grid point's
+        ``dX_k = G_k [dq0; dv0; dtau; dduration / steps]`` on a grid of ``grid_steps`` (default
+        ``n_steps``; another count integrates the same start again on its own grid).
+
+        ``dq0, dtarget, dtau``: ``(n, W)`` (m, rad, N·m per unit of each direction);
+        ``dduration``: ``(W,)`` (s). This implementation is the reference (numpy over
+        :meth:`flow`); the compiled kernel makes the same in one C++ call."""
+        dq0, dtarget, dtau = (np.asarray(a, dtype=float) for a in (dq0, dtarget, dtau))
+        dT = np.asarray(dduration, dtype=float)
+        n = len(q0)
+        K = n_steps if grid_steps is None else int(grid_steps)
+        f = self.flow(system, q0, v0, tau, duration, n_steps, grid=K == n_steps)
+        D = f.D
+        rhs = dtarget - D[:n, :n] @ dq0 - D[:n, 2 * n:3 * n] @ dtau - np.outer(f.d_duration[:n], dT)
+        dv0 = np.linalg.solve(D[:n, n:2 * n], rhs)
+        E = np.vstack([dq0, dv0, dtau, dT[None, :] / n_steps])
+        dX = D @ E
+        q1, v1 = f.q1, f.v1
+        if K != n_steps:
+            f = self.flow(system, q0, v0, tau, duration, K, grid=True)
+            E[-1] = dT / K
+        G = f.G @ E  # (k + 1, 2n, W)
+        return FixedPointDirections(f.Q, f.V, G[:, :n], G[:, n:], q1, v1, dX[:n], dX[n:], dv0, K)
 
     @abc.abstractmethod
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,

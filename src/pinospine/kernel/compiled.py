@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _loader
-from .base import Flow, Kernel, Shot, Tableau
+from .base import FixedPointDirections, Flow, Kernel, Shot, Tableau
 from .spec import model_spec
 
 _MODULE = _loader.load()
@@ -62,6 +62,19 @@ class CompiledKernel(Kernel):
         if G is not None:
             G = G.reshape(len(G), D.shape[0], D.shape[1])
         return Flow(q1, v1, D, int(n_steps), Q, V, G)
+
+    def fixed_point_directions(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
+                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, dtau: np.ndarray,
+                               dduration: np.ndarray, grid_steps: int | None = None) -> FixedPointDirections:
+        """:meth:`pinospine.kernel.base.Kernel.fixed_point_directions` in one C++ call."""
+        K = int(n_steps if grid_steps is None else grid_steps)
+        dT = np.asarray(dduration, dtype=float)
+        Q, V, dQ, dV, q1, v1, dq1, dv1, dv0 = self.systems[system].fixed_point_directions(
+            q0, v0, tau, float(duration), int(n_steps), np.asarray(dq0, dtype=float), np.asarray(dtarget, dtype=float),
+            np.asarray(dtau, dtype=float), dT, K)
+        self.calls += (n_steps + (K if K != n_steps else 0)) * self.method.stages
+        n, W = len(q0), len(dT)
+        return FixedPointDirections(Q, V, dQ.reshape(K + 1, n, W), dV.reshape(K + 1, n, W), q1, v1, dq1, dv1, dv0, K)
 
     def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
                tau: np.ndarray, v: np.ndarray, tol: float, max_iter: int, max_backtracks: int, probe: bool,

@@ -1,0 +1,72 @@
+// pinospine._kernel -- a fixed point's derivatives along given input directions (the stride gradients)
+// One translation unit: cpp/phase_kernel.cpp includes every part, in order, so the compiler
+// sees (and inlines) the kernel as a whole.
+#pragma once
+
+namespace
+{
+
+// System::fixed_point_directions: declared, with what it does, in system.hpp.
+inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
+                                                long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
+                                                const MatrixXd & dtau, const CRef & dduration, long grid_steps)
+{
+  check_steps(duration, n_steps);
+  check_steps(duration, grid_steps);
+  check_inputs(q0, v0, tau);
+  const Index n = n_, n2 = 2 * n_, w = 3 * n_ + 1, W = dduration.size();
+  if (dq0.rows() != n || dtarget.rows() != n || dtau.rows() != n || dq0.cols() != W || dtarget.cols() != W
+      || dtau.cols() != W)
+  {
+    std::ostringstream os;
+    os << "fixed_point_directions: dq0, dtarget and dtau must be " << n << " x " << W
+       << " (n x the number of directions, len(dduration))";
+    throw nb::value_error(os.str().c_str());
+  }
+  const long K = grid_steps;
+  RowMatrixXd Q(K + 1, n), V(K + 1, n), G(K + 1, n2 * w), dQ(K + 1, n * W), dV(K + 1, n * W);
+  MatrixXd dv0(n, W), dX(n2, W), E(w, W);
+  VectorXd x1(n2);
+  {
+    nb::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const bool same = grid_steps == n_steps;
+    load(q0, v0, tau);
+    integrate_full(duration, n_steps, same ? &Q : nullptr, same ? &V : nullptr, same ? &G : nullptr);
+    // the implicit function theorem at q1(v0) = target (pinospine.phase_derivatives):
+    // A dv0 = dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT, A = dq1/dv0, dq1/dT = dq1/dh / n_steps
+    MatrixXd rhs = dtarget;
+    rhs.noalias() -= F_.topLeftCorner(n, n) * dq0;
+    rhs.noalias() -= F_.block(0, n2, n, n) * dtau;
+    rhs.noalias() -= (F_.col(w - 1).head(n) / static_cast<double>(n_steps)) * dduration.transpose();
+    dv0 = F_.block(0, n, n, n).partialPivLu().solve(rhs);
+    E.topRows(n) = dq0;
+    E.middleRows(n, n) = dv0;
+    E.middleRows(n2, n) = dtau;
+    E.row(w - 1) = dduration.transpose() / static_cast<double>(n_steps);
+    dX.noalias() = F_ * E; // the end state's derivatives on the solve's grid
+    x1 = x_;
+    if (!same)
+    {
+      // the trajectory's own grid (finer sampling): the same start, its own step
+      load(q0, v0, tau);
+      integrate_full(duration, grid_steps, &Q, &V, &G);
+      E.row(w - 1) = dduration.transpose() / static_cast<double>(grid_steps);
+    }
+    MatrixXd dXk(n2, W);
+    for (long k = 0; k <= K; ++k)
+    {
+      const Eigen::Map<const RowMatrixXd> Gk(G.row(k).data(), n2, w);
+      dXk.noalias() = Gk * E;
+      Eigen::Map<RowMatrixXd>(dQ.row(k).data(), n, W) = dXk.topRows(n);
+      Eigen::Map<RowMatrixXd>(dV.row(k).data(), n, W) = dXk.bottomRows(n);
+    }
+  }
+  MatrixXd dq1 = dX.topRows(n), dv1 = dX.bottomRows(n);
+  VectorXd q1 = x1.head(n), v1 = x1.tail(n);
+  return nb::make_tuple(to_numpy(std::move(Q)), to_numpy(std::move(V)), to_numpy(std::move(dQ)),
+                        to_numpy(std::move(dV)), to_numpy(std::move(q1)), to_numpy(std::move(v1)),
+                        to_numpy(std::move(dq1)), to_numpy(std::move(dv1)), to_numpy(std::move(dv0)));
+}
+
+} // namespace
