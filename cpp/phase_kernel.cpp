@@ -122,6 +122,9 @@ NB_MODULE(_kernel, m)
          "A converged fixed point's derivatives along W input directions (dq0, dtarget, dtau n x W, "
          "dduration (W,)): returns (Q, V, dQ, dV, q1, v1, dq1, dv1, dv0), dQ and dV (k + 1) x nW on a grid of "
          "grid_steps steps (pinospine.kernel.base.Kernel.fixed_point_directions).")
+    .def("point_velocity_directions", &System::point_velocity_directions, "q"_a, "v"_a, "point"_a, "dq"_a, "dv"_a,
+         "The world [vx, vz] velocity of a body point (1 x 4: joint, x, y, z) at (q, v) differentiated along "
+         "directions dq, dv (n x W): returns 2 x W.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("samples", &System::samples, "Q"_a, "V"_a, "tau"_a, "points"_a, "force_joint"_a,

@@ -152,9 +152,9 @@ def test_stride_gradients_agree_with_their_python_paths(kind, samples_per_step):
     """The whole chain with the compiled model calls (transition chain, energies, body offsets)
     against the same chain on their Python paths, at a study gait (the kernel, shared, is
     compared above)."""
-    import pinospine as ps
     from test_stride_gradients import _study_gaits
 
+    import pinospine as ps
     from pinospine.stride_gradients import stride_gradients
 
     m = ps.load_model(kind)
@@ -168,3 +168,35 @@ def test_stride_gradients_agree_with_their_python_paths(kind, samples_per_step):
     for k in a:
         scale = max(np.abs(b[k]).max(), 1.0)
         np.testing.assert_allclose(a[k], b[k], rtol=1e-9, atol=1e-9 * scale, err_msg=k)
+
+
+@pytest.mark.parametrize("phase", ["front_stance", "rear_stance"])
+def test_point_velocity_directions_agree_with_the_frame_derivatives(model, kernel, phase):
+    """Both kernels' base-point velocity derivatives (joint velocity derivatives in the joint's
+    axes) against ``_stance_thesis`` (frame velocity derivatives in world axes, a separate
+    derivation), and against central differences of the point's velocity."""
+    from conftest import system_state
+
+    from pinospine.kernel.compiled import CompiledKernel
+    from pinospine.phase_derivatives import _stance_thesis
+
+    eng = phases.engine(model)
+    systems = {name: k[0] for name, k in phases.PhaseEngine(model, kernel="python").kernel.systems.items()}
+    py, cc = PythonKernel(systems, eng.method), CompiledKernel(systems, eng.method)
+    st = eng.stance[phase.split("_")[0]]
+    point = eng.sample_points[phase][0]
+    rng = np.random.default_rng(12)
+    for _ in range(4):
+        q, v = system_state(model, eng, phase, rng, spread=0.6, vscale=1.5)
+        W = 5
+        dq, dv = rng.normal(size=(len(q), W)), rng.normal(size=(len(q), W))
+        ref = _stance_thesis(st, q, v, dq, dv)[:2]
+        for k in (py, cc):
+            got = k.point_velocity_directions(phase, q, v, point, dq, dv)
+            np.testing.assert_allclose(got, ref, rtol=1e-10, atol=1e-10 * np.abs(ref).max())
+        eps = 1e-6
+        tau = np.zeros(len(q))
+        plus = py.samples(phase, (q + eps * dq[:, 0])[None], (v + eps * dv[:, 0])[None], tau, point[None])[1]
+        minus = py.samples(phase, (q - eps * dq[:, 0])[None], (v - eps * dv[:, 0])[None], tau, point[None])[1]
+        fd = ((plus - minus) / (2 * eps))[0][[0, 2]]
+        np.testing.assert_allclose(ref[:, 0], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())

@@ -69,4 +69,44 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
                         to_numpy(std::move(dq1)), to_numpy(std::move(dv1)), to_numpy(std::move(dv0)));
 }
 
+// System::point_velocity_directions: declared, with what it does, in system.hpp.
+inline nb::object System::point_velocity_directions(const CRef & q, const CRef & v, const RowMatrixXd & point,
+                                                    const MatrixXd & dq, const MatrixXd & dv)
+{
+  check_len(q, "q");
+  check_len(v, "v");
+  if (point.rows() != 1)
+    throw nb::value_error("point_velocity_directions: point must be one row (joint, x, y, z)");
+  const pinocchio::JointIndex jid = point_joints(point, "point_velocity_directions")[0];
+  const Index n = n_, W = dq.cols();
+  if (dq.rows() != n || dv.rows() != n || dv.cols() != W)
+    throw nb::value_error("point_velocity_directions: dq and dv must both be n x W");
+  MatrixXd out(2, W);
+  {
+    nb::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    using Matrix6x = pinocchio::Data::Matrix6x;
+    const VectorXd zero = VectorXd::Zero(n);
+    pinocchio::computeForwardKinematicsDerivatives(model_, data_, q, v, CRef(zero));
+    Matrix6x Vq = Matrix6x::Zero(6, n), Vv = Matrix6x::Zero(6, n), J = Matrix6x::Zero(6, n);
+    // the joint's body velocity (LOCAL: its own moving axes) and its derivatives
+    pinocchio::getJointVelocityDerivatives(model_, data_, jid, pinocchio::LOCAL, Vq, Vv);
+    pinocchio::getJointJacobian(model_, data_, jid, pinocchio::LOCAL_WORLD_ALIGNED, J);
+    const Eigen::Matrix3d R = data_.oMi[jid].rotation();
+    const Eigen::Vector3d r = point.row(0).tail<3>().transpose();
+    const Eigen::Vector3d vl = data_.v[jid].linear() + data_.v[jid].angular().cross(r); // the point's, local
+    const Eigen::Vector3d vw = R * vl;
+    Eigen::Matrix3d rx, vwx;
+    rx << 0, -r[2], r[1], r[2], 0, -r[0], -r[1], r[0], 0;
+    vwx << 0, -vw[2], vw[1], vw[2], 0, -vw[0], -vw[1], vw[0], 0;
+    // world velocity R (v + w x r): by v, R (dv - [r]x dw); by q, the same plus dR/dq_k (R vl) =
+    // w_k x vw with w_k the joint's world angular Jacobian column
+    Eigen::Matrix<double, 3, Eigen::Dynamic> Lq = R * (Vq.topRows(3) - rx * Vq.bottomRows(3)) - vwx * J.bottomRows(3);
+    Eigen::Matrix<double, 3, Eigen::Dynamic> Lv = R * (Vv.topRows(3) - rx * Vv.bottomRows(3));
+    out.row(0) = Lq.row(0) * dq + Lv.row(0) * dv;
+    out.row(1) = Lq.row(2) * dq + Lv.row(2) * dv;
+  }
+  return to_numpy(std::move(out));
+}
+
 } // namespace

@@ -231,6 +231,13 @@ public:
   // trajectory's finer one: integrated again from the same start). Returns (Q, V: (k + 1) x n,
   // dQ, dV: (k + 1) x nW (row k the C-order n x W derivative at grid point k), q1, v1: the
   // solve's end state, dq1, dv1: its derivatives (n x W), dv0 (n x W)).
+  // The world [vx, vz] velocity of a body point (one row joint, x, y, z as in samples) at (q, v),
+  // differentiated along W directions dq, dv (n x W) of the state: (2 x W). The stance thesis
+  // velocity's base rows (pinospine.stride_gradients; pinospine.phase_derivatives._stance_thesis,
+  // frame derivatives, is the independent reference).
+  nb::object point_velocity_directions(const CRef & q, const CRef & v, const RowMatrixXd & point,
+                                       const MatrixXd & dq, const MatrixXd & dv);
+
   nb::tuple fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                                    long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
                                    const MatrixXd & dtau, const CRef & dduration, long grid_steps);

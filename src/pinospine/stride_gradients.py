@@ -39,7 +39,7 @@ from .decision import decision_size, split
 from .derivative_workspace import mass_matrix_products, workspace
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import GRAVITY, load_model
-from .phase_derivatives import _stance_thesis, torque_matrix
+from .phase_derivatives import torque_matrix
 from .phases import FOOT_OF, engine, n_steps_for
 from .stride import MOMENT_ARM
 from .torque_mapping import model_for
@@ -64,6 +64,16 @@ def _ke(ws, P, q, qd, calls=None):
     vp = P @ qd
     Mv, dMv, _ = mass_matrix_products(ws, P @ q, vp, matrix=False)
     return 0.5 * float(vp @ Mv), 0.5 * (vp @ dMv) @ P, Mv @ P
+
+
+def _stance_velocity(eng, kind, q_tree, v_tree, dq, dv):
+    """The derivative of a stance state's thesis velocity ``[base point's world (x, z) velocity;
+    S^-1 v]`` along the tree state's directions ``dq, dv`` ((n-2, W) each): the base rows from
+    the kernel (``Kernel.point_velocity_directions``, one call; the base point is the engine's
+    first sample point), the angles' rates linear."""
+    st = eng.stance[FOOT_OF[kind]]
+    base = eng.kernel.point_velocity_directions(kind, q_tree, v_tree, eng.sample_points[kind][0], dq, dv)
+    return np.vstack([base, st.S_inv @ dv])
 
 
 def _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa):
@@ -233,8 +243,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         if kind == "flight":
             dqd0[lab], dqd1[lab] = m.cmap.P_inv @ fd.dv0, m.cmap.P_inv @ fd.dv1
         else:
-            dqd0[lab] = _stance_thesis(system.st, q0s, v0s, dq0s, fd.dv0)
-            dqd1[lab] = _stance_thesis(system.st, fd.q1, fd.v1, fd.dq1, fd.dv1)
+            dqd0[lab] = _stance_velocity(eng, kind, q0s, v0s, dq0s, fd.dv0)
+            dqd1[lab] = _stance_velocity(eng, kind, fd.q1, fd.v1, fd.dq1, fd.dv1)
         dtorq[lab] = dt_j
         samples[lab] = (fd, fd.dQ, fd.dV, tau, dtau, len(q0s))
 
@@ -429,7 +439,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         # the stance's kinetic-energy change: end state from the trajectory's last sample
         p = g.phases[lab]
         qK = np.asarray(p.q1, dtype=float)
-        dqd_end = _stance_thesis(st, fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
+        dqd_end = _stance_velocity(eng, PHASE_KIND[lab], fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
         dq_end = np.zeros((n, W))
         dq_end[2:] = st.S_inv @ dQ[-1]
         ke1 = _ke(ws, P, qK, np.asarray(p.qd1, dtype=float), m._calls)

@@ -195,6 +195,18 @@ class Kernel(abc.ABC):
         return FixedPointDirections(f.Q, f.V, G[:, :n], G[:, n:], q1, v1, dX[:n], dX[n:], dv0, K)
 
     @abc.abstractmethod
+    def point_velocity_directions(self, system: str, q: np.ndarray, v: np.ndarray, point: np.ndarray,
+                                  dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """The world ``[vx, vz]`` velocity (m/s) of a body point (``point``: one row ``(joint, x, y,
+        z)`` as in :meth:`samples`) at the state ``(q, v)`` of ``system``, differentiated along
+        ``W`` directions ``dq, dv`` ``(n, W)`` of the state: ``(2, W)``. Body velocity ``v_l = v +
+        w x r`` in the joint's own axes, world velocity ``R v_l``: its derivative by ``v`` is ``R
+        (dv_l/dv)``, by ``q`` the same plus ``w_k x (R v_l)`` for the joint's world angular
+        Jacobian column ``w_k`` (Pinocchio's ``getJointVelocityDerivatives`` in LOCAL axes).
+        :func:`pinospine.phase_derivatives._stance_thesis` (frame velocity derivatives in world
+        axes) is the independent derivation it is tested against."""
+
+    @abc.abstractmethod
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""

@@ -89,6 +89,15 @@ class CompiledKernel(Kernel):
         self.calls += out[7] * n_steps * self.method.stages
         return out
 
+    def point_velocity_directions(self, system: str, q: np.ndarray, v: np.ndarray, point: np.ndarray,
+                                  dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """:meth:`pinospine.kernel.base.Kernel.point_velocity_directions` in one C++ call (the joint
+        index is the Python model's)."""
+        pt = np.array(point, dtype=float).reshape(1, 4)
+        pt[0, 0] = self._joint_index[system][int(pt[0, 0])]
+        return self.systems[system].point_velocity_directions(q, v, pt, np.asarray(dq, dtype=float),
+                                                              np.asarray(dv, dtype=float))
+
     def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
                 force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """:meth:`pinospine.kernel.PythonKernel.samples` in one C++ call (joint indices are the

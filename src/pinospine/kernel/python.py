@@ -132,6 +132,23 @@ class PythonKernel(Kernel):
         self.calls += n_steps * s
         return Flow(x[:n].copy(), x[n:].copy(), F, int(n_steps), Q, V, G)
 
+    def point_velocity_directions(self, system: str, q: np.ndarray, v: np.ndarray, point: np.ndarray,
+                                  dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """:meth:`pinospine.kernel.base.Kernel.point_velocity_directions` with Pinocchio's Python calls."""
+        model, data = self.systems[system]
+        point = np.asarray(point, dtype=float).reshape(-1)
+        j, r = int(point[0]), point[1:4]
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        pin.computeForwardKinematicsDerivatives(model, data, q, v, np.zeros(model.nv))
+        Vq, Vv = pin.getJointVelocityDerivatives(model, data, j, pin.LOCAL)
+        J = pin.getJointJacobian(model, data, j, pin.LOCAL_WORLD_ALIGNED)
+        R = data.oMi[j].rotation
+        vw = R @ (data.v[j].linear + np.cross(data.v[j].angular, r))
+        rx, vwx = pin.skew(r), pin.skew(vw)
+        Lq = R @ (Vq[:3] - rx @ Vq[3:]) - vwx @ J[3:]
+        Lv = R @ (Vv[:3] - rx @ Vv[3:])
+        return (Lq @ np.asarray(dq, dtype=float) + Lv @ np.asarray(dv, dtype=float))[[0, 2]]
+
     def samples(self, system: str, Q: np.ndarray, V: np.ndarray, tau: np.ndarray, points: np.ndarray,
                 force_joint: int = -1) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """Outputs along the states ``Q, V`` (k, n) of ``system`` (its own coordinates).
