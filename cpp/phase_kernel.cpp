@@ -118,10 +118,11 @@ NB_MODULE(_kernel, m)
          "v0, tau, h] (2n x (3n + 1), h the step); with grid, Q, V and G (each grid point's state "
          "and C-order flattened D), else None.")
     .def("fixed_point_directions", &System::fixed_point_directions, "q0"_a, "v0"_a, "tau"_a, "duration"_a,
-         "n_steps"_a, "dq0"_a, "dtarget"_a, "dtau"_a, "dduration"_a, "grid_steps"_a,
-         "A converged fixed point's derivatives along W input directions (dq0, dtarget, dtau n x W, "
-         "dduration (W,)): returns (Q, V, dQ, dV, q1, v1, dq1, dv1, dv0), dQ and dV (k + 1) x nW on a grid of "
-         "grid_steps steps (pinospine.kernel.base.Kernel.fixed_point_directions).")
+         "n_steps"_a, "dq0"_a, "dtarget"_a, "B"_a, "dtorque"_a, "dduration"_a, "grid_steps"_a,
+         "A converged fixed point's derivatives along W input directions (dq0, dtarget n x W, the torques' "
+         "B dtorque with B n x k, dtorque k x W, dduration (W,)): returns (Q, V, dQ, dV, q1, v1, dq1, dv1, "
+         "dv0), dQ and dV (k + 1) x nW on a grid of grid_steps steps "
+         "(pinospine.kernel.base.Kernel.fixed_point_directions).")
     .def("point_velocity_directions", &System::point_velocity_directions, "q"_a, "v"_a, "point"_a, "dq"_a, "dv"_a,
          "The world [vx, vz] velocity of a body point (1 x 4: joint, x, y, z) at (q, v) differentiated along "
          "directions dq, dv (n x W): returns 2 x W.")

@@ -48,9 +48,11 @@ def test_fixed_point_directions_agree_across_kernels_and_with_the_thesis_derivat
     else:
         S = system.st.S
         dq0, dtarget = S @ inputs[2:n], S @ inputs[n + 2:2 * n]
-    dtau = torque_matrix(model, phase) @ inputs[2 * n + 1:]
-    a = cc.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, dtau, inputs[2 * n], grid_steps=K)
-    b = py.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, dtau, inputs[2 * n], grid_steps=K)
+    B = torque_matrix(model, phase)  # every joint torque moves here (k = nj directions)
+    a = cc.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, inputs[2 * n + 1:], inputs[2 * n],
+                                  grid_steps=K)
+    b = py.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, inputs[2 * n + 1:], inputs[2 * n],
+                                  grid_steps=K)
     assert a.dQ.shape == (K + 1, len(q0s), W) and a.n_steps == K
     for f in ("Q", "V", "q1", "v1"):
         np.testing.assert_allclose(getattr(a, f), getattr(b, f), rtol=1e-12, atol=1e-12)
@@ -83,12 +85,15 @@ def test_fixed_point_directions_refuse_mismatched_directions(kernel):
     cc = CompiledKernel(systems, eng.method)
     n = m.n
     z = np.zeros(n)
-    with pytest.raises(ValueError, match="dq0, dtarget and dtau must be"):
-        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 2)), np.zeros((n, 3)),
-                                  np.zeros(3))
+    none = np.zeros((n, 0)), np.zeros((0, 3))
+    with pytest.raises(ValueError, match="dq0 and dtarget must be"):
+        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 2)), *none, np.zeros(3))
+    with pytest.raises(ValueError, match="B must be"):
+        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 1)),
+                                  np.zeros((2, 3)), np.zeros(3))
     with pytest.raises(ValueError, match="n_steps must be >= 1"):
-        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
-                                  np.zeros(3), grid_steps=0)
+        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), *none, np.zeros(3),
+                                  grid_steps=0)
 
 
 @pytest.mark.parametrize("foot", ["rear", "front"])

@@ -9,18 +9,25 @@ namespace
 // System::fixed_point_directions: declared, with what it does, in system.hpp.
 inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                                                 long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
-                                                const MatrixXd & dtau, const CRef & dduration, long grid_steps)
+                                                const MatrixXd & B, const MatrixXd & dtorque, const CRef & dduration,
+                                                long grid_steps)
 {
   check_steps(duration, n_steps);
   check_steps(duration, grid_steps);
   check_inputs(q0, v0, tau);
-  const Index n = n_, n2 = 2 * n_, w = 3 * n_ + 1, W = dduration.size();
-  if (dq0.rows() != n || dtarget.rows() != n || dtau.rows() != n || dq0.cols() != W || dtarget.cols() != W
-      || dtau.cols() != W)
+  const Index n = n_, n2 = 2 * n_, W = dduration.size(), k = B.cols(), w = n2 + k + 1;
+  if (dq0.rows() != n || dtarget.rows() != n || dq0.cols() != W || dtarget.cols() != W)
   {
     std::ostringstream os;
-    os << "fixed_point_directions: dq0, dtarget and dtau must be " << n << " x " << W
+    os << "fixed_point_directions: dq0 and dtarget must be " << n << " x " << W
        << " (n x the number of directions, len(dduration))";
+    throw nb::value_error(os.str().c_str());
+  }
+  if (B.rows() != n || k > n || dtorque.rows() != k || dtorque.cols() != W)
+  {
+    std::ostringstream os;
+    os << "fixed_point_directions: B must be " << n << " x k (k <= " << n << " torque directions) and dtorque k x "
+       << W;
     throw nb::value_error(os.str().c_str());
   }
   const long K = grid_steps;
@@ -32,34 +39,36 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
     std::lock_guard<std::mutex> lock(mutex_);
     const bool same = grid_steps == n_steps;
     load(q0, v0, tau);
-    integrate_full(duration, n_steps, same ? &Q : nullptr, same ? &V : nullptr, same ? &G : nullptr);
+    integrate_full(duration, n_steps, same ? &Q : nullptr, same ? &V : nullptr, same ? &G : nullptr, &B);
+    const auto F = F_.leftCols(w);
     // the implicit function theorem at q1(v0) = target (pinospine.phase_derivatives):
-    // A dv0 = dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT, A = dq1/dv0, dq1/dT = dq1/dh / n_steps
+    // A dv0 = dtarget - dq1/dq0 dq0 - dq1/dc dtorque - dq1/dT dT, A = dq1/dv0, dq1/dT = dq1/dh / n_steps
     MatrixXd rhs = dtarget;
-    rhs.noalias() -= F_.topLeftCorner(n, n) * dq0;
-    rhs.noalias() -= F_.block(0, n2, n, n) * dtau;
-    rhs.noalias() -= (F_.col(w - 1).head(n) / static_cast<double>(n_steps)) * dduration.transpose();
-    dv0 = F_.block(0, n, n, n).partialPivLu().solve(rhs);
+    rhs.noalias() -= F.topLeftCorner(n, n) * dq0;
+    if (k > 0)
+      rhs.noalias() -= F.block(0, n2, n, k) * dtorque;
+    rhs.noalias() -= (F.col(w - 1).head(n) / static_cast<double>(n_steps)) * dduration.transpose();
+    dv0 = F.block(0, n, n, n).partialPivLu().solve(rhs);
     E.topRows(n) = dq0;
     E.middleRows(n, n) = dv0;
-    E.middleRows(n2, n) = dtau;
+    E.middleRows(n2, k) = dtorque;
     E.row(w - 1) = dduration.transpose() / static_cast<double>(n_steps);
-    dX.noalias() = F_ * E; // the end state's derivatives on the solve's grid
+    dX.noalias() = F * E; // the end state's derivatives on the solve's grid
     x1 = x_;
     if (!same)
     {
       // the trajectory's own grid (finer sampling): the same start, its own step
       load(q0, v0, tau);
-      integrate_full(duration, grid_steps, &Q, &V, &G);
+      integrate_full(duration, grid_steps, &Q, &V, &G, &B);
       E.row(w - 1) = dduration.transpose() / static_cast<double>(grid_steps);
     }
     MatrixXd dXk(n2, W);
-    for (long k = 0; k <= K; ++k)
+    for (long j = 0; j <= K; ++j)
     {
-      const Eigen::Map<const RowMatrixXd> Gk(G.row(k).data(), n2, w);
-      dXk.noalias() = Gk * E;
-      Eigen::Map<RowMatrixXd>(dQ.row(k).data(), n, W) = dXk.topRows(n);
-      Eigen::Map<RowMatrixXd>(dV.row(k).data(), n, W) = dXk.bottomRows(n);
+      const Eigen::Map<const RowMatrixXd> Gj(G.row(j).data(), n2, w);
+      dXk.noalias() = Gj * E;
+      Eigen::Map<RowMatrixXd>(dQ.row(j).data(), n, W) = dXk.topRows(n);
+      Eigen::Map<RowMatrixXd>(dV.row(j).data(), n, W) = dXk.bottomRows(n);
     }
   }
   MatrixXd dq1 = dX.topRows(n), dv1 = dX.bottomRows(n);

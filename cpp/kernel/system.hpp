@@ -110,21 +110,27 @@ public:
     }
   }
 
-  // --- core of flow(): integrates from x_ with the full derivative F_ = dx/d[q0, v0, tau, h]
+  // --- core of flow(): integrates from x_ with the full derivative F = dx/d[q0, v0, tau, h]
   // (2n x (3n + 1)); X_i = x + h sum_j A_ij K_j gives dX_i = F + h sum_j A_ij dK_j plus, in the
-  // h column, sum_j A_ij K_j (and likewise for the step's sum over b). No allocation. ---
-  void integrate_full(double duration, long n_steps, RowMatrixXd * Q, RowMatrixXd * V, RowMatrixXd * G)
+  // h column, sum_j A_ij K_j (and likewise for the step's sum over b). With B (n x k), the
+  // derivative by k torque directions instead of every tau entry: F = dx/d[q0, v0, c, h] for
+  // tau = tau0 + B c (2n x (2n + k + 1); fixed_point_directions). F is the left columns of F_.
+  // No allocation. ---
+  void integrate_full(double duration, long n_steps, RowMatrixXd * Q, RowMatrixXd * V, RowMatrixXd * G,
+                      const MatrixXd * B = nullptr)
   {
-    const Index n = n_, n2 = 2 * n_, w = 3 * n_ + 1;
+    const Index n = n_, n2 = 2 * n_, k = B ? B->cols() : n_, w = n2 + k + 1;
     const double h = duration / static_cast<double>(n_steps);
-    F_.setZero();
-    F_.leftCols(n2).setIdentity();
-    auto keep = [&](long k) {
+    auto F = F_.leftCols(w);
+    auto dXF = dXF_.leftCols(w);
+    F.setZero();
+    F.leftCols(n2).setIdentity();
+    auto keep = [&](long step) {
       if (!Q)
         return;
-      Q->row(k) = x_.head(n).transpose();
-      V->row(k) = x_.tail(n).transpose();
-      Eigen::Map<RowMatrixXd>(G->row(k).data(), n2, w) = F_;
+      Q->row(step) = x_.head(n).transpose();
+      V->row(step) = x_.tail(n).transpose();
+      Eigen::Map<RowMatrixXd>(G->row(step).data(), n2, w) = F;
     };
     keep(0);
     for (long step = 0; step < n_steps; ++step)
@@ -132,30 +138,33 @@ public:
       for (int i = 0; i < s_; ++i)
       {
         X_ = x_;
-        dXF_ = F_;
+        dXF = F;
         for (const Coef & cf : rows_[static_cast<size_t>(i)])
         {
           const double ha = h * cf.a;
           X_.noalias() += ha * K_.col(cf.j);
-          dXF_.noalias() += ha * dKF_.middleCols(cf.j * w, w);
-          dXF_.col(w - 1).noalias() += cf.a * K_.col(cf.j);
+          dXF.noalias() += ha * dKF_.middleCols(cf.j * w, w);
+          dXF.col(w - 1).noalias() += cf.a * K_.col(cf.j);
         }
         const CRef q(X_.head(n)), v(X_.tail(n)), tau(tau_);
         pinocchio::computeABADerivatives(model_, data_, q, v, tau);
         K_.col(i).head(n) = X_.tail(n);
         K_.col(i).tail(n) = data_.ddq;
         auto dKi = dKF_.middleCols(i * w, w);
-        dKi.topRows(n) = dXF_.bottomRows(n);
-        dKi.bottomRows(n).noalias() = data_.ddq_dq * dXF_.topRows(n);
-        dKi.bottomRows(n).noalias() += data_.ddq_dv * dXF_.bottomRows(n);
-        dKi.bottomRows(n).middleCols(n2, n) += data_.Minv;
+        dKi.topRows(n) = dXF.bottomRows(n);
+        dKi.bottomRows(n).noalias() = data_.ddq_dq * dXF.topRows(n);
+        dKi.bottomRows(n).noalias() += data_.ddq_dv * dXF.bottomRows(n);
+        if (B)
+          dKi.bottomRows(n).middleCols(n2, k).noalias() += data_.Minv * *B;
+        else
+          dKi.bottomRows(n).middleCols(n2, n) += data_.Minv;
       }
       for (const Coef & cf : bnz_)
       {
         const double hb = h * cf.a;
         x_.noalias() += hb * K_.col(cf.j);
-        F_.noalias() += hb * dKF_.middleCols(cf.j * w, w);
-        F_.col(w - 1).noalias() += cf.a * K_.col(cf.j);
+        F.noalias() += hb * dKF_.middleCols(cf.j * w, w);
+        F.col(w - 1).noalias() += cf.a * K_.col(cf.j);
       }
       keep(step + 1);
     }
@@ -226,8 +235,9 @@ public:
   // A converged fixed point's derivatives along W input directions, in one call (the stride
   // gradients, pinospine.kernel.base.Kernel.fixed_point_directions): with the flow's D at
   // (q0, v0) over n_steps, dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT^T), A =
-  // dq1/dv0 (dq0, dtarget, dtau: n x W; dduration: W), and every grid point's state derivative
-  // dX_k = G_k [dq0; dv0; dtau; dT^T / steps] on a grid of grid_steps (the solve's own, or the
+  // dq1/dv0 (dq0, dtarget: n x W; dduration: W; dtau = B dtorque, B (n x k) the directions of the
+  // k torques that move, dtorque (k x W): the flow differentiates by those k only), and every
+  // grid point's state derivative dX_k = G_k [dq0; dv0; dtorque; dT^T / steps] on a grid of grid_steps (the solve's own, or the
   // trajectory's finer one: integrated again from the same start). Returns (Q, V: (k + 1) x n,
   // dQ, dV: (k + 1) x nW (row k the C-order n x W derivative at grid point k), q1, v1: the
   // solve's end state, dq1, dv1: its derivatives (n x W), dv0 (n x W)).
@@ -240,7 +250,8 @@ public:
 
   nb::tuple fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                                    long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
-                                   const MatrixXd & dtau, const CRef & dduration, long grid_steps);
+                                   const MatrixXd & B, const MatrixXd & dtorque, const CRef & dduration,
+                                   long grid_steps);
 
   // Outputs along a trajectory, one row per state (Q, V: k x n, the system's coordinates):
   //   P, Pd (k x 3p): world position and world-aligned linear velocity of p points fixed to

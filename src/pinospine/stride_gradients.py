@@ -66,6 +66,19 @@ def _ke(ws, P, q, qd, calls=None):
     return 0.5 * float(vp @ Mv), 0.5 * (vp @ dMv) @ P, Mv @ P
 
 
+_JOINT_MATRICES: dict[tuple, tuple] = {}
+
+
+def _joint_matrix(coordinates: tuple[str, ...]) -> tuple[tuple[str, ...], np.ndarray]:
+    """The quantities of :func:`pinospine.constraints.joint_quantities` as rows of a matrix ``L``
+    (they are linear in the thesis configuration): ``(names, L)``, built once per coordinate set."""
+    out = _JOINT_MATRICES.get(coordinates)
+    if out is None:
+        rows = joint_quantities(coordinates, np.eye(len(coordinates)))
+        out = _JOINT_MATRICES[coordinates] = (tuple(rows), np.array([rows[k] for k in rows], dtype=float))
+    return out
+
+
 def _stance_velocity(eng, kind, q_tree, v_tree, dq, dv):
     """The derivative of a stance state's thesis velocity ``[base point's world (x, z) velocity;
     S^-1 v]`` along the tree state's directions ``dq, dv`` ((n-2, W) each): the base rows from
@@ -229,17 +242,19 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         q0s = system.conditions(cfg[a], cfg[b])[0]
         v0s = system.velocity(p.qd0)
         dt_j = np.zeros((nj, W))
-        for j in tq:
-            dt_j[m.joints.index(j)] = dG[j]
-        dtau = torque_matrix(m, kind) @ dt_j
+        active = [m.joints.index(j) for j in tq]  # the phase's active torque (none in flight)
+        for j, i in zip(tq, active, strict=True):
+            dt_j[i] = dG[j]
+        B = torque_matrix(m, kind)[:, active]  # its system torque per N·m
+        dtau = B @ dt_j[active]
         if kind == "flight":
             dq0s, dtarget = P @ dcfg[a], P @ dcfg[b]  # the end's shift by a stride is constant
         else:
             S = system.st.S
             dq0s, dtarget = S @ dcfg[a][2:], S @ dcfg[b][2:]
         fd = eng.kernel.fixed_point_directions(kind, q0s, v0s, tau, p.duration,
-                                               n_steps_for(p.duration, steps.get(lab), kind), dq0s, dtarget, dtau,
-                                               dT[lab], grid_steps=len(p.trajectory.t) - 1)
+                                               n_steps_for(p.duration, steps.get(lab), kind), dq0s, dtarget, B,
+                                               dt_j[active], dT[lab], grid_steps=len(p.trajectory.t) - 1)
         if kind == "flight":
             dqd0[lab], dqd1[lab] = m.cmap.P_inv @ fd.dv0, m.cmap.P_inv @ fd.dv1
         else:
@@ -327,21 +342,17 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
                     dr = np.sign(fx[k]) * dfx / fz[k] - abs(fx[k]) * dfz / fz[k] ** 2
             put("stance_friction", lab, "upper", dr)
         if form.joint_limits:
-            # the quantities are linear in q: their derivatives at the extreme samples only
-            values = joint_quantities(m.coordinates, tr.q)
-            ext = {name: (int(np.argmin(v)), int(np.argmax(v))) for name, v in values.items()}
-            ks = sorted({k for pair in ext.values() for k in pair})
-            if to_thesis is not None:
-                dth = np.einsum("ij,kjw->kiw", to_thesis, dQ[ks])
-            else:
-                dth = np.zeros((len(ks), n, W))
-                dth[:, 2:] = np.einsum("ij,kjw->kiw", st.S_inv, dQ[ks])
-            dqs = joint_quantities(m.coordinates, dth.transpose(0, 2, 1).reshape(len(ks) * W, n))
-            row = {k: i for i, k in enumerate(ks)}
-            for name, (k_lo, k_hi) in ext.items():
-                d_all = dqs[name].reshape(len(ks), W)
-                put("joint_range", f"{lab}:{name}", "lower", d_all[row[k_lo]])
-                put("joint_range", f"{lab}:{name}", "upper", d_all[row[k_hi]])
+            # the quantities are linear in q (rows of L): each one's derivative at its own
+            # least and largest sample only
+            names, L = _joint_matrix(m.coordinates)
+            values = tr.q @ L.T  # (samples, quantities)
+            k_lo, k_hi = values.argmin(axis=0), values.argmax(axis=0)
+            T = L @ to_thesis if to_thesis is not None else L[:, 2:] @ st.S_inv  # per system coordinate
+            d_lo = np.einsum("im,imw->iw", T, dQ[k_lo])
+            d_hi = np.einsum("im,imw->iw", T, dQ[k_hi])
+            for i, name in enumerate(names):
+                put("joint_range", f"{lab}:{name}", "lower", d_lo[i])
+                put("joint_range", f"{lab}:{name}", "upper", d_hi[i])
 
     # ---------------------------------------------------------------- 5. transitions
     trans = {}

@@ -163,22 +163,26 @@ class Kernel(abc.ABC):
         every grid point."""
 
     def fixed_point_directions(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
-                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, dtau: np.ndarray,
-                               dduration: np.ndarray, grid_steps: int | None = None) -> FixedPointDirections:
+                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, B: np.ndarray,
+                               dtorque: np.ndarray, dduration: np.ndarray,
+                               grid_steps: int | None = None) -> FixedPointDirections:
         """A converged fixed point ``q1(q0, v0, tau, T) = target`` differentiated along ``W``
         directions of its inputs (the stride gradients' phase step,
         :func:`pinospine.stride_gradients.stride_gradients`): with ``D`` of :meth:`flow` over
-        ``n_steps``, ``dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dduration)``
+        ``n_steps``, ``dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau B dtorque - dq1/dT dduration)``
         (``A = dq1/dv0``; the implicit function theorem, as
         :func:`pinospine.phase_derivatives.fixed_point_derivatives`), then every grid point's
-        ``dX_k = G_k [dq0; dv0; dtau; dduration / steps]`` on a grid of ``grid_steps`` (default
-        ``n_steps``; another count integrates the same start again on its own grid).
+        ``dX_k = G_k [dq0; dv0; B dtorque; dduration / steps]`` on a grid of ``grid_steps``
+        (default ``n_steps``; another count integrates the same start again on its own grid).
 
-        ``dq0, dtarget, dtau``: ``(n, W)`` (m, rad, N·m per unit of each direction);
-        ``dduration``: ``(W,)`` (s). This implementation is the reference (numpy over
-        :meth:`flow`); the compiled kernel makes the same in one C++ call."""
-        dq0, dtarget, dtau = (np.asarray(a, dtype=float) for a in (dq0, dtarget, dtau))
+        ``dq0, dtarget``: ``(n, W)`` (m, rad per unit of each direction); ``B``: ``(n, k)``, the
+        system torque of each of the ``k`` joint torques that move (none in flight), ``dtorque``
+        ``(k, W)`` their directions (N·m); ``dduration``: ``(W,)`` (s). This implementation is
+        the reference (numpy over :meth:`flow`, the derivative by every torque entry); the
+        compiled kernel makes the same in one C++ call, differentiating by the ``k`` torques only."""
+        dq0, dtarget = (np.asarray(a, dtype=float) for a in (dq0, dtarget))
         dT = np.asarray(dduration, dtype=float)
+        dtau = np.asarray(B, dtype=float).reshape(len(q0), -1) @ np.asarray(dtorque, dtype=float).reshape(-1, len(dT))
         n = len(q0)
         K = n_steps if grid_steps is None else int(grid_steps)
         f = self.flow(system, q0, v0, tau, duration, n_steps, grid=K == n_steps)

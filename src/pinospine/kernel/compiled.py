@@ -64,16 +64,17 @@ class CompiledKernel(Kernel):
         return Flow(q1, v1, D, int(n_steps), Q, V, G)
 
     def fixed_point_directions(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
-                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, dtau: np.ndarray,
-                               dduration: np.ndarray, grid_steps: int | None = None) -> FixedPointDirections:
+                               n_steps: int, dq0: np.ndarray, dtarget: np.ndarray, B: np.ndarray,
+                               dtorque: np.ndarray, dduration: np.ndarray,
+                               grid_steps: int | None = None) -> FixedPointDirections:
         """:meth:`pinospine.kernel.base.Kernel.fixed_point_directions` in one C++ call."""
         K = int(n_steps if grid_steps is None else grid_steps)
         dT = np.asarray(dduration, dtype=float)
+        n, W = len(q0), len(dT)
         Q, V, dQ, dV, q1, v1, dq1, dv1, dv0 = self.systems[system].fixed_point_directions(
             q0, v0, tau, float(duration), int(n_steps), np.asarray(dq0, dtype=float), np.asarray(dtarget, dtype=float),
-            np.asarray(dtau, dtype=float), dT, K)
+            np.asarray(B, dtype=float).reshape(n, -1), np.asarray(dtorque, dtype=float).reshape(-1, W), dT, K)
         self.calls += (n_steps + (K if K != n_steps else 0)) * self.method.stages
-        n, W = len(q0), len(dT)
         return FixedPointDirections(Q, V, dQ.reshape(K + 1, n, W), dV.reshape(K + 1, n, W), q1, v1, dq1, dv1, dv0, K)
 
     def newton(self, system: str, q0: np.ndarray, target: np.ndarray, duration: float, n_steps: int,
