@@ -55,12 +55,13 @@ NB_MODULE(_kernel, m)
   nb::class_<ModelCalls>(m, "ModelCalls")
     .def(nb::init<nb::dict, const MatrixXd &, const MatrixXd &, const RowMatrixXd &,
                   const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> &, const MatrixXd &,
-                  const MatrixXd &, const std::vector<std::string> &>(),
-         "spec"_a, "P"_a, "Pinv"_a, "feet"_a, "ankle"_a, "JC"_a, "L"_a, "joints"_a,
+                  const MatrixXd &, const MatrixXd &, const std::vector<std::string> &>(),
+         "spec"_a, "P"_a, "Pinv"_a, "feet"_a, "ankle"_a, "JC"_a, "L"_a, "JM"_a, "joints"_a,
          "pinospine.QuadrupedModel's public calls in thesis coordinates on the flight model rebuilt "
          "from spec (joint for joint): P, Pinv thesis <-> Pinocchio coordinates, feet (2 x 4) rows "
          "rear, front (joint, local x, y, z), ankle (2,) each foot's lower-leg joint, JC the stance "
-         "impulse system's joint columns, L the mid-flight least-squares joint impulses, joints their "
+         "impulse system's joint columns, L the mid-flight least-squares joint impulses on JM, the mid-flight "
+         "joint columns, joints their "
          "names. A vector "
          "of another length or with a non-finite entry raises ValueError.")
     .def_prop_ro("n", &ModelCalls::n)
@@ -126,6 +127,10 @@ NB_MODULE(_kernel, m)
     .def("point_velocity_directions", &System::point_velocity_directions, "q"_a, "v"_a, "point"_a, "dq"_a, "dv"_a,
          "The world [vx, vz] velocity of a body point (1 x 4: joint, x, y, z) at (q, v) differentiated along "
          "directions dq, dv (n x W): returns 2 x W.")
+    .def("momentum_rate_directions", &System::momentum_rate_directions, "q"_a, "v"_a, "tau"_a, "dq"_a, "dv"_a,
+         "dtau"_a,
+         "The centroidal linear momentum rate [x, z] at (q, v, tau) differentiated along directions dq, dv, "
+         "dtau (n x W): returns 2 x W.")
     .def("trajectory", &System::trajectory, "q0"_a, "v0"_a, "tau"_a, "duration"_a, "n_steps"_a,
          "Same integration without sensitivities; returns (t, Q, V) with n_steps + 1 rows.")
     .def("samples", &System::samples, "Q"_a, "V"_a, "tau"_a, "points"_a, "force_joint"_a,

@@ -205,3 +205,38 @@ def test_point_velocity_directions_agree_with_the_frame_derivatives(model, kerne
         minus = py.samples(phase, (q - eps * dq[:, 0])[None], (v - eps * dv[:, 0])[None], tau, point[None])[1]
         fd = ((plus - minus) / (2 * eps))[0][[0, 2]]
         np.testing.assert_allclose(ref[:, 0], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("phase", ["front_stance", "rear_stance", "flight"])
+def test_momentum_rate_directions_agree_across_kernels_and_with_central_differences(model, kernel, phase):
+    """Both kernels' derivative of the centroidal momentum rate (ABA and centroidal-dynamics
+    derivatives) against central differences of Pinocchio's momentum time variation at ABA's
+    accelerations (no derivative code)."""
+    import pinocchio as pin
+    from conftest import system_state
+
+    from pinospine.kernel.compiled import CompiledKernel
+
+    eng = phases.engine(model)
+    systems = {name: k[0] for name, k in phases.PhaseEngine(model, kernel="python").kernel.systems.items()}
+    py, cc = PythonKernel(systems, eng.method), CompiledKernel(systems, eng.method)
+    mdl = systems[phase]
+    data = mdl.createData()
+    tau = eng.system_torque(phase, {"hip_rear": 20.0, "hip_front": -12.0})
+    rng = np.random.default_rng(6)
+
+    def rate(q, v, t):
+        a = pin.aba(mdl, data, q, v, t)
+        return np.array(pin.computeCentroidalMomentumTimeVariation(mdl, data, q, v, a).linear)[[0, 2]]
+
+    for _ in range(3):
+        q, v = system_state(model, eng, phase, rng, spread=0.6, vscale=1.5)
+        W = 4
+        dq, dv, dtau = (rng.normal(size=(len(q), W)) for _ in range(3))
+        a = cc.momentum_rate_directions(phase, q, v, tau, dq, dv, dtau)
+        b = py.momentum_rate_directions(phase, q, v, tau, dq, dv, dtau)
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-10 * np.abs(b).max())
+        eps = 1e-6
+        fd = (rate(q + eps * dq[:, 0], v + eps * dv[:, 0], tau + eps * dtau[:, 0])
+              - rate(q - eps * dq[:, 0], v - eps * dv[:, 0], tau - eps * dtau[:, 0])) / (2 * eps)
+        np.testing.assert_allclose(b[:, 0], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())

@@ -118,4 +118,33 @@ inline nb::object System::point_velocity_directions(const CRef & q, const CRef &
   return to_numpy(std::move(out));
 }
 
+// System::momentum_rate_directions: declared, with what it does, in system.hpp.
+inline nb::object System::momentum_rate_directions(const CRef & q, const CRef & v, const CRef & tau,
+                                                   const MatrixXd & dq, const MatrixXd & dv, const MatrixXd & dtau)
+{
+  check_inputs(q, v, tau);
+  const Index n = n_, W = dq.cols();
+  if (dq.rows() != n || dv.rows() != n || dtau.rows() != n || dv.cols() != W || dtau.cols() != W)
+    throw nb::value_error("momentum_rate_directions: dq, dv and dtau must all be n x W");
+  MatrixXd out(2, W);
+  {
+    nb::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    using Matrix6x = pinocchio::Data::Matrix6x;
+    pinocchio::computeABADerivatives(model_, data_, q, v, tau);
+    const MatrixXd a_q = data_.ddq_dq, a_v = data_.ddq_dv, Minv = data_.Minv;
+    const VectorXd a = data_.ddq;
+    Matrix6x h_q = Matrix6x::Zero(6, n), hd_q = Matrix6x::Zero(6, n), hd_v = Matrix6x::Zero(6, n),
+             hd_a = Matrix6x::Zero(6, n);
+    pinocchio::computeCentroidalDynamicsDerivatives(model_, data_, q, v, CRef(a), h_q, hd_q, hd_v, hd_a);
+    // d(dh/dt)/d. with the accelerations ABA's: dhd_dq + dhd_da da/dq, ..., dhd_da Minv per torque
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> Ha = hd_a.topRows(3);
+    const Eigen::Matrix<double, 3, Eigen::Dynamic> L =
+      (hd_q.topRows(3) + Ha * a_q) * dq + (hd_v.topRows(3) + Ha * a_v) * dv + (Ha * Minv) * dtau;
+    out.row(0) = L.row(0);
+    out.row(1) = L.row(2);
+  }
+  return to_numpy(std::move(out));
+}
+
 } // namespace

@@ -24,11 +24,12 @@ public:
   // inverse; feet (2 x 4) rows rear, front: (joint of the rebuilt model, local x, y, z) of each foot
   // point; ankle (2,) the rebuilt joint whose rotation is each foot's lower leg; JC (n x nj) the
   // joint columns of the stance impulse system; L (nj x n) the mid-flight least-squares joint impulses
+  // on JM (n x nj), the mid-flight joint columns (the physical ones under either torque mapping)
   ModelCalls(nb::dict spec, const MatrixXd & P, const MatrixXd & Pinv, const RowMatrixXd & feet,
              const Eigen::Ref<const Eigen::Matrix<long, Eigen::Dynamic, 1>> & ankle, const MatrixXd & JC,
-             const MatrixXd & L, const std::vector<std::string> & joints)
+             const MatrixXd & L, const MatrixXd & JM, const std::vector<std::string> & joints)
   : model_(with_feet(build_model(spec), feet)), data_(model_), free_model_(gravity_free(model_)), free_data_(free_model_)
-  , n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L)
+  , n_(model_.nv), P_(P), PT_(P.transpose()), Pinv_(Pinv), JC_(JC), L_(L), JM_(JM)
   {
     if (static_cast<Index>(joints.size()) != JC.cols())
       throw nb::value_error("ModelCalls: one joint name per column of JC");
@@ -42,6 +43,8 @@ public:
       throw nb::value_error("ModelCalls: feet must be 2 x 4 (joint, x, y, z) and ankle (2,)");
     if (JC.rows() != n || JC.cols() + 3 != n || L.rows() != JC.cols() || L.cols() != n)
       throw nb::value_error("ModelCalls: JC must be n x (n - 3) and L (n - 3) x n");
+    if (JM.rows() != n || JM.cols() != JC.cols())
+      throw nb::value_error("ModelCalls: JM must be n x (n - 3)");
     for (int f = 0; f < 2; ++f)
     {
       const long j = static_cast<long>(feet(f, 0)), a = ankle(f);
@@ -220,10 +223,12 @@ public:
                              const MatrixXd & dq, const MatrixXd & dqb, const MatrixXd & dqa)
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const int f = check_foot(foot);
     const Index n = n_, nj = JC_.cols(), W = dq.cols();
     if (dq.rows() != n || dqb.rows() != n || dqa.rows() != n || dqb.cols() != W || dqa.cols() != W)
       throw std::invalid_argument("ModelCalls: dq, dqb and dqa must be n x W");
+    if (foot < 0)
+      return midflight_chain(q, qd_before, qd_after, dq, dqb, dqa);
+    const int f = check_foot(foot);
     map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
     VectorXd x;
     MatrixXd Dq, Dv;
@@ -268,6 +273,43 @@ public:
     return nb::make_tuple(to_numpy(std::move(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
                           to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)),
                           to_numpy(std::move(dvf_b)), to_numpy(std::move(dvf_a)), to_numpy(std::move(vf_b)));
+  }
+
+  // transition_chain at mid-flight: the joint impulses in least squares on the constant mid-flight
+  // joint columns JM (X = L P^T M (P (qd_after - qd_before)), L = (JM^T JM)^-1 JM^T), their
+  // derivatives (d(M a)/dq from the gravity-free RNEA derivatives), works on JM^T of the mean
+  // velocity, the kinetic energy change; the foot entries None
+  nb::tuple midflight_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, const MatrixXd & dq,
+                            const MatrixXd & dqb, const MatrixXd & dqa)
+  {
+    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
+    const VectorXd a = vp_ - vb_;
+    pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(a));
+    MatrixXd M = free_data_.M;
+    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+    const VectorXd x = L_ * (PT_ * free_data_.tau);
+    const MatrixXd dX = L_ * (PT_ * free_data_.dtau_dq * P_ * dq + PT_ * M * P_ * (dqa - dqb));
+    const VectorXd qb = qd_before, qa = qd_after;
+    const VectorXd rates = JM_.transpose() * (0.5 * (qb + qa));
+    const MatrixXd drates = JM_.transpose() * (0.5 * (dqb + dqa));
+    VectorXd works = x.cwiseProduct(rates);
+    MatrixXd dworks = rates.asDiagonal() * dX;
+    dworks += x.asDiagonal() * drates;
+    double ke[2];
+    VectorXd gq[2], gv[2];
+    const VectorXd * vs[2] = {&qb, &qa};
+    for (int i = 0; i < 2; ++i)
+    {
+      vb_.noalias() = P_ * *vs[i];
+      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
+      ke[i] = 0.5 * vb_.dot(free_data_.tau);
+      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
+      gv[i] = P_.transpose() * free_data_.tau;
+    }
+    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    return nb::make_tuple(to_numpy(VectorXd(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
+                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)), nb::none(), nb::none(),
+                          nb::none());
   }
 
   // The centre of mass and the feet [x, z] relative to the base point at thesis angles (the
@@ -434,7 +476,7 @@ private:
   Model free_model_; // gravity set to zero: RNEA at zero velocity is M(q) a
   Data free_data_;
   Index n_;
-  MatrixXd P_, PT_, Pinv_, JC_, L_;
+  MatrixXd P_, PT_, Pinv_, JC_, L_, JM_;
   pinocchio::JointIndex foot_joint_[2] = {0, 0}, ankle_joint_[2] = {0, 0};
   pinocchio::FrameIndex foot_frame_[2] = {0, 0};
   SE3 foot_at_[2];

@@ -248,6 +248,13 @@ public:
   nb::object point_velocity_directions(const CRef & q, const CRef & v, const RowMatrixXd & point,
                                        const MatrixXd & dq, const MatrixXd & dv);
 
+  // The rate of the centroidal linear momentum [x, z] (the ground force plus the weight, in
+  // stance) at (q, v) under tau with ABA's accelerations, differentiated along W directions dq,
+  // dv, dtau (n x W) of the state and the torque: (2 x W) (computeABADerivatives and
+  // computeCentroidalDynamicsDerivatives; pinospine.kernel.python.PythonKernel's is the reference).
+  nb::object momentum_rate_directions(const CRef & q, const CRef & v, const CRef & tau, const MatrixXd & dq,
+                                      const MatrixXd & dv, const MatrixXd & dtau);
+
   nb::tuple fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                                    long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
                                    const MatrixXd & B, const MatrixXd & dtorque, const CRef & dduration,

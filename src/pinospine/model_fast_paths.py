@@ -97,7 +97,8 @@ def init_compiled_calls(model) -> None:
     model._calls = module.ModelCalls(spec, np.ascontiguousarray(model._P, dtype=float),
                                      np.ascontiguousarray(model._Pinv, dtype=float), feet, ankle,
                                      np.array(model._stance_joint_columns, dtype=float),
-                                     np.array(model._joint_lstsq, dtype=float), list(model.joints))
+                                     np.array(model._joint_lstsq, dtype=float),
+                                     np.array(model.cmap.joint_columns, dtype=float), list(model.joints))
 
 
 def init_fast_paths(model) -> None:

@@ -94,12 +94,12 @@ def _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa):
     its configuration and velocities before and after: ``(X, dX, works, dworks, dke, ddke,
     dvf_before, dvf_after, vf_before)`` — the impulses, each impulse's work (times the mean rate it
     acts on), the kinetic energy's change, and at a stance transition the foot's world velocity
-    ``[vx, vz]`` before and after (None at mid-flight). A stance transition takes one C++ call
-    with the model's compiled calls (``ModelCalls.transition_chain``); this is its reference."""
+    ``[vx, vz]`` before and after (None at mid-flight). One C++ call with the model's compiled
+    calls (``ModelCalls.transition_chain``); this is its reference."""
     P, nj = m.cmap.P, len(m.joints)
-    if foot is not None and m._calls is not None:
+    if m._calls is not None:
         try:
-            return m._calls.transition_chain(q, qd_b, qd_a, _FOOT_INDEX[foot], dq, dqb, dqa)
+            return m._calls.transition_chain(q, qd_b, qd_a, _FOOT_INDEX.get(foot, -1), dq, dqb, dqa)
         except ValueError:  # a non-finite entry: the Python path propagates it
             pass
     td = transition_derivatives(m, q, qd_b, qd_a, foot)
@@ -321,14 +321,9 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         if stance_foot:
             fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
 
-            def d_force(k, smdl=smdl, sdata=sdata, fl=fl, dQ=dQ, dV=dV, tau=tau, dtau=dtau):
-                qk, vk = fl.Q[k], fl.V[k]
-                ddq_dq, ddq_dv, minv = pin.computeABADerivatives(smdl, sdata, qk, vk, tau)
-                ddq = sdata.ddq.copy()
-                _, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(smdl, sdata, qk, vk, ddq)
-                lq = dhd_dq[:3] + dhd_da[:3] @ ddq_dq
-                lv = dhd_dv[:3] + dhd_da[:3] @ ddq_dv
-                return (lq @ dQ[k] + lv @ dV[k] + (dhd_da[:3] @ minv) @ dtau)[_XZ]
+            def d_force(k, kind=kind, fl=fl, dQ=dQ, dV=dV, tau=tau, dtau=dtau):
+                # the ground force m (a_com - g): the momentum rate's derivative (the weight is constant)
+                return eng.kernel.momentum_rate_directions(kind, fl.Q[k], fl.V[k], tau, dQ[k], dV[k], dtau)
 
             k = int(np.argmin(fz))
             put("stance_force_compressive", lab, "lower", d_force(k)[1])

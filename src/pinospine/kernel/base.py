@@ -211,6 +211,14 @@ class Kernel(abc.ABC):
         axes) is the independent derivation it is tested against."""
 
     @abc.abstractmethod
+    def momentum_rate_directions(self, system: str, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dq: np.ndarray,
+                                 dv: np.ndarray, dtau: np.ndarray) -> np.ndarray:
+        """The rate of the centroidal linear momentum ``[x, z]`` (N; in a stance the ground force
+        plus the weight) at ``(q, v)`` of ``system`` under ``tau`` with ABA's accelerations,
+        differentiated along ``W`` directions ``dq, dv, dtau`` ``(n, W)``: ``(2, W)``, from
+        ``computeABADerivatives`` and ``computeCentroidalDynamicsDerivatives``."""
+
+    @abc.abstractmethod
     def trajectory(self, system: str, q0: np.ndarray, v0: np.ndarray, tau: np.ndarray, duration: float,
                    n_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States at every step: ``t`` (k+1,), ``Q`` (k+1, n), ``V`` (k+1, n)."""

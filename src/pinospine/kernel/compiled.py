@@ -90,6 +90,12 @@ class CompiledKernel(Kernel):
         self.calls += out[7] * n_steps * self.method.stages
         return out
 
+    def momentum_rate_directions(self, system: str, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dq: np.ndarray,
+                                 dv: np.ndarray, dtau: np.ndarray) -> np.ndarray:
+        """:meth:`pinospine.kernel.base.Kernel.momentum_rate_directions` in one C++ call."""
+        return self.systems[system].momentum_rate_directions(q, v, tau, np.asarray(dq, dtype=float),
+                                                             np.asarray(dv, dtype=float), np.asarray(dtau, dtype=float))
+
     def point_velocity_directions(self, system: str, q: np.ndarray, v: np.ndarray, point: np.ndarray,
                                   dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
         """:meth:`pinospine.kernel.base.Kernel.point_velocity_directions` in one C++ call (the joint

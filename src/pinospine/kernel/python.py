@@ -132,6 +132,18 @@ class PythonKernel(Kernel):
         self.calls += n_steps * s
         return Flow(x[:n].copy(), x[n:].copy(), F, int(n_steps), Q, V, G)
 
+    def momentum_rate_directions(self, system: str, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dq: np.ndarray,
+                                 dv: np.ndarray, dtau: np.ndarray) -> np.ndarray:
+        """:meth:`pinospine.kernel.base.Kernel.momentum_rate_directions` with Pinocchio's Python calls."""
+        model, data = self.systems[system]
+        q, v, tau = (np.asarray(a, dtype=float) for a in (q, v, tau))
+        ddq_dq, ddq_dv, minv = pin.computeABADerivatives(model, data, q, v, tau)
+        ddq_dq, ddq_dv, minv, a = np.array(ddq_dq), np.array(ddq_dv), np.array(minv), data.ddq.copy()
+        _, dhd_dq, dhd_dv, dhd_da = pin.computeCentroidalDynamicsDerivatives(model, data, q, v, a)
+        Ha = dhd_da[:3]
+        out = (dhd_dq[:3] + Ha @ ddq_dq) @ dq + (dhd_dv[:3] + Ha @ ddq_dv) @ dv + (Ha @ minv) @ dtau
+        return out[[0, 2]]
+
     def point_velocity_directions(self, system: str, q: np.ndarray, v: np.ndarray, point: np.ndarray,
                                   dq: np.ndarray, dv: np.ndarray) -> np.ndarray:
         """:meth:`pinospine.kernel.base.Kernel.point_velocity_directions` with Pinocchio's Python calls."""
