@@ -8,7 +8,8 @@ use, ``kernel.flow`` (the full derivative ``d[q1; v1]/d[q0, v0, tau, h]``) and
 (to the plain shoot) is the median over rounds of the ratios within a round, so a shared
 machine's load cancels as far as it can. Then, per model, a warm ``evaluate_gait`` with and
 without ``gradients=True`` (the whole stride's exact gradients), alternating, and where the
-gradients' time goes (``stride_gradients`` against the five phases' flows it needs).
+gradients' time goes (``stride_gradients`` against the five compiled phase calls it needs,
+``kernel.fixed_point_directions``).
 """
 
 from __future__ import annotations
@@ -16,8 +17,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-
-import numpy as np
 
 import pinospine as ps
 from pinospine.phase_derivatives import fixed_point_derivatives
@@ -88,34 +87,35 @@ def gradient_parts(rounds: int = 9) -> list[dict]:
     """Per built-in model, where a warm ``evaluate_gait(gradients=True)`` spends its time beyond
     the plain evaluation, alternating in one process (thread CPU time, so a shared machine's
     other processes count less): the plain evaluation, ``stride_gradients`` of the evaluated
-    stride, and the five phases' ``kernel.flow(grid=True)`` alone (the compiled part the
-    gradients cannot do without); medians (s) and the ratios to the plain evaluation."""
-    from pinospine.cycle import PHASE_KIND, PHASE_LABELS
+    stride, and its five calls of ``kernel.fixed_point_directions`` alone (the compiled flows
+    the gradients cannot do without: replayed with the arguments ``stride_gradients`` passed,
+    recorded once); medians (s) and the ratios to the plain evaluation."""
     from pinospine.fixed_point_table import FixedPointTable
     from pinospine.stride_gradients import stride_gradients
 
-    STANCE_TORQUE = {"2": "hip_front", "4": "hip_rear"}  # the stance phases' active torques (stride_gradients)
     out = []
     for name in ("rigid", "articulated"):
         ref = reference(name)
         m, table = ref.model, FixedPointTable(None)
         args = (m, ref.speed, ref.stride_frequency, ref.x)
         g = ps.evaluate_gait(*args, table=table, samples_per_step=1)
-        eng = engine(m)
-        shots = []
-        for lab in PHASE_LABELS:
-            p = g.phases[lab]
-            kind = PHASE_KIND[lab]
-            system = eng.systems[kind]
-            q0 = system.conditions(np.asarray(p.q0, dtype=float), np.asarray(p.q1, dtype=float))[0]
-            torques = {j: g.active_torques[j] for j in ("hip_front", "hip_rear") if j in g.active_torques
-                       and STANCE_TORQUE.get(lab) == j}
-            shots.append((kind, q0, system.velocity(p.qd0), eng.system_torque(kind, torques), p.duration,
-                          len(p.trajectory.t) - 1))
+        kern = engine(m).kernel
+        calls = []
+        record = kern.fixed_point_directions
 
-        def flows(shots=shots, k=eng.kernel):
-            for kind, q0, v0, tau, T, steps in shots:
-                k.flow(kind, q0, v0, tau, T, steps, grid=True)
+        def recording(*a, record=record, calls=calls, **k):
+            calls.append((a, k))
+            return record(*a, **k)
+
+        kern.fixed_point_directions = recording  # an instance attribute, removed below
+        try:
+            stride_gradients(m, g)
+        finally:
+            del kern.fixed_point_directions
+
+        def flows(calls=calls, kern=kern):
+            for a, k in calls:
+                kern.fixed_point_directions(*a, **k)
 
         fns = {"plain": lambda args=args, table=table: ps.evaluate_gait(*args, table=table, samples_per_step=1),
                "stride_gradients": lambda m=m, g=g: stride_gradients(m, g), "flows": flows}
@@ -150,7 +150,7 @@ def main(argv=None) -> int:
     for r in gait_rows():
         print(f"| {r['model']} | {1e3 * r['plain_s']:.2f} ms | {1e3 * r['gradients_s']:.2f} ms | {r['ratio']:.1f}× |")
     print()
-    print("| model | plain evaluation (thread CPU) | stride_gradients | of which the five flows | "
+    print("| model | plain evaluation (thread CPU) | stride_gradients | of which the five fixed_point_directions | "
           "(plain + stride_gradients) / plain | flows / plain | the rest / plain |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     for r in gradient_parts():

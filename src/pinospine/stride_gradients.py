@@ -7,10 +7,13 @@ decision vector ``x`` along the chain the evaluation follows (:class:`pinospine.
 2. the apex, pitched by the closure's ``delta``: carried as one extra column, eliminated once the
    closure's derivative is known (``closure="solve"``: the mid-flight angular-momentum mismatch
    stays zero, so ``d delta = -dDL/dx / dDL/d delta``);
-3. each phase's fixed point (:mod:`pinospine.phase_derivatives`, implicit differentiation);
-4. each trajectory sample (``kernel.flow(grid=True)`` from the phase's start state): the swing feet
-   (frame Jacobians), the stance ground force ``m (a_com - g)`` (Pinocchio's centroidal-dynamics
-   and ABA derivatives), the joint-range angles;
+3. each phase's fixed point by implicit differentiation, along the ``N + 1`` columns in one
+   kernel call (``kernel.fixed_point_directions``; :mod:`pinospine.phase_derivatives` holds the
+   same theorem by every input);
+4. each trajectory sample (from the same call: every grid point's derivative along the
+   columns): the swing feet (frame Jacobians), the stance ground force ``m (a_com - g)``
+   (``kernel.momentum_rate_directions``: Pinocchio's centroidal-dynamics and ABA derivatives),
+   the joint-range angles;
 5. the transitions (:mod:`pinospine.transition_derivatives`): impulses, foot velocities (frame
    Jacobians and their time variation), each impulse's work and the kinetic energy;
 6. the energetics: the cost of transport under each measure and SM (eq. 3.10).
