@@ -15,8 +15,8 @@
 // (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION): the same machine code pin's Python bindings run.
 
 // The parts (cpp/kernel/): common.hpp (includes, aliases), spec.hpp (reading the model spec),
-// system.hpp (the System: integrator core and declarations), shooting.hpp, gradients.hpp (a fixed
-// point's derivatives along input directions), newton.hpp,
+// system.hpp (the System: integrator core and declarations), shooting.hpp, gradients.hpp (the stride
+// gradients' calls: a fixed point, a body point's velocity, the momentum rate along directions), newton.hpp,
 // outputs.hpp (samples, geometry, jumps, nearest rows), model_calls.hpp (the public model API's
 // calls in thesis coordinates), debug.hpp (tests and benchmarks only).
 #include "kernel/common.hpp"
@@ -79,8 +79,9 @@ NB_MODULE(_kernel, m)
          "(X, d_q, d_qd_after, C, dJ), foot 0 / 1.")
     .def("transition_chain", &ModelCalls::transition_chain, "q"_a, "qd_before"_a, "qd_after"_a, "foot"_a, "dq"_a,
          "dqb"_a, "dqa"_a,
-         "What the stride gradients read at a stance transition along W directions (dq, dqb, dqa n x W): "
-         "(X, dX, works, dworks, dke, ddke, dvf_before, dvf_after, vf_before).")
+         "What the stride gradients read at a transition along W directions (dq, dqb, dqa n x W; foot 0 / 1, "
+         "or -1 mid-flight): (X, dX, works, dworks, dke, ddke, dvf_before, dvf_after, vf_before), the foot "
+         "entries None at mid-flight.")
     .def("body_offsets", &ModelCalls::body_offsets, "angles"_a,
          "(c, dc, f, df): the centre of mass and the feet [x, z] relative to the base point at thesis "
          "angles, and their derivatives by the angles.")
@@ -122,7 +123,7 @@ NB_MODULE(_kernel, m)
          "n_steps"_a, "dq0"_a, "dtarget"_a, "B"_a, "dtorque"_a, "dduration"_a, "grid_steps"_a,
          "A converged fixed point's derivatives along W input directions (dq0, dtarget n x W, the torques' "
          "B dtorque with B n x k, dtorque k x W, dduration (W,)): returns (Q, V, dQ, dV, q1, v1, dq1, dv1, "
-         "dv0), dQ and dV (k + 1) x nW on a grid of grid_steps steps "
+         "dv0), dQ and dV (K + 1) x nW on a grid of K = grid_steps steps "
          "(pinospine.kernel.base.Kernel.fixed_point_directions).")
     .def("point_velocity_directions", &System::point_velocity_directions, "q"_a, "v"_a, "point"_a, "dq"_a, "dv"_a,
          "The world [vx, vz] velocity of a body point (1 x 4: joint, x, y, z) at (q, v) differentiated along "

@@ -23,7 +23,9 @@ from pinospine.transition_derivatives import transition_derivatives
 
 @pytest.mark.parametrize("phase", ["flight", "front_stance", "rear_stance"])
 @pytest.mark.parametrize("grid", ["solve", "finer"])
-def test_fixed_point_directions_agree_across_kernels_and_with_the_thesis_derivatives(model, kernel, phase, grid):
+@pytest.mark.parametrize("moving", ["all", "hip", "none"])
+def test_fixed_point_directions_agree_across_kernels_and_with_the_thesis_derivatives(model, kernel, phase, grid,
+                                                                                  moving):
     from pinospine.kernel.compiled import CompiledKernel
 
     q0, q1, T, qd = _problem(model, phase, seed=11)
@@ -43,15 +45,21 @@ def test_fixed_point_directions_agree_across_kernels_and_with_the_thesis_derivat
     inputs = rng.normal(size=(2 * n + 1 + nj, W))
     if phase != "flight":
         inputs[[0, 1, n, n + 1]] = 0.0  # a stance's base follows its pinned foot
+    # the torques that move: every joint's, one hip's (a stance's in the stride gradients) or none
+    # (a flight's); the others' directions zero
+    active = {"all": list(range(nj)), "hip": [model.joints.index("hip_front")], "none": []}[moving]
+    fixed = [i for i in range(nj) if i not in active]
+    inputs[[2 * n + 1 + i for i in fixed]] = 0.0
     if phase == "flight":
         dq0, dtarget = model.cmap.P @ inputs[:n], model.cmap.P @ inputs[n:2 * n]
     else:
         S = system.st.S
         dq0, dtarget = S @ inputs[2:n], S @ inputs[n + 2:2 * n]
-    B = torque_matrix(model, phase)  # every joint torque moves here (k = nj directions)
-    a = cc.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, inputs[2 * n + 1:], inputs[2 * n],
+    B = torque_matrix(model, phase)[:, active]
+    dtorque = inputs[[2 * n + 1 + i for i in active]]
+    a = cc.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, dtorque, inputs[2 * n],
                                   grid_steps=K)
-    b = py.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, inputs[2 * n + 1:], inputs[2 * n],
+    b = py.fixed_point_directions(phase, q0s, v0s, tau, T, steps, dq0, dtarget, B, dtorque, inputs[2 * n],
                                   grid_steps=K)
     assert a.dQ.shape == (K + 1, len(q0s), W) and a.n_steps == K
     for f in ("Q", "V", "q1", "v1"):
@@ -91,9 +99,14 @@ def test_fixed_point_directions_refuse_mismatched_directions(kernel):
     with pytest.raises(ValueError, match="B must be"):
         cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 1)),
                                   np.zeros((2, 3)), np.zeros(3))
-    with pytest.raises(ValueError, match="n_steps must be >= 1"):
-        cc.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), *none, np.zeros(3),
-                                  grid_steps=0)
+    py = PythonKernel(systems, eng.method)
+    for k in (cc, py):
+        with pytest.raises(ValueError, match="grid_steps must be >= 1"):
+            k.fixed_point_directions("flight", z, z, z, 0.1, 4, np.zeros((n, 3)), np.zeros((n, 3)), *none, np.zeros(3),
+                                     grid_steps=0)
+        # no duration: dq1/dv0 = 0, no derivative of a fixed point, in either kernel
+        with pytest.raises(ValueError, match="singular"):
+            k.fixed_point_directions("flight", z, z, z, 0.0, 4, np.zeros((n, 3)), np.zeros((n, 3)), *none, np.zeros(3))
 
 
 @pytest.mark.parametrize("foot", ["rear", "front"])
@@ -240,3 +253,32 @@ def test_momentum_rate_directions_agree_across_kernels_and_with_central_differen
         fd = (rate(q + eps * dq[:, 0], v + eps * dv[:, 0], tau + eps * dtau[:, 0])
               - rate(q - eps * dq[:, 0], v - eps * dv[:, 0], tau - eps * dtau[:, 0])) / (2 * eps)
         np.testing.assert_allclose(b[:, 0], fd, rtol=1e-6, atol=1e-6 * np.abs(fd).max())
+
+
+@pytest.mark.parametrize("foot", ["rear", "front", None])
+def test_compiled_transition_terms_agree_with_the_python_path(mapped_model, foot):
+    """Everything the gradients read at a transition, in one C++ call, against the Python path
+    (the twin's own columns: the dissertation mapping's stance joint columns differ from the
+    mid-flight ones)."""
+    from pinospine.stride_gradients import _transition_terms
+
+    m, py = mapped_model, python_paths(mapped_model)
+    assert py._calls is None and py._stance_joint_columns is m._stance_joint_columns
+    rng = np.random.default_rng(9)
+    ws = workspace(m)
+    W = 6
+    for _ in range(4):
+        q, qd_b = random_state(m, rng, spread=0.6, vscale=1.5)
+        if foot is not None:
+            qd_b = pinned_velocity(m, q, qd_b, foot)
+        _, qd_a = random_state(m, rng, spread=0.6, vscale=1.5)
+        dq, dqb, dqa = (rng.normal(size=(m.n, W)) for _ in range(3))
+        a = _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa)
+        b = _transition_terms(py, ws, q, qd_b, qd_a, foot, dq, dqb, dqa)
+        assert len(a) == len(b) == 9
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            if y is None:
+                assert x is None and foot is None, i
+                continue
+            y = np.asarray(y, dtype=float)
+            np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * max(np.abs(y).max(), 1.0), err_msg=str(i))

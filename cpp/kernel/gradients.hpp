@@ -1,4 +1,5 @@
-// pinospine._kernel -- a fixed point's derivatives along given input directions (the stride gradients)
+// pinospine._kernel -- the stride gradients' kernel calls: a fixed point, a body point's velocity and the
+// momentum rate, each differentiated along given directions
 // One translation unit: cpp/phase_kernel.cpp includes every part, in order, so the compiler
 // sees (and inlines) the kernel as a whole.
 #pragma once
@@ -13,7 +14,8 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
                                                 long grid_steps)
 {
   check_steps(duration, n_steps);
-  check_steps(duration, grid_steps);
+  if (grid_steps < 1)
+    throw nb::value_error("fixed_point_directions: grid_steps must be >= 1");
   check_inputs(q0, v0, tau);
   const Index n = n_, n2 = 2 * n_, W = dduration.size(), k = B.cols(), w = n2 + k + 1;
   if (dq0.rows() != n || dtarget.rows() != n || dq0.cols() != W || dtarget.cols() != W)
@@ -34,6 +36,7 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
   RowMatrixXd Q(K + 1, n), V(K + 1, n), G(K + 1, n2 * w), dQ(K + 1, n * W), dV(K + 1, n * W);
   MatrixXd dv0(n, W), dX(n2, W), E(w, W);
   VectorXd x1(n2);
+  bool singular = false;
   {
     nb::gil_scoped_release release;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -49,6 +52,8 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
       rhs.noalias() -= F.block(0, n2, n, k) * dtorque;
     rhs.noalias() -= (F.col(w - 1).head(n) / static_cast<double>(n_steps)) * dduration.transpose();
     dv0 = F.block(0, n, n, n).partialPivLu().solve(rhs);
+    if (!dv0.allFinite())
+      singular = true; // raised below, with the GIL held
     E.topRows(n) = dq0;
     E.middleRows(n, n) = dv0;
     E.middleRows(n2, k) = dtorque;
@@ -71,6 +76,9 @@ inline nb::tuple System::fixed_point_directions(const CRef & q0, const CRef & v0
       Eigen::Map<RowMatrixXd>(dV.row(j).data(), n, W) = dXk.bottomRows(n);
     }
   }
+  if (singular)
+    throw nb::value_error("fixed_point_directions: A = dq1/dv0 is singular (or the flow not finite): no derivative "
+                          "of the fixed point");
   MatrixXd dq1 = dX.topRows(n), dv1 = dX.bottomRows(n);
   VectorXd q1 = x1.head(n), v1 = x1.tail(n);
   return nb::make_tuple(to_numpy(std::move(Q)), to_numpy(std::move(V)), to_numpy(std::move(dQ)),

@@ -2,7 +2,9 @@
 // One translation unit: cpp/phase_kernel.cpp includes every part, in order.
 //
 // pinospine.QuadrupedModel's public calls (mass_matrix, flight_acceleration, stance_acceleration,
-// com, feet, kinetic_energy, transition_impulses) each map thesis vectors to Pinocchio
+// com, feet, kinetic_energy, transition_impulses; and for the stride gradients
+// transition_derivatives, transition_chain, body_offsets, kinetic_energy_gradient, each with its
+// Python reference in pinospine) each map thesis vectors to Pinocchio
 // coordinates, make one to five Pinocchio calls and map the result back. Made from Python, each
 // of those steps costs about a microsecond of interpreter and binding overhead, as much as the
 // Pinocchio call itself (benchmarks/api.py). ModelCalls makes the whole call in C++ on the
@@ -212,13 +214,15 @@ public:
                           to_numpy(std::move(C)), to_numpy(std::move(dJ)));
   }
 
-  // Everything the stride gradients read at a stance transition, along W directions of its state
-  // (pinospine.stride_gradients, section 5, whose Python is the reference): dq, dqd_before,
-  // dqd_after (n x W, thesis) the directions of the configuration and the two velocities.
-  // Returns (X (n,), dX (n x W): the impulses of transition_derivatives; works (n,), dworks:
+  // Everything the stride gradients read at a transition, along W directions of its state
+  // (pinospine.stride_gradients._transition_terms, whose Python is the reference): dq, dqb, dqa
+  // (n x W, thesis) the directions of the configuration and the two velocities; foot 0 / 1 a
+  // stance transition, -1 mid-flight (midflight_chain). Returns (X, dX (k x W): the impulses of
+  // transition_derivatives, k = n at a stance transition, nj at mid-flight; works (k,), dworks:
   // each impulse times the mean rate it acts on (C^T of the mean velocity; the foot rows' rates
-  // move with q too); dke, ddke (W,): the kinetic energy's change and its derivative; dvf_before,
-  // dvf_after (2 x W), vf_before (2,): the foot's world [vx, vz] velocity before and after).
+  // move with q too); dke (a float), ddke (W,): the kinetic energy's change and its derivative;
+  // dvf_before, dvf_after (2 x W), vf_before (2,): the foot's world [vx, vz] velocity before and
+  // after, None at mid-flight).
   nb::tuple transition_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, long foot,
                              const MatrixXd & dq, const MatrixXd & dqb, const MatrixXd & dqa)
   {
@@ -275,43 +279,6 @@ public:
                           to_numpy(std::move(dvf_b)), to_numpy(std::move(dvf_a)), to_numpy(std::move(vf_b)));
   }
 
-  // transition_chain at mid-flight: the joint impulses in least squares on the constant mid-flight
-  // joint columns JM (X = L P^T M (P (qd_after - qd_before)), L = (JM^T JM)^-1 JM^T), their
-  // derivatives (d(M a)/dq from the gravity-free RNEA derivatives), works on JM^T of the mean
-  // velocity, the kinetic energy change; the foot entries None
-  nb::tuple midflight_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, const MatrixXd & dq,
-                            const MatrixXd & dqb, const MatrixXd & dqa)
-  {
-    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
-    const VectorXd a = vp_ - vb_;
-    pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(a));
-    MatrixXd M = free_data_.M;
-    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
-    const VectorXd x = L_ * (PT_ * free_data_.tau);
-    const MatrixXd dX = L_ * (PT_ * free_data_.dtau_dq * P_ * dq + PT_ * M * P_ * (dqa - dqb));
-    const VectorXd qb = qd_before, qa = qd_after;
-    const VectorXd rates = JM_.transpose() * (0.5 * (qb + qa));
-    const MatrixXd drates = JM_.transpose() * (0.5 * (dqb + dqa));
-    VectorXd works = x.cwiseProduct(rates);
-    MatrixXd dworks = rates.asDiagonal() * dX;
-    dworks += x.asDiagonal() * drates;
-    double ke[2];
-    VectorXd gq[2], gv[2];
-    const VectorXd * vs[2] = {&qb, &qa};
-    for (int i = 0; i < 2; ++i)
-    {
-      vb_.noalias() = P_ * *vs[i];
-      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
-      ke[i] = 0.5 * vb_.dot(free_data_.tau);
-      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
-      gv[i] = P_.transpose() * free_data_.tau;
-    }
-    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
-    return nb::make_tuple(to_numpy(VectorXd(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
-                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)), nb::none(), nb::none(),
-                          nb::none());
-  }
-
   // The centre of mass and the feet [x, z] relative to the base point at thesis angles (the
   // base at the origin) and their derivatives by the angles (pinospine.geometry_derivatives.
   // body_offset_jacobians, the reference): (c (2,), dc (2 x (n - 2)), f (2 x 2: rows rear,
@@ -363,6 +330,44 @@ public:
   }
 
 private:
+  // transition_chain at mid-flight: the joint impulses in least squares on the constant mid-flight
+  // joint columns JM (X = L P^T M (P (qd_after - qd_before)), L = (JM^T JM)^-1 JM^T), their
+  // derivatives (d(M a)/dq from the gravity-free RNEA derivatives), works on JM^T of the mean
+  // velocity, the kinetic energy change; the foot entries None
+  // (called with the lock held)
+  nb::tuple midflight_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, const MatrixXd & dq,
+                            const MatrixXd & dqb, const MatrixXd & dqa)
+  {
+    map(q, qp_), map(qd_before, vb_), map(qd_after, vp_);
+    const VectorXd a = vp_ - vb_;
+    pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(a));
+    MatrixXd M = free_data_.M;
+    M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
+    const VectorXd x = L_ * (PT_ * free_data_.tau);
+    const MatrixXd dX = L_ * (PT_ * free_data_.dtau_dq * P_ * dq + PT_ * M * P_ * (dqa - dqb));
+    const VectorXd qb = qd_before, qa = qd_after;
+    const VectorXd rates = JM_.transpose() * (0.5 * (qb + qa));
+    const MatrixXd drates = JM_.transpose() * (0.5 * (dqb + dqa));
+    VectorXd works = x.cwiseProduct(rates);
+    MatrixXd dworks = rates.asDiagonal() * dX;
+    dworks += x.asDiagonal() * drates;
+    double ke[2];
+    VectorXd gq[2], gv[2];
+    const VectorXd * vs[2] = {&qb, &qa};
+    for (int i = 0; i < 2; ++i)
+    {
+      vb_.noalias() = P_ * *vs[i];
+      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
+      ke[i] = 0.5 * vb_.dot(free_data_.tau);
+      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
+      gv[i] = P_.transpose() * free_data_.tau;
+    }
+    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    return nb::make_tuple(to_numpy(VectorXd(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
+                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)), nb::none(), nb::none(),
+                          nb::none());
+  }
+
   nb::dict joint_dict(const VectorXd & x) const
   {
     nb::dict d;

@@ -232,15 +232,6 @@ public:
   // flattening of that point's D). Returns (q1, v1, D, Q or None, V or None, G or None).
   nb::tuple flow(const CRef & q0, const CRef & v0, const CRef & tau, double duration, long n_steps, bool grid);
 
-  // A converged fixed point's derivatives along W input directions, in one call (the stride
-  // gradients, pinospine.kernel.base.Kernel.fixed_point_directions): with the flow's D at
-  // (q0, v0) over n_steps, dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT^T), A =
-  // dq1/dv0 (dq0, dtarget: n x W; dduration: W; dtau = B dtorque, B (n x k) the directions of the
-  // k torques that move, dtorque (k x W): the flow differentiates by those k only), and every
-  // grid point's state derivative dX_k = G_k [dq0; dv0; dtorque; dT^T / steps] on a grid of grid_steps (the solve's own, or the
-  // trajectory's finer one: integrated again from the same start). Returns (Q, V: (k + 1) x n,
-  // dQ, dV: (k + 1) x nW (row k the C-order n x W derivative at grid point k), q1, v1: the
-  // solve's end state, dq1, dv1: its derivatives (n x W), dv0 (n x W)).
   // The world [vx, vz] velocity of a body point (one row joint, x, y, z as in samples) at (q, v),
   // differentiated along W directions dq, dv (n x W) of the state: (2 x W). The stance thesis
   // velocity's base rows (pinospine.stride_gradients; pinospine.phase_derivatives._stance_thesis,
@@ -255,6 +246,17 @@ public:
   nb::object momentum_rate_directions(const CRef & q, const CRef & v, const CRef & tau, const MatrixXd & dq,
                                       const MatrixXd & dv, const MatrixXd & dtau);
 
+  // A converged fixed point's derivatives along W input directions, in one call (the stride
+  // gradients, pinospine.kernel.base.Kernel.fixed_point_directions): with the flow's D at
+  // (q0, v0) over n_steps, dv0 = A^-1 (dtarget - dq1/dq0 dq0 - dq1/dtau dtau - dq1/dT dT^T), A =
+  // dq1/dv0 (dq0, dtarget: n x W; dduration: W; dtau = B dtorque, B (n x k), k <= n, the
+  // directions of the k torques that move, dtorque (k x W): the flow differentiates by those k
+  // only), and every grid point's state derivative dX_j = G_j [dq0; dv0; dtorque; dT^T / steps]
+  // on a grid of K = grid_steps steps (the solve's own, or the trajectory's finer one: integrated
+  // again from the same start). Returns (Q, V: (K + 1) x n, dQ, dV: (K + 1) x nW (row j the
+  // C-order n x W derivative at grid point j), q1, v1: the solve's end state, dq1, dv1: its
+  // derivatives (n x W), dv0 (n x W)); a singular A (or a flow that is not finite) raises
+  // ValueError.
   nb::tuple fixed_point_directions(const CRef & q0, const CRef & v0, const CRef & tau, double duration,
                                    long n_steps, const MatrixXd & dq0, const MatrixXd & dtarget,
                                    const MatrixXd & B, const MatrixXd & dtorque, const CRef & dduration,

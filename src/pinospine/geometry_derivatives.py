@@ -61,7 +61,7 @@ def body_offset_jacobians(model, angles: np.ndarray) -> tuple[np.ndarray, np.nda
     if calls is not None:
         try:
             c, dc, f2, df4 = calls.body_offsets(angles)
-        except ValueError:  # another length or a non-finite angle: the Python path's own outcome
+        except (TypeError, ValueError):  # not an array, another length, a non-finite angle: the Python path's
             pass
         else:
             return c, dc, {"rear": f2[0], "front": f2[1]}, {"rear": df4[:2], "front": df4[2:]}

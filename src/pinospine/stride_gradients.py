@@ -62,7 +62,7 @@ def _ke(ws, P, q, qd, calls=None):
     if calls is not None:
         try:
             return calls.kinetic_energy_gradient(q, qd)
-        except ValueError:  # a non-finite state: the Python path propagates it
+        except (TypeError, ValueError):  # a non-finite state: the Python path propagates it
             pass
     vp = P @ qd
     Mv, dMv, _ = mass_matrix_products(ws, P @ q, vp, matrix=False)
@@ -103,7 +103,7 @@ def _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa):
     if m._calls is not None:
         try:
             return m._calls.transition_chain(q, qd_b, qd_a, _FOOT_INDEX.get(foot, -1), dq, dqb, dqa)
-        except ValueError:  # a non-finite entry: the Python path propagates it
+        except (TypeError, ValueError):  # a non-finite entry: the Python path propagates it
             pass
     td = transition_derivatives(m, q, qd_b, qd_a, foot)
     X = td.impulses

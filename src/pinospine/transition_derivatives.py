@@ -97,10 +97,10 @@ def transition_derivatives(model, q, qd_before, qd_after, foot: str | None = Non
     calls = model._calls
     if foot is not None and calls is not None:
         # the compiled path (cpp/kernel/model_calls.hpp, ModelCalls.transition_derivatives): the same
-        # Pinocchio calls in one C++ call; the Python below is its reference (tests/test_model_calls.py)
+        # Pinocchio calls in one C++ call; the Python below is its reference (tests/test_gradient_calls.py)
         try:
             X, d_q, d_v, C, dJ = calls.transition_derivatives(q, qd_b, qd_a, _FOOT_INDEX[foot])
-        except ValueError:  # a non-finite entry: the Python path propagates it
+        except (TypeError, ValueError):  # a non-finite entry: the Python path propagates it
             pass
         else:
             nv, nj = len(q), len(model.joints)

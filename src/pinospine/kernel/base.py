@@ -125,8 +125,8 @@ class FixedPointDirections:
     """A converged fixed point's derivatives along ``W`` input directions
     (:meth:`Kernel.fixed_point_directions`; the phase system's coordinates).
 
-    ``Q, V`` ``(k + 1, n)``: the states on the grid of ``n_steps`` steps from the fixed point's
-    start; ``dQ, dV`` ``(k + 1, n, W)``: their derivatives along the directions; ``dq1, dv1``
+    ``Q, V`` ``(K + 1, n)``: the states on the grid of ``n_steps = K`` steps from the fixed
+    point's start; ``dQ, dV`` ``(K + 1, n, W)``: their derivatives along the directions; ``dq1, dv1``
     ``(n, W)``: the derivatives of ``q1, v1`` ``(n,)``, the solve's end state (on the solve's own
     grid: ``Q[-1], V[-1]`` and ``dQ[-1], dV[-1]`` when the two grids are one); ``dv0`` ``(n, W)``:
     the start velocity's."""
@@ -175,27 +175,40 @@ class Kernel(abc.ABC):
         ``dX_k = G_k [dq0; dv0; B dtorque; dduration / steps]`` on a grid of ``grid_steps``
         (default ``n_steps``; another count integrates the same start again on its own grid).
 
-        ``dq0, dtarget``: ``(n, W)`` (m, rad per unit of each direction); ``B``: ``(n, k)``, the
-        system torque of each of the ``k`` joint torques that move (none in flight), ``dtorque``
-        ``(k, W)`` their directions (N·m); ``dduration``: ``(W,)`` (s). This implementation is
-        the reference (numpy over :meth:`flow`, the derivative by every torque entry); the
+        ``dq0, dtarget``: ``(n, W)`` (m, rad per unit of each direction); ``B``: ``(n, k)``,
+        ``k <= n``, the system torque of each of the ``k`` joint torques that move (none in
+        flight), ``dtorque`` ``(k, W)`` their directions (N·m); ``dduration``: ``(W,)`` (s). A
+        singular ``A`` (or a flow that is not finite) raises ``ValueError``. This implementation
+        is the reference (numpy over :meth:`flow`, the derivative by every torque entry); the
         compiled kernel makes the same in one C++ call, differentiating by the ``k`` torques only."""
         dq0, dtarget = (np.asarray(a, dtype=float) for a in (dq0, dtarget))
         dT = np.asarray(dduration, dtype=float)
-        dtau = np.asarray(B, dtype=float).reshape(len(q0), -1) @ np.asarray(dtorque, dtype=float).reshape(-1, len(dT))
         n = len(q0)
+        B = np.asarray(B, dtype=float).reshape(n, -1)
+        if B.shape[1] > n:
+            raise ValueError(f"fixed_point_directions: B must be {n} x k (k <= {n} torque directions)")
+        dtau = B @ np.asarray(dtorque, dtype=float).reshape(-1, len(dT))
         K = n_steps if grid_steps is None else int(grid_steps)
+        if K < 1:
+            raise ValueError("fixed_point_directions: grid_steps must be >= 1")
         f = self.flow(system, q0, v0, tau, duration, n_steps, grid=K == n_steps)
         D = f.D
         rhs = dtarget - D[:n, :n] @ dq0 - D[:n, 2 * n:3 * n] @ dtau - np.outer(f.d_duration[:n], dT)
-        dv0 = np.linalg.solve(D[:n, n:2 * n], rhs)
+        with np.errstate(all="ignore"):
+            try:
+                dv0 = np.linalg.solve(D[:n, n:2 * n], rhs)
+            except np.linalg.LinAlgError:
+                dv0 = np.full_like(rhs, np.nan)
+        if not np.isfinite(dv0).all():
+            raise ValueError("fixed_point_directions: A = dq1/dv0 is singular (or the flow not finite): no derivative "
+                             "of the fixed point")
         E = np.vstack([dq0, dv0, dtau, dT[None, :] / n_steps])
         dX = D @ E
         q1, v1 = f.q1, f.v1
         if K != n_steps:
             f = self.flow(system, q0, v0, tau, duration, K, grid=True)
             E[-1] = dT / K
-        G = f.G @ E  # (k + 1, 2n, W)
+        G = f.G @ E  # (K + 1, 2n, W)
         return FixedPointDirections(f.Q, f.V, G[:, :n], G[:, n:], q1, v1, dX[:n], dX[n:], dv0, K)
 
     @abc.abstractmethod
