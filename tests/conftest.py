@@ -40,6 +40,18 @@ def random_state(m, rng, spread=0.6, vscale=2.0):
     return q, qd
 
 
+@pytest.fixture(params=["physical", "dissertation"])
+def mapped(model, request):
+    """Each built-in model under each torque mapping, with its compiled calls (skipped without
+    them: the comparisons of the compiled calls with their Python paths)."""
+    from pinospine.models import with_torque_mapping
+
+    m = with_torque_mapping(model, request.param)
+    if m._calls is None:
+        pytest.skip("the compiled kernel is not built (or PINOSPINE_KERNEL=python): no compiled calls")
+    return m
+
+
 def python_paths(m):
     """A copy of model ``m`` whose public calls take their Python paths (no compiled calls:
     ``pinospine.model_fast_paths.init_compiled_calls``), with its own work data and buffers."""

@@ -110,8 +110,8 @@ def test_fixed_point_directions_refuse_mismatched_directions(kernel):
 
 
 @pytest.mark.parametrize("foot", ["rear", "front"])
-def test_compiled_transition_derivatives_and_energy_gradients_agree_with_the_python_paths(mapped_model, foot):
-    m, py = mapped_model, python_paths(mapped_model)
+def test_compiled_transition_derivatives_and_energy_gradients_agree_with_the_python_paths(mapped, foot):
+    m, py = mapped, python_paths(mapped)
     rng = np.random.default_rng(8)
     ws = workspace(m)
     for _ in range(6):
@@ -133,16 +133,6 @@ def test_compiled_transition_derivatives_and_energy_gradients_agree_with_the_pyt
     bad = qd_a.copy()
     bad[0] = np.nan
     assert np.isnan(_ke(ws, m.cmap.P, q, bad, m._calls)[0])
-
-
-@pytest.fixture(params=["physical", "dissertation"])
-def mapped_model(model, request):
-    from pinospine.models import with_torque_mapping
-
-    m = with_torque_mapping(model, request.param)
-    if m._calls is None:
-        pytest.skip("the compiled kernel is not built (or PINOSPINE_KERNEL=python): no compiled calls")
-    return m
 
 
 def test_compiled_body_offsets_agree_with_the_python_path(model):
@@ -256,13 +246,13 @@ def test_momentum_rate_directions_agree_across_kernels_and_with_central_differen
 
 
 @pytest.mark.parametrize("foot", ["rear", "front", None])
-def test_compiled_transition_terms_agree_with_the_python_path(mapped_model, foot):
+def test_compiled_transition_terms_agree_with_the_python_path(mapped, foot):
     """Everything the gradients read at a transition, in one C++ call, against the Python path
     (the twin's own columns: the dissertation mapping's stance joint columns differ from the
     mid-flight ones)."""
     from pinospine.stride_gradients import _transition_terms
 
-    m, py = mapped_model, python_paths(mapped_model)
+    m, py = mapped, python_paths(mapped)
     assert py._calls is None and py._stance_joint_columns is m._stance_joint_columns
     rng = np.random.default_rng(9)
     ws = workspace(m)
@@ -282,3 +272,26 @@ def test_compiled_transition_terms_agree_with_the_python_path(mapped_model, foot
                 continue
             y = np.asarray(y, dtype=float)
             np.testing.assert_allclose(x, y, rtol=1e-10, atol=1e-10 * max(np.abs(y).max(), 1.0), err_msg=str(i))
+
+
+def test_the_direction_calls_refuse_mismatched_shapes(kernel):
+    """The compiled direction calls name what they expected (the stride gradients never pass
+    these; a script calling the kernel directly might)."""
+    import pinospine as ps
+    from pinospine.kernel.compiled import CompiledKernel
+
+    m = ps.load_model("rigid")
+    eng = phases.engine(m)
+    systems = {name: k[0] for name, k in phases.PhaseEngine(m, kernel="python").kernel.systems.items()}
+    cc = CompiledKernel(systems, eng.method)
+    phase = "front_stance"
+    n = systems[phase].nv
+    z, point = np.zeros(n), eng.sample_points[phase][0]
+    with pytest.raises(ValueError, match="dq and dv must both be n x W"):
+        cc.point_velocity_directions(phase, z, z, point, np.zeros((n, 3)), np.zeros((n, 2)))
+    with pytest.raises(ValueError, match="point must be one row"):
+        cc.systems[phase].point_velocity_directions(z, z, np.zeros((2, 4)), np.zeros((n, 3)), np.zeros((n, 3)))
+    with pytest.raises(ValueError, match="dq, dv and dtau must all be n x W"):
+        cc.momentum_rate_directions(phase, z, z, z, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n - 1, 3)))
+    with pytest.raises(ValueError, match="v must have"):
+        cc.momentum_rate_directions(phase, z, z[:-1], z, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)))

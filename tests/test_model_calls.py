@@ -15,14 +15,6 @@ import pinospine as ps
 from pinospine.models import with_torque_mapping
 
 
-@pytest.fixture(params=["physical", "dissertation"])
-def mapped(model, request):
-    m = with_torque_mapping(model, request.param)
-    if m._calls is None:
-        pytest.skip("the compiled kernel is not built (or PINOSPINE_KERNEL=python): no compiled calls")
-    return m
-
-
 def _close(a, b, scale=1.0):
     np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * scale)
 

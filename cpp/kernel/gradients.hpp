@@ -130,7 +130,9 @@ inline nb::object System::point_velocity_directions(const CRef & q, const CRef &
 inline nb::object System::momentum_rate_directions(const CRef & q, const CRef & v, const CRef & tau,
                                                    const MatrixXd & dq, const MatrixXd & dv, const MatrixXd & dtau)
 {
-  check_inputs(q, v, tau);
+  check_len(q, "q");
+  check_len(v, "v");
+  check_len(tau, "tau");
   const Index n = n_, W = dq.cols();
   if (dq.rows() != n || dv.rows() != n || dtau.rows() != n || dv.cols() != W || dtau.cols() != W)
     throw nb::value_error("momentum_rate_directions: dq, dv and dtau must all be n x W");

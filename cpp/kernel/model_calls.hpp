@@ -261,21 +261,10 @@ public:
     VectorXd works = x.cwiseProduct(rates);
     MatrixXd dworks = rates.asDiagonal() * dX;
     dworks += x.asDiagonal() * drates;
-    // the kinetic energy before and after, and the change's derivative
-    double ke[2];
-    VectorXd gq[2], gv[2];
-    const VectorXd * vs[2] = {&qb, &qa};
-    for (int i = 0; i < 2; ++i)
-    {
-      vb_.noalias() = P_ * *vs[i];
-      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
-      ke[i] = 0.5 * vb_.dot(free_data_.tau);
-      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
-      gv[i] = P_.transpose() * free_data_.tau;
-    }
-    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    VectorXd ddke;
+    const double dke = kinetic_energy_change(qb, qa, dq, dqb, dqa, ddke);
     return nb::make_tuple(to_numpy(std::move(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
-                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)),
+                          to_numpy(std::move(dworks)), dke, to_numpy(std::move(ddke)),
                           to_numpy(std::move(dvf_b)), to_numpy(std::move(dvf_a)), to_numpy(std::move(vf_b)));
   }
 
@@ -334,6 +323,28 @@ private:
   // joint columns JM (X = L P^T M (P (qd_after - qd_before)), L = (JM^T JM)^-1 JM^T), their
   // derivatives (d(M a)/dq from the gravity-free RNEA derivatives), works on JM^T of the mean
   // velocity, the kinetic energy change; the foot entries None
+  // The kinetic energy's change from thesis velocity qb to qa at configuration qp_ (J) and its
+  // derivative along the directions dq, dqb, dqa (n x W) into ddke: 1/2 v^T M v and its
+  // gradients from the gravity-free RNEA derivatives at zero velocity (pinospine.stride_gradients
+  // ._ke, the reference). Uses vb_ as work space.
+  double kinetic_energy_change(const VectorXd & qb, const VectorXd & qa, const MatrixXd & dq, const MatrixXd & dqb,
+                               const MatrixXd & dqa, VectorXd & ddke)
+  {
+    double ke[2];
+    VectorXd gq[2], gv[2];
+    const VectorXd * vs[2] = {&qb, &qa};
+    for (int i = 0; i < 2; ++i)
+    {
+      vb_.noalias() = P_ * *vs[i];
+      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
+      ke[i] = 0.5 * vb_.dot(free_data_.tau);
+      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
+      gv[i] = P_.transpose() * free_data_.tau;
+    }
+    ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    return ke[1] - ke[0];
+  }
+
   // (called with the lock held)
   nb::tuple midflight_chain(const CRef & q, const CRef & qd_before, const CRef & qd_after, const MatrixXd & dq,
                             const MatrixXd & dqb, const MatrixXd & dqa)
@@ -351,20 +362,10 @@ private:
     VectorXd works = x.cwiseProduct(rates);
     MatrixXd dworks = rates.asDiagonal() * dX;
     dworks += x.asDiagonal() * drates;
-    double ke[2];
-    VectorXd gq[2], gv[2];
-    const VectorXd * vs[2] = {&qb, &qa};
-    for (int i = 0; i < 2; ++i)
-    {
-      vb_.noalias() = P_ * *vs[i];
-      pinocchio::computeRNEADerivatives(free_model_, free_data_, CRef(qp_), CRef(zero_), CRef(vb_));
-      ke[i] = 0.5 * vb_.dot(free_data_.tau);
-      gq[i] = 0.5 * (P_.transpose() * (free_data_.dtau_dq.transpose() * vb_));
-      gv[i] = P_.transpose() * free_data_.tau;
-    }
-    VectorXd ddke = dq.transpose() * (gq[1] - gq[0]) + dqa.transpose() * gv[1] - dqb.transpose() * gv[0];
+    VectorXd ddke;
+    const double dke = kinetic_energy_change(qb, qa, dq, dqb, dqa, ddke);
     return nb::make_tuple(to_numpy(VectorXd(x)), to_numpy(MatrixXd(dX)), to_numpy(std::move(works)),
-                          to_numpy(std::move(dworks)), ke[1] - ke[0], to_numpy(std::move(ddke)), nb::none(), nb::none(),
+                          to_numpy(std::move(dworks)), dke, to_numpy(std::move(ddke)), nb::none(), nb::none(),
                           nb::none());
   }
 
