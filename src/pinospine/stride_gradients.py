@@ -41,7 +41,7 @@ from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS
 from .decision import decision_size, split
 from .derivative_workspace import mass_matrix_products, workspace
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
-from .models import GRAVITY, load_model
+from .models import _FOOT_INDEX, GRAVITY, load_model
 from .phase_derivatives import torque_matrix
 from .phases import FOOT_OF, engine, n_steps_for
 from .stride import MOMENT_ARM
@@ -50,7 +50,6 @@ from .transition_derivatives import transition_derivatives
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]
-_FOOT_INDEX = {"rear": 0, "front": 1}  # a foot's index in the compiled calls (ModelCalls)
 _LINKS = {"1b2": ("1b", "2", "2"), "23": ("2", "3", "3"), "34": ("3", "4", "4"), "41a": ("4", "1a", "1a"),
           "1a1b": ("1a", "1b", "1b")}  # transition -> (phase before, phase after, configuration)
 
@@ -225,8 +224,6 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     dq1b[2:, N] = r
     dcfg["1b"] = dq1b
     cfg = {lab: np.asarray(g.phases[lab].q0, dtype=float) for lab in PHASE_LABELS}
-    shift = np.zeros(n)
-    shift[0] = sl
     ends = {"1b": ("1b", "2"), "2": ("2", "3"), "3": ("3", "4"), "4": ("4", "1a"), "1a": ("1a", "1b")}
     stance_torque = {"2": {"hip_front": G["hip_front"]}, "4": {"hip_rear": G["hip_rear"]}}
 
@@ -234,7 +231,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     # each phase's fixed point differentiated along the W columns in one kernel call
     # (Kernel.fixed_point_directions: the flow, the implicit function theorem, and every grid
     # point of the phase's trajectory, the solve's own grid or the finer one it was sampled on)
-    dqd0, dqd1, dtorq, samples = {}, {}, {}, {}
+    dqd0, dqd1, samples = {}, {}, {}
     for lab in PHASE_LABELS:
         p = g.phases[lab]
         kind = PHASE_KIND[lab]
@@ -263,7 +260,6 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         else:
             dqd0[lab] = _stance_velocity(eng, kind, q0s, v0s, dq0s, fd.dv0)
             dqd1[lab] = _stance_velocity(eng, kind, fd.q1, fd.v1, fd.dq1, fd.dv1)
-        dtorq[lab] = dt_j
         samples[lab] = (fd, fd.dQ, fd.dV, tau, dtau, len(q0s))
 
     # the closure: DL = L(apex, qd0 of 1b) - L(rear lift-off, qd0 of 1a)

@@ -28,8 +28,7 @@ import pinocchio as pin
 from . import _checks
 from .coordinates import FEET
 from .derivative_workspace import mass_matrix_products, workspace
-
-_FOOT_INDEX = {"rear": 0, "front": 1}  # a foot's index in the compiled calls (ModelCalls)
+from .models import _FOOT_INDEX
 
 _LWA = pin.LOCAL_WORLD_ALIGNED
 
