@@ -52,3 +52,20 @@ def test_geometry_derivatives_match_central_differences(model, timing):
     worst = (np.abs(exact - fd) / scale).max()
     print(f"{model.kind} {timing}: worst {worst:.1e}")
     assert worst < 1e-6
+
+
+def test_a_wider_derivative_carries_zero_columns_beyond_the_inputs(model):
+    speed, sf = (7.5, 1.5) if model.kind == "rigid" else (7.5, 3.0)
+    d = split(model, ps.default_seed(model, speed, sf, timing="free"), "free")
+    narrow = geometry_derivatives(model, speed, sf, d.angles, d.foot_front, d.timing)
+    nu = len(narrow.inputs)
+    wide = geometry_derivatives(model, speed, sf, d.angles, d.foot_front, d.timing, width=nu + 3)
+    for w in WAYPOINTS:
+        np.testing.assert_array_equal(wide.configs[w][:, :nu], narrow.configs[w])
+        assert not wide.configs[w][:, nu:].any()
+        np.testing.assert_array_equal(wide.durations[w][:nu], narrow.durations[w])
+        assert not wide.durations[w][nu:].any() and not wide.phase_speeds[w][nu:].any()
+    assert wide.apex_height.shape == wide.foot_rear.shape == (nu + 3,)
+    for bad in (nu - 1, 2.5, "wide"):
+        with pytest.raises(ValueError, match="width must be an int"):
+            geometry_derivatives(model, speed, sf, d.angles, d.foot_front, d.timing, width=bad)

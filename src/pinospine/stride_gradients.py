@@ -129,6 +129,78 @@ def _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb, dqa):
     return X, dX, works, dworks, ke_a[0] - ke_b[0], ddke, dvf_b, dvf_a, vf_b
 
 
+class _Layout:
+    """What the gradients of every stride of one model and decision length share, built once
+    (:func:`_layout`): the waypoint angles' selection columns, each phase's active stance torque
+    and its system-torque column, the joint-range rows on each phase system's coordinates, the
+    stance angles' rows, and the keys of the checks' entries."""
+
+    def __init__(self, m, eng, N: int):
+        n, na = m.n, m.n - 2
+        W = N + 1
+        self.sel = {}
+        for i, w in enumerate(PHASE_LABELS):
+            s = np.zeros((na, W))
+            s[:, i * na:(i + 1) * na] = np.eye(na)
+            self.sel[w] = s
+        self.r = np.zeros(na)  # the apex pitch correction's direction on the angles
+        self.r[: 1 if m.kind == "rigid" else 2] = 1.0
+        self.active, self.B = {}, {}
+        for lab in PHASE_LABELS:
+            kind = PHASE_KIND[lab]
+            joints = [_STANCE_TORQUE[lab]] if lab in _STANCE_TORQUE else []
+            self.active[lab] = [m.joints.index(j) for j in joints]  # the phase's active torque (none in flight)
+            self.B[lab] = np.ascontiguousarray(torque_matrix(m, kind)[:, self.active[lab]])  # system torque per N·m
+        self.joint_names, L = _joint_matrix(m.coordinates)
+        self.joint_L = L
+        self.joint_idents = {lab: tuple([("joint_range", f"{lab}:{name}", side) for name in self.joint_names]
+                                        for side in ("lower", "upper")) for lab in PHASE_LABELS}
+        self.swing = {}  # phase -> (foot, its frame on the phase system's model, the check) per swing foot
+        for lab in PHASE_LABELS:
+            kind = PHASE_KIND[lab]
+            frames = (m.foot_frame if kind == "flight"
+                      else {f: eng.stance[FOOT_OF[kind]].frames[f"foot_{f}"] for f in FEET})
+            self.swing[lab] = [(f, frames[f], ("swing_foot_clearance", f"{lab}:{f}", "lower"))
+                               for f in FEET if f != STANCE_FOOT.get(lab)]
+        self.joint_rows = {}  # the joint-range quantities per system coordinate
+        self.stance_column = {}  # the stance torque's angle on the stance tree's coordinates
+        for lab in PHASE_LABELS:
+            kind = PHASE_KIND[lab]
+            if kind == "flight":
+                self.joint_rows[lab] = L @ m.cmap.P_inv
+            else:
+                st = eng.stance[FOOT_OF[kind]]
+                self.joint_rows[lab] = L[:, 2:] @ st.S_inv
+        for lab, j in _STANCE_TORQUE.items():
+            st = eng.stance[FOOT_OF[PHASE_KIND[lab]]]
+            self.stance_column[lab] = m.torque_vector({j: 1.0})[2:] @ st.S_inv
+        self.work_keys = {label: [f"kinetic_energy_change:{label}"] + [f"work:{label}:{j}" for j in m.joints]
+                          + ([f"contact_work:{label}"] if TRANSITION_FOOT[label] is not None else [])
+                          for label in _LINKS}
+        self.n, self.W = n, W
+        self._keys: dict[tuple, list[str]] = {}
+
+    def keys(self, idents: tuple) -> list[str]:
+        """:func:`gradient_keys` of checks identified by ``(name, where, side)``, memoised."""
+        out = self._keys.get(idents)
+        if out is None:
+            if len(self._keys) > 256:
+                self._keys.clear()
+            out = self._keys[idents] = _keys_of(idents)
+        return out
+
+
+_STANCE_TORQUE = {"2": "hip_front", "4": "hip_rear"}  # the stance phase -> its constant torque's joint
+
+
+def _layout(m, eng, N: int) -> _Layout:
+    cache = eng.__dict__.setdefault("gradient_layouts", {})
+    lay = cache.get(N)
+    if lay is None:
+        lay = cache[N] = _Layout(m, eng, N)
+    return lay
+
+
 class _Chain:
     """Derivatives carried with ``N + 1`` columns: the decision's ``N`` and the apex pitch
     correction ``delta`` (eliminated by :meth:`total` once the closure is known)."""
@@ -178,11 +250,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     eng = engine(m)
     ws = workspace(m)
     mdl, data = m.pin_model, ws.data
-    P, n, na, nj = m.cmap.P, m.n, m.n - 2, len(m.joints)
+    P, n, nj = m.cmap.P, m.n, len(m.joints)
     x = np.asarray(g.decision, dtype=float)
     N = len(x)
     W = N + 1
     ch = _Chain(N)
+    lay = _layout(m, eng, N)
     d = split(m, x, form.timing)
     speed, sf = g.speed, g.stride_frequency
     sl = speed / sf
@@ -195,27 +268,15 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         dG["hip_rear"][base] = 1.0
         dG["hip_front"][base + 1] = 1.0
     G = dict(g.active_torques)
-    gd = geometry_derivatives(m, speed, sf, d.angles, d.foot_front, d.timing)
-    nu = len(gd.inputs)
-
-    def pad(a):
-        out = np.zeros(np.shape(a)[:-1] + (W,))
-        out[..., :nu] = a
-        return out
-
-    dcfg = {w: pad(gd.configs[w]) for w in PHASE_LABELS}
-    dT = {lab: pad(gd.durations[lab]) for lab in PHASE_LABELS}
-    dspeed = {lab: pad(gd.phase_speeds[lab]) for lab in PHASE_LABELS}
-    dh = pad(gd.apex_height)
-    sel = {w: np.zeros((na, W)) for w in PHASE_LABELS}
-    for i, w in enumerate(PHASE_LABELS):
-        sel[w][:, i * na:(i + 1) * na] = np.eye(na)
+    gd = geometry_derivatives(m, speed, sf, d.angles, d.foot_front, d.timing, width=W)  # the delta column zero
+    dcfg = dict(gd.configs)
+    dT, dspeed, dh = gd.durations, gd.phase_speeds, gd.apex_height
+    sel = lay.sel
 
     # ---------------------------------------------------------------- 2. the apex, with delta
     q1b = np.asarray(g.phases["1b"].q0, dtype=float)
     _c, dc, _f, _df = body_offset_jacobians(m, q1b[2:])
-    r = np.zeros(na)
-    r[: 1 if m.kind == "rigid" else 2] = 1.0
+    r = lay.r
     dq1b = np.zeros((n, W))
     dq1b[0] = -dc[0] @ sel["1b"]
     dq1b[1] = dh - dc[1] @ sel["1b"]
@@ -225,13 +286,13 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     dcfg["1b"] = dq1b
     cfg = {lab: np.asarray(g.phases[lab].q0, dtype=float) for lab in PHASE_LABELS}
     ends = {"1b": ("1b", "2"), "2": ("2", "3"), "3": ("3", "4"), "4": ("4", "1a"), "1a": ("1a", "1b")}
-    stance_torque = {"2": {"hip_front": G["hip_front"]}, "4": {"hip_rear": G["hip_rear"]}}
+    stance_torque = {lab: {j: G[j]} for lab, j in _STANCE_TORQUE.items()}
 
     # ---------------------------------------------------------------- 3. fixed points
     # each phase's fixed point differentiated along the W columns in one kernel call
     # (Kernel.fixed_point_directions: the flow, the implicit function theorem, and every grid
     # point of the phase's trajectory, the solve's own grid or the finer one it was sampled on)
-    dqd0, dqd1, samples = {}, {}, {}
+    dqd0, dqd1, samples, one_grid = {}, {}, {}, {}
     for lab in PHASE_LABELS:
         p = g.phases[lab]
         kind = PHASE_KIND[lab]
@@ -241,26 +302,24 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         tau = eng.system_torque(kind, tq)
         q0s = system.conditions(cfg[a], cfg[b])[0]
         v0s = system.velocity(p.qd0)
-        dt_j = np.zeros((nj, W))
-        active = [m.joints.index(j) for j in tq]  # the phase's active torque (none in flight)
-        for j, i in zip(tq, active, strict=True):
-            dt_j[i] = dG[j]
-        B = torque_matrix(m, kind)[:, active]  # its system torque per N·m
-        dtau = B @ dt_j[active]
+        B = lay.B[lab]  # the phase's active torque's system torque per N·m (none in flight)
+        dt_a = np.array([dG[j] for j in tq]).reshape(len(tq), W)
+        dtau = B @ dt_a
         if kind == "flight":
             dq0s, dtarget = P @ dcfg[a], P @ dcfg[b]  # the end's shift by a stride is constant
         else:
             S = system.st.S
             dq0s, dtarget = S @ dcfg[a][2:], S @ dcfg[b][2:]
-        fd = eng.kernel.fixed_point_directions(kind, q0s, v0s, tau, p.duration,
-                                               n_steps_for(p.duration, steps.get(lab), kind), dq0s, dtarget, B,
-                                               dt_j[active], dT[lab], grid_steps=len(p.trajectory.t) - 1)
+        ns, grid = n_steps_for(p.duration, steps.get(lab), kind), len(p.trajectory.t) - 1
+        fd = eng.kernel.fixed_point_directions(kind, q0s, v0s, tau, p.duration, ns, dq0s, dtarget, B, dt_a, dT[lab],
+                                               grid_steps=grid)
         if kind == "flight":
             dqd0[lab], dqd1[lab] = m.cmap.P_inv @ fd.dv0, m.cmap.P_inv @ fd.dv1
         else:
             dqd0[lab] = _stance_velocity(eng, kind, q0s, v0s, dq0s, fd.dv0)
             dqd1[lab] = _stance_velocity(eng, kind, fd.q1, fd.v1, fd.dq1, fd.dv1)
         samples[lab] = (fd, fd.dQ, fd.dV, tau, dtau, len(q0s))
+        one_grid[lab] = grid == ns
 
     # the closure: DL = L(apex, qd0 of 1b) - L(rear lift-off, qd0 of 1a)
     def d_momentum(q, qd, dq, dqd):
@@ -283,8 +342,8 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     out: dict[str, np.ndarray] = {}
 
     # ---------------------------------------------------------------- 4. trajectories
-    checks = list(g.constraint_values)
-    keys = gradient_keys(checks)
+    idents = tuple((c.name, c.where, c.side) for c in g.constraint_values)
+    keys = lay.keys(idents)
     grads: dict[tuple, np.ndarray] = {}  # (name, where, side) -> (W,)
 
     def put(name, where, side, value):
@@ -298,25 +357,21 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         stance_foot = STANCE_FOOT.get(lab)
         if kind == "flight":
             smdl, sdata = mdl, data
-            frames = {f: m.foot_frame[f] for f in FEET}
-            to_thesis = m.cmap.P_inv  # the samples' configuration derivatives -> thesis (all n rows)
         else:
             st = eng.stance[FOOT_OF[kind]]
             smdl, sdata = st.model, ws.stance_data[FOOT_OF[kind]]
-            frames = {f: st.frames[f"foot_{f}"] for f in FEET}
-            to_thesis = None  # a stance tree's angles: S^-1 (the base rows follow the foot: zero)
         feet = tr.feet if tr.feet is not None else m.feet_along(tr.q)
-        for f in FEET:
-            if f == stance_foot:
-                continue
+        for f, frame, ident in lay.swing[lab]:
+            # the least height over the samples the check reads (not a lift-off's first or a
+            # touchdown's last: the foot is on the ground there)
             z = feet[f][:, 1]
-            idx = np.arange(len(z))[1 if LIFTED_OFF.get(lab) == f else 0: -1 if TOUCHING_DOWN.get(lab) == f else None]
-            if len(idx) == 0:
-                put("swing_foot_clearance", f"{lab}:{f}", "lower", np.zeros(W))
+            lo, hi = 1 if LIFTED_OFF.get(lab) == f else 0, len(z) - (1 if TOUCHING_DOWN.get(lab) == f else 0)
+            if hi <= lo:
+                grads[ident] = np.zeros(W)
                 continue
-            k = int(idx[np.argmin(z[idx])])
-            J = pin.computeFrameJacobian(smdl, sdata, fl.Q[k], frames[f], _LWA)
-            put("swing_foot_clearance", f"{lab}:{f}", "lower", J[2] @ dQ[k])
+            k = lo + int(np.argmin(z[lo:hi]))
+            J = pin.computeFrameJacobian(smdl, sdata, fl.Q[k], frame, _LWA)
+            grads[ident] = J[2] @ dQ[k]
         if stance_foot:
             fx, fz = tr.ground_force[:, 0], tr.ground_force[:, 1]
 
@@ -338,40 +393,56 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         if form.joint_limits:
             # the quantities are linear in q (rows of L): each one's derivative at its own
             # least and largest sample only
-            names, L = _joint_matrix(m.coordinates)
-            values = tr.q @ L.T  # (samples, quantities)
+            # (per system coordinate: a flight's all n rows, a stance tree's angles through S^-1,
+            # the base rows following the foot)
+            values = tr.q @ lay.joint_L.T  # (samples, quantities)
             k_lo, k_hi = values.argmin(axis=0), values.argmax(axis=0)
-            T = L @ to_thesis if to_thesis is not None else L[:, 2:] @ st.S_inv  # per system coordinate
-            d_lo = np.einsum("im,imw->iw", T, dQ[k_lo])
-            d_hi = np.einsum("im,imw->iw", T, dQ[k_hi])
-            for i, name in enumerate(names):
-                put("joint_range", f"{lab}:{name}", "lower", d_lo[i])
-                put("joint_range", f"{lab}:{name}", "upper", d_hi[i])
+            T = lay.joint_rows[lab][:, None, :]
+            lower, upper = lay.joint_idents[lab]
+            grads.update(zip(lower, (T @ dQ[k_lo])[:, 0], strict=True))
+            grads.update(zip(upper, (T @ dQ[k_hi])[:, 0], strict=True))
 
     # ---------------------------------------------------------------- 5. transitions
-    trans = {}
+    # every transition's impulses, works and kinetic-energy change (one compiled call each), then
+    # what the checks and the energetics read of them in whole-stride arrays (t: transitions in
+    # _LINKS order; the foot rows [ix, iz, ankle] of the four at a stance foot)
+    X_j, dX_j, w_j, dw_j, dke_t, ddke_t = [], [], [], [], [], []
+    X_f, dX_f, w_f, dw_f, vel = [], [], [], [], []
     for label, (before, after, at) in _LINKS.items():
         foot = TRANSITION_FOOT[label]
         t = g.transitions[label]
-        q = np.asarray(t.q, dtype=float)
-        dq = dcfg[at]
-        qd_b, qd_a = np.asarray(t.qd_before, dtype=float), np.asarray(t.qd_after, dtype=float)
-        dqb, dqa = dqd1[before], dqd0[after]
-        X, dX, works, dworks, dke, ddke, dvf_b, dvf_a, vf_b = _transition_terms(m, ws, q, qd_b, qd_a, foot, dq, dqb,
-                                                                                dqa)
-        trans[label] = (X, dX, works, dworks, dke, ddke)
-        if foot is None:
-            continue
-        ix, iz, ank = X[nj], X[nj + 1], X[nj + 2]
-        dix, diz, dank = dX[nj], dX[nj + 1], dX[nj + 2]
-        put("impulse_compressive", label, "lower", diz)
-        cone = np.zeros(W)
-        if iz > 1e-3 and abs(ix) / iz < 1e3:
-            cone = np.sign(ix) * dix / iz - abs(ix) * diz / iz ** 2
-        put("impulse_friction", label, "upper", cone)
-        put("ankle_impulse", label, "upper", np.sign(ank) * dank)
-        mag = math.hypot(ix, iz)
-        put("impulse_magnitude", label, "upper", (ix * dix + iz * diz) / mag if mag > 0 else np.zeros(W))
+        X, dX, works, dworks, dke, ddke, dvf_b, dvf_a, vf_b = _transition_terms(
+            m, ws, np.asarray(t.q, dtype=float), np.asarray(t.qd_before, dtype=float),
+            np.asarray(t.qd_after, dtype=float), foot, dcfg[at], dqd1[before], dqd0[after])
+        X_j.append(X[:nj])
+        dX_j.append(dX[:nj])
+        w_j.append(works[:nj])
+        dw_j.append(dworks[:nj])
+        dke_t.append(dke)
+        ddke_t.append(ddke)
+        if foot is not None:
+            X_f.append(X[nj:nj + 3])
+            dX_f.append(dX[nj:nj + 3])
+            w_f.append(float(works[nj:].sum()))
+            dw_f.append(dworks[nj:])
+            vel.append((label, dvf_b, dvf_a, vf_b))
+    X_j, dX_j, w_j, dw_j = np.array(X_j), np.array(dX_j), np.array(w_j), np.array(dw_j)
+    dke_t, ddke_t = np.array(dke_t), np.array(ddke_t)
+    X_f, dX_f = np.array(X_f), np.array(dX_f)
+    ix, iz, ank = X_f.T
+    dix, diz, dank = dX_f[:, 0], dX_f[:, 1], dX_f[:, 2]
+    iz_safe = np.where(iz > 1e-3, iz, 1.0)
+    cone = np.where(((iz > 1e-3) & (np.abs(ix) / iz_safe < 1e3))[:, None],
+                    np.sign(ix)[:, None] * dix / iz_safe[:, None] - (np.abs(ix) / iz_safe ** 2)[:, None] * diz, 0.0)
+    mag = np.hypot(ix, iz)
+    dmag = np.where((mag > 0)[:, None], (ix[:, None] * dix + iz[:, None] * diz) / np.where(mag > 0, mag, 1.0)[:, None],
+                    0.0)
+    dank_abs = np.sign(ank)[:, None] * dank
+    for i, (label, dvf_b, dvf_a, vf_b) in enumerate(vel):
+        put("impulse_compressive", label, "lower", diz[i])
+        put("impulse_friction", label, "upper", cone[i])
+        put("ankle_impulse", label, "upper", dank_abs[i])
+        put("impulse_magnitude", label, "upper", dmag[i])
         if label in TOUCHDOWNS:
             put("touchdown_direction", label, "upper", dvf_b[1])
         else:
@@ -393,77 +464,71 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     put("midflight_closure", "1a1b", "upper", np.sign(dl) * dDL / mom_scale)
 
     # ---------------------------------------------------------------- 6. energetics
-    parts, dparts = {}, {}
-    charged, dcharged = 0.0, np.zeros(W)
-    ke_parts, dke_parts = {}, {}
-    sm_grad = np.zeros(W)
-    min_iz, dmin_iz = math.inf, None
+    # the transitions' part: each joint impulse's |work|, the ground's work where positive
+    # (charged), |dKE| (energetics.work_measures; each |.| differentiated with its sign)
+    dcontact = np.array([d.sum(axis=0) for d in dw_f])  # (feet transitions, W)
+    contact = np.array(w_f)  # the ground's work at each stance transition (J)
+    dcharged = (dcontact * (contact > 0.0)[:, None]).sum(axis=0)
+    d_act = np.einsum("tj,tjw->w", np.sign(w_j), dw_j) + dcharged
+    d_ke = np.einsum("t,tw->w", np.sign(dke_t), ddke_t)
     terms: dict[str, np.ndarray] = {}  # the signed pieces the work measures add up (refinement.cost_terms)
-    for label, (X, dX, works, dworks, dke, ddke) in trans.items():
-        foot = TRANSITION_FOOT[label]
-        contact = float(works[nj:].sum()) if foot is not None else 0.0
-        dcontact = dworks[nj:].sum(axis=0) if foot is not None else np.zeros(W)
-        joint_part = float(np.abs(works[:nj]).sum())
-        djoint = (np.sign(works[:nj])[:, None] * dworks[:nj]).sum(axis=0)
-        ground, dground = (contact, dcontact) if contact > 0.0 else (0.0, np.zeros(W))
-        charged, dcharged = charged + ground, dcharged + dground
-        parts[label], dparts[label] = joint_part + ground, djoint + dground
-        ke_parts[label], dke_parts[label] = abs(dke), np.sign(dke) * ddke
-        terms[f"kinetic_energy_change:{label}"] = ddke
-        for i, j in enumerate(m.joints):
-            terms[f"work:{label}:{j}"] = dworks[i]
-        if foot is not None:
-            terms[f"contact_work:{label}"] = dcontact
-        # SM (eq. 3.10; energetics.selection_objective)
-        sm_grad += 2.0 * (X[:nj, None] * dX[:nj]).sum(axis=0)
-        if foot is not None:
-            ix, iz, ank = X[nj], X[nj + 1], X[nj + 2]
-            dix, diz, dank = dX[nj], dX[nj + 1], dX[nj + 2]
-            sm_grad += 2.0 * ank * dank
-            sq = ix * ix + iz * iz
-            sm_grad += (0.1 if sq < IMPULSE_LIMIT ** 2 else 0.5) * 2.0 * (ix * dix + iz * diz)
-            ratio = abs(ix) / max(iz, 1e-3)
-            if ratio < 1e3:
-                dr = np.sign(ix) * dix / max(iz, 1e-3) - (abs(ix) * diz / iz ** 2 if iz > 1e-3 else 0.0)
-                sm_grad += (0.1 if ratio < FRICTION else 500.0) * dr
-            if iz < min_iz:
-                min_iz, dmin_iz = iz, diz
-    if min_iz < 0.0:
-        sm_grad += 1e3 * np.sign(min_iz) * dmin_iz
+    i_f = 0
+    for t_i, names in enumerate(lay.work_keys.values()):
+        terms[names[0]] = ddke_t[t_i]
+        for i, key in enumerate(names[1:1 + nj]):
+            terms[key] = dw_j[t_i, i]
+        if len(names) > 1 + nj:
+            terms[names[-1]] = dcontact[i_f]
+            i_f += 1
+    # SM (eq. 3.10; energetics.selection_objective): squared impulses, the foot impulse's weighted
+    # square and friction ratio, the most tensile vertical impulse
+    sm_grad = 2.0 * np.einsum("tj,tjw->w", X_j, dX_j) + 2.0 * ank @ dank
+    c1 = np.where(ix * ix + iz * iz < IMPULSE_LIMIT ** 2, 0.1, 0.5)
+    sm_grad += 2.0 * (c1 * ix) @ dix + 2.0 * (c1 * iz) @ diz
+    iz_cap = np.maximum(iz, 1e-3)
+    ratio = np.abs(ix) / iz_cap
+    live = ratio < 1e3
+    dr = (np.sign(ix)[:, None] * dix / iz_cap[:, None]
+          - np.where(iz > 1e-3, np.abs(ix) / iz_safe ** 2, 0.0)[:, None] * diz)
+    sm_grad += (np.where(ratio < FRICTION, 0.1, 500.0) * live) @ dr
+    k_min = int(np.argmin(iz))
+    if iz[k_min] < 0.0:
+        sm_grad += -1e3 * diz[k_min]
     for lab, tq in stance_torque.items():
         ((j, gval),) = tq.items()
         fl, dQ, dV, tau, dtau, ms = samples[lab]
         st = eng.stance[FOOT_OF[PHASE_KIND[lab]]]
-        column = m.torque_vector({j: 1.0})[2:] @ st.S_inv  # the angle's row on the tree's coordinates
+        column = lay.stance_column[lab]  # the angle's row on the tree's coordinates
         angle = fl.Q @ column
         dangle = np.einsum("j,kjw->kw", column, dQ)
         steps_ = np.diff(angle)
         tv, dtv = float(np.abs(steps_).sum()), (np.sign(steps_)[:, None] * np.diff(dangle, axis=0)).sum(axis=0)
-        parts[lab] = abs(gval) * tv
-        dparts[lab] = np.sign(gval) * dG[j] * tv + abs(gval) * dtv
+        dstance = np.sign(gval) * dG[j] * tv + abs(gval) * dtv
+        d_act = d_act + dstance
         # the stance's kinetic-energy change: end state from the trajectory's last sample
         p = g.phases[lab]
         qK = np.asarray(p.q1, dtype=float)
-        dqd_end = _stance_velocity(eng, PHASE_KIND[lab], fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
+        if one_grid[lab]:  # the trajectory's last sample is the solve's end state
+            dqd_end = dqd1[lab]
+        else:
+            dqd_end = _stance_velocity(eng, PHASE_KIND[lab], fl.Q[-1], fl.V[-1], dQ[-1], dV[-1])
         dq_end = np.zeros((n, W))
         dq_end[2:] = st.S_inv @ dQ[-1]
         ke1 = _ke(ws, P, qK, np.asarray(p.qd1, dtype=float), m._calls)
         ke0 = _ke(ws, P, cfg[lab], np.asarray(p.qd0, dtype=float), m._calls)
         dke = ke1[0] - ke0[0]
         ddke = ke1[1] @ dq_end + ke1[2] @ dqd_end - ke0[1] @ dcfg[lab] - ke0[2] @ dqd0[lab]
-        ke_parts[lab], dke_parts[lab] = abs(dke), np.sign(dke) * ddke
+        d_ke = d_ke + np.sign(dke) * ddke
         terms[f"kinetic_energy_change:{lab}"] = ddke
-        terms[f"stance_work:{lab}"] = dparts[lab]
+        terms[f"stance_work:{lab}"] = dstance
         sm_grad += 2.0 * gval * p.duration * (dG[j] * p.duration + gval * dT[lab])
-    d_act = sum(dparts.values())
-    d_ke = sum(dke_parts.values())
     d_joint = d_act - dcharged
     total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint}[form.cost]
     weight = m.total_mass * GRAVITY
     rows = {"cost_of_transport": total / (weight * sl), "selection_objective": sm_grad, "actuator_work": d_act,
             "kinetic_energy_work": d_ke, "joint_work": d_joint, **terms}
-    for c, key in zip(checks, keys, strict=True):
-        grad = grads.get((c.name, c.where, c.side))
+    for ident, key in zip(idents, keys, strict=True):
+        grad = grads.get(ident)
         if grad is not None:
             rows[key] = grad
     # delta eliminated from every row at once (ch.total of the stacked rows)
@@ -475,11 +540,15 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
 def gradient_keys(checks) -> list[str]:
     """The key of each check's entry in ``GaitResult.gradients``: ``name@where``, and
     ``name@where/side`` where one place has two checks (a joint range's two limits)."""
-    keys = [f"{c.name}@{c.where}" for c in checks]
+    return _keys_of(tuple((c.name, c.where, c.side) for c in checks))
+
+
+def _keys_of(idents) -> list[str]:
+    keys = [f"{name}@{where}" for name, where, _side in idents]
     seen: dict[str, int] = {}
     for k in keys:
         seen[k] = seen.get(k, 0) + 1
-    return [f"{k}/{c.side}" if seen[k] > 1 else k for k, c in zip(keys, checks, strict=True)]
+    return [f"{k}/{side}" if seen[k] > 1 else k for k, (_n, _w, side) in zip(keys, idents, strict=True)]
 
 
 __all__ = ["gradient_keys", "stride_gradients"]
