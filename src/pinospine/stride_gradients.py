@@ -136,8 +136,7 @@ class _Layout:
     stance angles' rows, and the keys of the checks' entries."""
 
     def __init__(self, m, eng, N: int):
-        n, na = m.n, m.n - 2
-        W = N + 1
+        na, W = m.n - 2, N + 1
         self.sel = {}
         for i, w in enumerate(PHASE_LABELS):
             s = np.zeros((na, W))
@@ -145,12 +144,10 @@ class _Layout:
             self.sel[w] = s
         self.r = np.zeros(na)  # the apex pitch correction's direction on the angles
         self.r[: 1 if m.kind == "rigid" else 2] = 1.0
-        self.active, self.B = {}, {}
+        self.B = {}  # the phase's active torque's system torque per N·m (none in flight)
         for lab in PHASE_LABELS:
-            kind = PHASE_KIND[lab]
-            joints = [_STANCE_TORQUE[lab]] if lab in _STANCE_TORQUE else []
-            self.active[lab] = [m.joints.index(j) for j in joints]  # the phase's active torque (none in flight)
-            self.B[lab] = np.ascontiguousarray(torque_matrix(m, kind)[:, self.active[lab]])  # system torque per N·m
+            active = [m.joints.index(_STANCE_TORQUE[lab])] if lab in _STANCE_TORQUE else []
+            self.B[lab] = np.ascontiguousarray(torque_matrix(m, PHASE_KIND[lab])[:, active])
         self.joint_names, L = _joint_matrix(m.coordinates)
         self.joint_L = L
         self.joint_idents = {lab: tuple([("joint_range", f"{lab}:{name}", side) for name in self.joint_names]
@@ -177,7 +174,6 @@ class _Layout:
         self.work_keys = {label: [f"kinetic_energy_change:{label}"] + [f"work:{label}:{j}" for j in m.joints]
                           + ([f"contact_work:{label}"] if TRANSITION_FOOT[label] is not None else [])
                           for label in _LINKS}
-        self.n, self.W = n, W
         self._keys: dict[tuple, list[str]] = {}
 
     def keys(self, idents: tuple) -> list[str]:
