@@ -67,6 +67,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(sol.y[:n, -1], p["q1"], atol=atol_q, err_msg=p["label"])
         np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=atol_qd, err_msg=p["label"])
     total = 0.0
+    absolute = actuator  # cost "absolute_power": the stances' part, then every impulse's |power| integrated
     for t in doc["transitions"]:
         q = np.array(t["q"])
         dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
@@ -89,10 +90,17 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(gen, jump, rtol=0, atol=1e-7 * max(1.0, float(np.abs(jump).max())),
                                    err_msg=t["label"])
         mean_rate = 0.5 * (np.array(t["qd_before"]) + np.array(t["qd_after"]))
+        # through the impulse: every impulse delivered in proportion, fraction s in [0, 1], the
+        # velocity qd_before + s M^-1 (generalized impulse) from the reference mass matrix; each
+        # joint's |power| integrated over s on a fine grid (no closed form)
+        s_grid = np.linspace(0.0, 1.0, 20001)
+        qd_s = np.array(t["qd_before"])[None, :] + s_grid[:, None] * np.linalg.solve(ref.mass_matrix(q), gen)[None, :]
         joint_signed = 0.0
         for joint, imp in t["impulses"]["joints"].items():  # each joint impulse's work, |.|
             col = (ref if t["foot"] is not None else physical).generalized_torques({joint: 1.0})
             w = imp * float(col @ mean_rate)
+            p_s = np.abs(imp * (qd_s @ col))
+            absolute += float(np.sum(0.5 * (p_s[1:] + p_s[:-1]) * np.diff(s_grid)))
             actuator += abs(w)
             joint_work += abs(w)
             joint_signed += w
@@ -100,6 +108,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(dke, t["kinetic_energy_change"], atol=1e-8)
         if t["foot"] is not None:  # the ground's work (what the joints' leave of the energy change),
             actuator += max(dke - joint_signed, 0.0)  # charged to the actuators when positive
+            absolute += max(dke - joint_signed, 0.0)
         total += abs(dke)
     for p in doc["phases"]:
         if p["kind"] != "flight":
@@ -114,16 +123,19 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(metrics["joint_work"], joint_work, rtol=1e-3)
     elif "actuator_work" in metrics:  # a document from before the ground's positive work was charged
         np.testing.assert_allclose(metrics["actuator_work"], joint_work, rtol=1e-3)
-    if cost in ("actuator_work", "joint_work"):
-        total = actuator if cost == "actuator_work" else joint_work
+    if "absolute_power_work" in metrics:
+        np.testing.assert_allclose(metrics["absolute_power_work"], absolute, rtol=1e-3)
+    if cost in ("actuator_work", "joint_work", "absolute_power"):
+        total = {"actuator_work": actuator, "joint_work": joint_work, "absolute_power": absolute}[cost]
         np.testing.assert_allclose(total, doc["total_work"], rtol=1e-3)
         cot = total / (24.0 * 9.81 * doc["stride_length"])
         np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-3)
-        return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}
+        return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator,
+                "absolute_power_work": absolute}
     # (eq. 3.11's sum of |kinetic-energy changes|, each recomputed to ~1e-12 J: an optimum that
     # drives them all to zero, as eq. 3.11's do under the refinement, has a total of 1e-7 J, so
     # the comparison also allows 1e-10 J)
     np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9, atol=1e-10)
     cot = total / (24.0 * 9.81 * doc["stride_length"])
     np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9, atol=1e-10 / (24.0 * 9.81))
-    return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator}
+    return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator, "absolute_power_work": absolute}

@@ -16,7 +16,9 @@ import pytest
 import pinospine as ps
 from pinospine import stride
 from pinospine.decision import decision_size
+from pinospine.energetics import impulse_powers
 from pinospine.formulation import formulation as make_formulation
+from pinospine.torque_mapping import model_for
 
 ROOT = Path(__file__).resolve().parents[1]
 # |dl| of the solved closure is a kink at zero: its gradient is exactly zero on the solved
@@ -27,15 +29,17 @@ KINKED = {"midflight_closure@1a1b"}
 def _values(g) -> dict[str, float]:
     out = {"cost_of_transport": g.cost_of_transport, "selection_objective": g.selection_objective,
            "actuator_work": g.metrics["actuator_work"], "kinetic_energy_work": g.metrics["kinetic_energy_work"],
-           "joint_work": g.metrics["joint_work"]}
+           "joint_work": g.metrics["joint_work"], "absolute_power_work": g.metrics["absolute_power_work"]}
     keys = [f"{c.name}@{c.where}" for c in g.constraint_values]
     dup = {k for k in keys if keys.count(k) > 1}
     for c, k in zip(g.constraint_values, keys, strict=True):
         out[f"{k}/{c.side}" if k in dup else k] = c.value
     for label, t in g.transitions.items():
         out[f"kinetic_energy_change:{label}"] = t.kinetic_energy_change
-        for j in g.joints:
+        powers = impulse_powers(model_for(ps.load_model(g.model), g.formulation), t)
+        for i, j in enumerate(g.joints):
             out[f"work:{label}:{j}"] = t.work_by_joint[j]
+            out[f"power:{label}:{j}"] = float(powers[i])
         if t.foot is not None:
             out[f"contact_work:{label}"] = t.work_by_joint["foot_force"] + t.work_by_joint["ankle"]
     for lab in ("2", "4"):
@@ -114,10 +118,12 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="so
     return g
 
 
+@pytest.mark.parametrize("cost", ["actuator_work", "absolute_power"])
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
-def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, monkeypatch):
+def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, cost, monkeypatch):
     model = ps.load_model(kind)
-    form = make_formulation(None)  # the default formulation (the study's `default` variant)
+    # the default formulation (the study's `default` variant), and with the absolute power as the cost
+    form = make_formulation(None, cost=cost)
     # an optimum sits on kinks (work terms at zero, active bounds): a feasible gait next to one,
     # the angles moved by ~1e-4-1e-3 rad (the first of a fixed series of moves, over the study's
     # gaits at 7.5 m/s in file order, that stays feasible), else the first optimum itself
@@ -140,6 +146,15 @@ def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, monk
     speed, sf, moved = found
     g = _check(model, speed, sf, moved, form, 1, monkeypatch)
     assert g.feasible, [v.name for v in g.violations]
+    # (the absolute power's reversal branch is exercised: an impulse that reverses a joint's rate)
+    from pinospine.energetics import joint_columns
+    reversals = []
+    for lab, t in g.transitions.items():
+        cols = joint_columns(model, t.foot)
+        before, after = cols.T @ t.qd_before, cols.T @ t.qd_after
+        reversals += [(lab, j) for i, j in enumerate(model.joints)
+                      if abs(t.impulses.joints[j]) > 1e-3 and before[i] * after[i] < 0]
+    assert reversals
 
 
 def test_gradients_match_central_differences_with_denser_samples_and_mean_speed_timing(monkeypatch):

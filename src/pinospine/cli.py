@@ -32,10 +32,12 @@ def _add_formulation(p: argparse.ArgumentParser) -> None:
     g.add_argument("--force-limit", metavar="N_S", help="enforce |foot impulse| <= N_S N*s (e.g. 50, §3.1.8.1)")
     g.add_argument("--min-stance", metavar="S",
                    help="each stance lasts at least S seconds (e.g. 0.02; default: only the 1 ms floor of every phase)")
-    g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work"],
+    g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work", "absolute_power"],
                    help="what the CoT measures: every actuator's absolute work (the ground's positive work "
-                        "charged to them), eq. 3.11's kinetic-energy changes (the dissertation's), or the "
-                        "joints' work alone (default: actuator_work)")
+                        "charged to them), eq. 3.11's kinetic-energy changes (the dissertation's), the "
+                        "joints' work alone, or absolute_power: as actuator_work with each joint impulse "
+                        "booked through it, |power| integrated, so that reversing a joint's rate costs "
+                        "both the braking and the re-acceleration (default: actuator_work)")
 
 
 def _sub(sub, name: str, text: str) -> argparse.ArgumentParser:

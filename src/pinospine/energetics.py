@@ -119,6 +119,70 @@ def actuator_work(m, phases, transitions, stance_torque) -> tuple[float, dict[st
     return float(sum(parts.values())), parts, charged
 
 
+def joint_columns(m, foot) -> np.ndarray:
+    """The thesis generalized-force columns ``(n, joints)`` of a transition's joint impulses (the
+    stance transitions' under the dissertation mapping include its ``-G`` on the torso): each
+    joint impulse acts on the rate ``columns.T @ qd``."""
+    return np.asarray(m._stance_joint_columns if foot is not None else m.cmap.joint_columns, dtype=float)
+
+
+def through_impulse(a, b):
+    """``h = ∫_0^1 |a + s (b - a)| ds`` and its partial derivatives ``(h, dh/da, dh/db)``,
+    elementwise: the mean absolute rate a joint impulse acts on while its rate moves linearly
+    from ``a`` (before) to ``b`` (after), as it does during an impulse (every impulse of a
+    transition shares one time profile, so every velocity is affine in the impulse delivered).
+
+    ``|a + b| / 2`` where the rate keeps its sign; ``(a² + b²) / (2 |b - a|)`` where it
+    reverses: the actuator first takes the energy out, then puts it back, and pays for both.
+    Continuous with its first derivatives except at ``a = b = 0`` (h = 0 there)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    same = a * b >= 0.0
+    d = b - a
+    ad = np.where(same, 1.0, np.abs(d))  # |b - a| > 0 wherever the rate reverses
+    sq = a * a + b * b
+    sgn = np.sign(a + b)
+    h = np.where(same, 0.5 * np.abs(a + b), sq / (2.0 * ad))
+    corr = sq * np.sign(d) / (2.0 * ad * ad)
+    ha = np.where(same, 0.5 * sgn, a / ad + corr)
+    hb = np.where(same, 0.5 * sgn, b / ad - corr)
+    return h, ha, hb
+
+
+def impulse_powers(m, t: TransitionResult) -> np.ndarray:
+    """Each joint impulse's ``I_j h_j`` at one transition (J, signed as the impulse): its
+    absolute value is the joint actuator's absolute work through the impulse
+    (:func:`through_impulse`; the ``cost="absolute_power"`` measure's transition terms)."""
+    cols = joint_columns(m, t.foot)
+    a = cols.T @ np.asarray(t.qd_before, dtype=float)
+    b = cols.T @ np.asarray(t.qd_after, dtype=float)
+    imp = np.array([t.impulses.joints[j] for j in m.joints])
+    return imp * through_impulse(a, b)[0]
+
+
+def absolute_power(m, phases, transitions, stance_torque, act_parts=None) -> tuple[float, dict[str, float]]:
+    """Every actuator's ``∫ |power| dt`` over the stride (J) and its parts by transition and stance
+    (the ``cost="absolute_power"`` measure, docs/formulation.md "The cost of transport's
+    measure"): at each transition the sum over joints of ``|I_j| ∫_0^1 |rate(s)| ds`` with the
+    rate moving linearly through the impulse (:func:`through_impulse`), plus the ground's work
+    there when positive, as in :func:`actuator_work`; in each stance the hip torque's absolute
+    work, :func:`actuator_work`'s (``act_parts``, computed when not given).
+
+    It differs from :func:`actuator_work` only where an impulse reverses a joint's rate: the
+    mean-rate rule books ``|I (a + b) / 2|``, the net of the negative work before the reversal
+    and the positive work after it, as a lossless spring at the joint would make it; with no
+    spring in the model the actuator does both."""
+    if act_parts is None:
+        act_parts = actuator_work(m, phases, transitions, stance_torque)[1]
+    parts: dict[str, float] = {}
+    for lab, t in transitions.items():
+        ground = max(contact_work(m, t), 0.0)
+        parts[lab] = float(np.abs(impulse_powers(m, t)).sum()) + ground
+    for lab in stance_torque:
+        parts[lab] = act_parts[lab]
+    return float(sum(parts.values())), parts
+
+
 def integration_errors(phases) -> list[float]:
     """Per phase, the fixed point's end state (shooting grid) against the trajectory's
     (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
@@ -131,4 +195,5 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["actuator_work", "contact_work", "integration_errors", "selection_objective", "stride_metrics"]
+__all__ = ["absolute_power", "actuator_work", "contact_work", "impulse_powers", "integration_errors", "joint_columns",
+           "selection_objective", "stride_metrics", "through_impulse"]

@@ -44,8 +44,13 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
     (the dissertation's eq. 3.11): the sum of the absolute kinetic-energy changes of the five
     transitions and the two stances; a gait optimised under it can make two joints do large
     equal and opposite works within one transition that eq. 3.11 does not see (docs/study.md,
-    "The two cost measures"), which is why it is not the default. All three are always
-    reported (metrics ``actuator_work``, ``kinetic_energy_work``, ``joint_work``). The JSON
+    "The two cost measures"), which is why it is not the default. ``"absolute_power"``: as
+    ``"actuator_work"``, but each joint impulse booked at its actuator's ``∫ |power| dt`` through
+    the impulse (:func:`pinospine.energetics.absolute_power`) instead of ``|net work|``: the two
+    differ where an impulse reverses a joint's rate, which the mean-rate rule books as if a
+    lossless spring at the joint returned the braking energy (docs/formulation.md). All four are
+    always reported (metrics ``actuator_work``, ``kinetic_energy_work``, ``joint_work``,
+    ``absolute_power_work``). The JSON
     ``formulation`` object and the store key write ``cost`` unless it is ``"kinetic_energy"``: a formulation object
     without ``cost`` (every document and stored point made before the option existed) means
     eq. 3.11.
@@ -61,7 +66,7 @@ from .errors import PinospineError
 
 TIMINGS = ("free", "mean_speed")
 TORQUE_MAPPINGS = ("physical", "dissertation")
-COSTS = ("actuator_work", "kinetic_energy", "joint_work")
+COSTS = ("actuator_work", "kinetic_energy", "joint_work", "absolute_power")
 KINETIC_ENERGY = "kinetic_energy"  # eq. 3.11; what a formulation dict without "cost" means
 KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
 MAX_MIN_STANCE = 0.5  # s: the validator's cap (two such stances fill most of the grid's longest, 1.11 s, stride)
@@ -135,6 +140,8 @@ class Formulation:
             parts.append("eq. 3.11 CoT")
         elif self.cost == "joint_work":
             parts.append("joint-work CoT")
+        elif self.cost == "absolute_power":
+            parts.append("absolute-power CoT")
         return ", ".join(parts)
 
 

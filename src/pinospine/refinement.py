@@ -50,6 +50,7 @@ from .gait import evaluate_gait
 from .models import GRAVITY, load_model
 from .objective import Stop
 from .records import GaitResult
+from .torque_mapping import model_for
 
 # Every tunable of the refinement (docs/search.md, "Local refinement").
 BOX = {"angle_range_deg": 10.0, "foot_range": 0.1, "timing_range": 0.2}  # the box around the start
@@ -119,19 +120,25 @@ def variable_scales(model, n: int, timing: str) -> np.ndarray:
 def cost_terms(m, g: GaitResult) -> tuple[float, np.ndarray]:
     """The cost of transport of a complete gait as ``smooth + sum(|terms|)`` (both in CoT units,
     J / (m g SL)): the refinement's epigraph form. ``actuator_work`` / ``joint_work``: the terms
-    are every joint's signed impulse work at every transition, the smooth part the stance
-    torques' work, and (``actuator_work``) each stance transition's ground work ``c`` charged
+    are every joint's signed impulse work at every transition (``absolute_power``: its impulse
+    times the mean ``|rate|`` through it, ``energetics.impulse_powers``), the smooth part the stance
+    torques' work, and (``actuator_work``, ``absolute_power``) each stance transition's ground work ``c`` charged
     when positive, ``max(c, 0) = c/2 + |c/2|``: ``c/2`` smooth and ``c/2`` a term;
     ``kinetic_energy`` (eq. 3.11): the terms are the signed kinetic-energy changes of the five
     transitions and the two stances, nothing smooth."""
-    from .energetics import contact_work
+    from .energetics import contact_work, impulse_powers
 
     weight_sl = m.total_mass * GRAVITY * g.stride_length
-    if g.formulation.cost in ("actuator_work", "joint_work"):
-        terms = [t.work_by_joint[j] for t in g.transitions.values() for j in m.joints]
+    cost = g.formulation.cost
+    if cost in ("actuator_work", "joint_work", "absolute_power"):
+        if cost == "absolute_power":  # each joint impulse through it (energetics.absolute_power)
+            mm = model_for(m, g.formulation)
+            terms = [float(v) for t in g.transitions.values() for v in impulse_powers(mm, t)]
+        else:
+            terms = [t.work_by_joint[j] for t in g.transitions.values() for j in m.joints]
         parts = g.metrics["actuator_work_parts"]
         smooth = sum(parts[lab] for lab in ("2", "4") if lab in parts)
-        if g.formulation.cost == "actuator_work":
+        if cost in ("actuator_work", "absolute_power"):
             half = [0.5 * contact_work(m, t) for t in g.transitions.values() if t.foot is not None]
             smooth += sum(half)
             terms += half
@@ -221,11 +228,12 @@ class _Problem:
         weight_sl = m.total_mass * GRAVITY * g.stride_length
         if not self.epigraph:
             dsmooth, dterms = on_z(gr["cost_of_transport"]), np.zeros((0, self.nz))
-        elif g.formulation.cost in ("actuator_work", "joint_work"):
-            rows = [gr[f"work:{lab}:{j}"] for lab in g.transitions for j in m.joints]
+        elif g.formulation.cost in ("actuator_work", "joint_work", "absolute_power"):
+            piece = "power" if g.formulation.cost == "absolute_power" else "work"
+            rows = [gr[f"{piece}:{lab}:{j}"] for lab in g.transitions for j in m.joints]
             smooth = sum((gr[f"stance_work:{lab}"] for lab in ("2", "4") if f"stance_work:{lab}" in gr),
                          np.zeros(len(g.decision)))
-            if g.formulation.cost == "actuator_work":
+            if g.formulation.cost in ("actuator_work", "absolute_power"):
                 half = [0.5 * gr[f"contact_work:{lab}"] for lab, t in g.transitions.items() if t.foot is not None]
                 smooth = smooth + sum(half)
                 rows += half

@@ -24,7 +24,7 @@ import pinocchio as pin
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
-from .energetics import actuator_work, selection_objective, stride_metrics
+from .energetics import absolute_power, actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
@@ -456,11 +456,13 @@ class StrideProblem:
         ke_work = float(sum(parts.values()))
         act_work, act_parts, ground_charged = actuator_work(m, phases, transitions, self.stance_torque)
         joint_work = act_work - ground_charged
+        abs_work, abs_parts = absolute_power(m, phases, transitions, self.stance_torque, act_parts)
         # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
-        # positive work charged to them), eq. 3.11's kinetic-energy changes, or the joints' and
-        # stance torques' work alone; all three are reported
-        total_work = {"actuator_work": act_work, "kinetic_energy": ke_work,
-                      "joint_work": joint_work}[self.formulation.cost]
+        # positive work charged to them) with each joint impulse booked at its net work or
+        # through it (absolute power), eq. 3.11's kinetic-energy changes, or the joints' and
+        # stance torques' work alone; all four are reported
+        total_work = {"actuator_work": act_work, "kinetic_energy": ke_work, "joint_work": joint_work,
+                      "absolute_power": abs_work}[self.formulation.cost]
         weight = m.total_mass * GRAVITY
         cot = total_work / (weight * self.sl)
         sm = selection_objective(transitions, self.stance_torque, geo.durations)
@@ -472,6 +474,8 @@ class StrideProblem:
         metrics["actuator_work"] = act_work
         metrics["actuator_work_parts"] = act_parts
         metrics["joint_work"] = joint_work
+        metrics["absolute_power_work"] = abs_work
+        metrics["absolute_power_parts"] = abs_parts
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

@@ -40,6 +40,7 @@ from .coordinates import FEET
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .decision import decision_size, split
 from .derivative_workspace import mass_matrix_products, workspace
+from .energetics import joint_columns, through_impulse
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import _FOOT_INDEX, GRAVITY, load_model
 from .phase_derivatives import torque_matrix
@@ -174,6 +175,10 @@ class _Layout:
         self.work_keys = {label: [f"kinetic_energy_change:{label}"] + [f"work:{label}:{j}" for j in m.joints]
                           + ([f"contact_work:{label}"] if TRANSITION_FOOT[label] is not None else [])
                           for label in _LINKS}
+        # the absolute-power measure's terms (energetics.impulse_powers) and the joint impulses'
+        # columns, in _LINKS order
+        self.power_keys = {label: [f"power:{label}:{j}" for j in m.joints] for label in _LINKS}
+        self.joint_columns = np.array([joint_columns(m, TRANSITION_FOOT[label]).T for label in _LINKS])
         self._keys: dict[tuple, list[str]] = {}
 
     def keys(self, idents: tuple) -> list[str]:
@@ -212,7 +217,7 @@ class _Chain:
 
 def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarray]:
     """The derivative by the decision vector of a complete stride's cost of transport, its
-    selection objective SM, the three work measures and every constraint check.
+    selection objective SM, the four work measures and every constraint check.
 
     Parameters
     ----------
@@ -227,10 +232,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     -------
     dict
         ``"cost_of_transport"``, ``"selection_objective"``, ``"actuator_work"``,
-        ``"kinetic_energy_work"``, ``"joint_work"`` (J), one entry per check of
+        ``"kinetic_energy_work"``, ``"joint_work"``, ``"absolute_power_work"`` (J), one entry per check of
         ``g.constraint_values`` keyed ``name@where`` (a joint range's two limits
         ``joint_range@where/lower`` and ``/upper``), and the signed pieces the work measures
         add up (J): ``work:<transition>:<joint>`` (each joint impulse's work),
+        ``power:<transition>:<joint>`` (its impulse times the mean ``|rate|`` through it, the
+        absolute power's term: ``energetics.impulse_powers``),
         ``contact_work:<transition>`` (the ground's), ``kinetic_energy_change:<transition or
         stance>``, ``stance_work:<stance>`` (``|G|`` times the angle's total variation): arrays
         as long as ``g.decision``, per unit of each decision variable (rad, m, s, m/s, N·m).
@@ -404,9 +411,12 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     # _LINKS order; the foot rows [ix, iz, ankle] of the four at a stance foot)
     X_j, dX_j, w_j, dw_j, dke_t, ddke_t = [], [], [], [], [], []
     X_f, dX_f, w_f, dw_f, vel = [], [], [], [], []
+    qd_ba, dqd_ba = [], []  # each transition's velocities before and after, and their derivatives
     for label, (before, after, at) in _LINKS.items():
         foot = TRANSITION_FOOT[label]
         t = g.transitions[label]
+        qd_ba.append((t.qd_before, t.qd_after))
+        dqd_ba.append((dqd1[before], dqd0[after]))
         X, dX, works, dworks, dke, ddke, dvf_b, dvf_a, vf_b = _transition_terms(
             m, ws, np.asarray(t.q, dtype=float), np.asarray(t.qd_before, dtype=float),
             np.asarray(t.qd_after, dtype=float), foot, dcfg[at], dqd1[before], dqd0[after])
@@ -467,7 +477,17 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     dcharged = (dcontact * (contact > 0.0)[:, None]).sum(axis=0)
     d_act = np.einsum("tj,tjw->w", np.sign(w_j), dw_j) + dcharged
     d_ke = np.einsum("t,tw->w", np.sign(dke_t), ddke_t)
+    # the absolute power: each joint impulse times the mean |rate| through it (energetics.
+    # through_impulse; rates before a, after b, on the impulses' columns C)
+    C = lay.joint_columns  # (t, joints, n)
+    ab = np.einsum("tjn,tkn->ktj", C, np.asarray(qd_ba, dtype=float))
+    dab = np.einsum("tjn,tknw->ktjw", C, np.asarray(dqd_ba, dtype=float))
+    h, ha, hb = through_impulse(ab[0], ab[1])
+    dpow = h[..., None] * dX_j + X_j[..., None] * (ha[..., None] * dab[0] + hb[..., None] * dab[1])
+    d_abs = np.einsum("tj,tjw->w", np.sign(X_j), dpow) + dcharged
     terms: dict[str, np.ndarray] = {}  # the signed pieces the work measures add up (refinement.cost_terms)
+    for t_i, names in enumerate(lay.power_keys.values()):
+        terms.update(zip(names, dpow[t_i], strict=True))
     i_f = 0
     for t_i, names in enumerate(lay.work_keys.values()):
         terms[names[0]] = ddke_t[t_i]
@@ -501,6 +521,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         tv, dtv = float(np.abs(steps_).sum()), (np.sign(steps_)[:, None] * np.diff(dangle, axis=0)).sum(axis=0)
         dstance = np.sign(gval) * dG[j] * tv + abs(gval) * dtv
         d_act = d_act + dstance
+        d_abs = d_abs + dstance
         # the stance's kinetic-energy change: end state from the trajectory's last sample
         p = g.phases[lab]
         qK = np.asarray(p.q1, dtype=float)
@@ -519,10 +540,11 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         terms[f"stance_work:{lab}"] = dstance
         sm_grad += 2.0 * gval * p.duration * (dG[j] * p.duration + gval * dT[lab])
     d_joint = d_act - dcharged
-    total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint}[form.cost]
+    total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint,
+             "absolute_power": d_abs}[form.cost]
     weight = m.total_mass * GRAVITY
     rows = {"cost_of_transport": total / (weight * sl), "selection_objective": sm_grad, "actuator_work": d_act,
-            "kinetic_energy_work": d_ke, "joint_work": d_joint, **terms}
+            "kinetic_energy_work": d_ke, "joint_work": d_joint, "absolute_power_work": d_abs, **terms}
     for ident, key in zip(idents, keys, strict=True):
         grad = grads.get(ident)
         if grad is not None:

@@ -65,6 +65,8 @@ class Variant:
 # in running dogs (about 2-4 strides/s); it is in the grid to find where the model's cost turns
 # up, not as a claim that such strides are anatomical.
 _ABOVE = (4.8, 5.1, 5.4, 5.7, 6.0)
+# `common_grid`'s (and `absolute_power`'s) additions: each back over the other's range, then both up to 6.0 /s
+_COMMON_EXTRA = (("rigid", (3.3, 3.6, 3.9, 4.2, 4.5) + _ABOVE), ("articulated", (0.9, 1.2, 1.5, 1.8) + _ABOVE))
 # The `min_stance` variant's shortest stance (s): 20 x the numerical floor of every phase, about
 # the median stance of the study's mean-speed-timing optima (`legacy`, `dissertation_mapping`:
 # 9-27 ms), the shortest stance the constructive seeds accept (seeding.STANCE_MIN_DURATION), and
@@ -145,8 +147,17 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "(rigid up to 4.5 /s, articulated down to 0.9 /s) and then both up to 6.0 /s: the dissertation's grids "
             "give the backs different ranges, and the low-speed optima of both sat at 4.5 /s, the top of the "
             "first common grid", refine=True,
-            extra_frequencies=(("rigid", (3.3, 3.6, 3.9, 4.2, 4.5) + _ABOVE),
-                               ("articulated", (0.9, 1.2, 1.5, 1.8) + _ABOVE))),
+            extra_frequencies=_COMMON_EXTRA),
+    # every joint impulse booked through it: the cheapest gaits of the actuator-work variants reverse
+    # joint rates within impulses, which the mean-rate rule books at the net (zero) work
+    Variant("absolute_power", Formulation(cost="absolute_power"), False,
+            "`common_grid` with each joint impulse booked at its actuator's absolute work through the impulse "
+            "(`cost=\"absolute_power\"`, |power| integrated while the rate moves linearly from before to after) "
+            "instead of its net work: the cheapest `common_grid` gaits reverse joint rates within impulses, which "
+            "the mean-rate rule books as if a lossless spring at the joint returned the braking energy (computed "
+            "from `common_grid`'s gaits by the refinement pass, then from its neighbours'; docs/formulation.md)",
+            source="common_grid", baseline="common_grid", refine=True,
+            extra_frequencies=_COMMON_EXTRA),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
