@@ -17,16 +17,19 @@ from pinospine.store import ResultStore
 
 
 def test_defaults_and_keys():
-    assert DEFAULT == Formulation("free", "physical", True, None, "actuator_work")
+    assert DEFAULT == Formulation("free", "physical", True, None, "absolute_power")
     assert LEGACY == Formulation("mean_speed", "physical", False, None, "kinetic_energy")
     # cost is written unless it is eq. 3.11's: a formulation object without it (every document
     # and stored point made before the option, and the eq. 3.11 variants' since) means eq. 3.11
     # min_stance is written only when given: every key made before the option is unchanged
     assert KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
     assert tuple(DEFAULT.to_dict()) == KEYS[:5]
-    assert DEFAULT.cost == "actuator_work"
-    assert DEFAULT.key() == ('{"cost":"actuator_work","force_limit":null,"joint_limits":true,"timing":"free",'
+    assert DEFAULT.cost == "absolute_power"
+    assert DEFAULT.key() == ('{"cost":"absolute_power","force_limit":null,"joint_limits":true,"timing":"free",'
                              '"torque_mapping":"physical"}')
+    # the default until 2026-12-22: its stored points and documents keep their key
+    assert Formulation(cost="actuator_work").key() == (
+        '{"cost":"actuator_work","force_limit":null,"joint_limits":true,"timing":"free","torque_mapping":"physical"}')
     ke = Formulation(cost="kinetic_energy")
     assert tuple(ke.to_dict()) == KEYS[:4]
     assert ke.key() == '{"force_limit":null,"joint_limits":true,"timing":"free","torque_mapping":"physical"}'
@@ -67,7 +70,7 @@ def test_gait_documents_record_their_formulation():
     d = json.loads(g.to_json(trajectories=False))
     assert d["schema"] == "pinospine.gait/1"
     assert d["formulation"] == {"timing": "free", "torque_mapping": "physical", "joint_limits": True,
-                                "force_limit": 50.0, "cost": "actuator_work"}
+                                "force_limit": 50.0, "cost": "absolute_power"}
     assert d["physical"] is True and "notice" not in d
     assert ps.load_gait(d).formulation == d["formulation"]
     assert len(d["decision"]) == len(ps.decision_names(m, timing="free"))
@@ -268,7 +271,7 @@ def test_the_cost_option_changes_the_cost_of_transport_and_nothing_else():
     r = ps.search_gait("rigid", 7.5, 1.5, budget=60, rng=0, progress=False, refine=False)
     x = r.x
     a = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, cost="kinetic_energy")
-    b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4)  # the default: actuator work
+    b = ps.evaluate_gait("rigid", 7.5, 1.5, x, table=False, samples_per_step=4, cost="actuator_work")
     assert b.formulation == Formulation(cost="actuator_work")
     assert a.complete and b.complete
     assert [(v.name, v.where, v.value) for v in a.violations] == [(v.name, v.where, v.value) for v in b.violations]

@@ -161,7 +161,7 @@ def test_margin_constant_is_small_against_every_scale():
 
 
 def test_a_variant_from_another_formulations_gaits(annealed, tmp_path):
-    """refine_store(from_formulation=...): the stored default gaits (actuator work) refined
+    """refine_store(from_formulation=...): the stored default gaits (absolute power) refined
     under eq. 3.11's cost and stored under that formulation, beside the source rows."""
     from pinospine.formulation import Formulation
 
@@ -213,7 +213,7 @@ def test_a_neighbour_pass_resumes_without_repeating_its_neighbours(annealed, tmp
     assert second["tried"] == 0 and second["skipped"] == 2
 
 
-@pytest.mark.parametrize("cost", ["actuator_work", "kinetic_energy", "joint_work"])
+@pytest.mark.parametrize("cost", ["actuator_work", "kinetic_energy", "joint_work", "absolute_power"])
 def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
     """The refinement's epigraph form (a slack per absolute value): smooth part plus the sum of
     the terms' absolute values is the gait's CoT; under the actuator work the terms are the joint
@@ -227,7 +227,7 @@ def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
     assert smooth + np.abs(terms).sum() == pytest.approx(g.cost_of_transport, rel=1e-12)
     # joint works (and, under the actuator work, each stance transition's ground work, halved)
     n = {"actuator_work": len(g.transitions) * len(m.joints) + 4, "joint_work": len(g.transitions) * len(m.joints),
-         "kinetic_energy": len(g.transitions) + 2}[cost]
+         "kinetic_energy": len(g.transitions) + 2, "absolute_power": len(g.transitions) * len(m.joints) + 4}[cost]
     assert len(terms) == n and np.any(terms < 0) and np.any(terms > 0)
     with pytest.raises(PinospineError, match="absolute"):
         ps.refine_gait(*POINT, annealed.x, budget=5, absolute="smooth")

@@ -160,6 +160,8 @@ def test_energy_figures_give_both_measures_of_work(gaits):
     title = plots.plot_energy(g).axes[0].get_title()
     assert f"{ke:.1f} J by eq. 3.11" in title and f"{act:.1f} J by the actuators" in title
     assert f"×{act / ke:.1f}" in title
+    ab = g.metrics["absolute_power_work"]
+    assert f"{ab:.1f} J of absolute power" in title and title.endswith("the CoT uses the absolute power")
 
     def legend_texts(fig):
         return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]

@@ -33,11 +33,11 @@ def _add_formulation(p: argparse.ArgumentParser) -> None:
     g.add_argument("--min-stance", metavar="S",
                    help="each stance lasts at least S seconds (e.g. 0.02; default: only the 1 ms floor of every phase)")
     g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work", "absolute_power"],
-                   help="what the CoT measures: every actuator's absolute work (the ground's positive work "
-                        "charged to them), eq. 3.11's kinetic-energy changes (the dissertation's), the "
-                        "joints' work alone, or absolute_power: as actuator_work with each joint impulse "
-                        "booked through it, |power| integrated, so that reversing a joint's rate costs "
-                        "both the braking and the re-acceleration (default: actuator_work)")
+                   help="what the CoT measures: absolute_power, every actuator's |power| integrated over the "
+                        "stride, through every impulse (the ground's positive work charged to them); "
+                        "actuator_work, the same with each joint impulse at its net work (the default until "
+                        "2026-12-22); eq. 3.11's kinetic-energy changes (the dissertation's); or the joints' "
+                        "work alone (default: absolute_power)")
 
 
 def _sub(sub, name: str, text: str) -> argparse.ArgumentParser:

@@ -32,28 +32,29 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
     (docs/formulation.md, "Shortest stance"). Written to the JSON ``formulation`` object and
     the store key only when given.
 ``cost``
-    What the cost of transport divides by ``m g SL``. ``"actuator_work"`` (default): the
-    absolute work of every actuator — each joint's impulse at each transition and each stance
-    hip torque over its stance — summed joint by joint, so that opposite works of two joints
-    within one transition do not cancel (an actuator spends energy on negative work too, and
-    the model has no spring or regenerative drive that could return it), plus, at a
-    transition whose ground impulses do positive work (a lift-off's push), that work: the
-    ground is passive, so the energy is the actuators' (:func:`pinospine.energetics.actuator_work`).
-    ``"joint_work"``: the same without the ground's share, which an optimiser games (it moves
-    the push-off's energy into the ground's impulses; docs/study.md). ``"kinetic_energy"``
-    (the dissertation's eq. 3.11): the sum of the absolute kinetic-energy changes of the five
-    transitions and the two stances; a gait optimised under it can make two joints do large
-    equal and opposite works within one transition that eq. 3.11 does not see (docs/study.md,
-    "The two cost measures"), which is why it is not the default. ``"absolute_power"``: as
-    ``"actuator_work"``, but each joint impulse booked at its actuator's ``∫ |power| dt`` through
-    the impulse (:func:`pinospine.energetics.absolute_power`) instead of ``|net work|``: the two
-    differ where an impulse reverses a joint's rate, which the mean-rate rule books as if a
-    lossless spring at the joint returned the braking energy (docs/formulation.md). All four are
-    always reported (metrics ``actuator_work``, ``kinetic_energy_work``, ``joint_work``,
-    ``absolute_power_work``). The JSON
-    ``formulation`` object and the store key write ``cost`` unless it is ``"kinetic_energy"``: a formulation object
-    without ``cost`` (every document and stored point made before the option existed) means
-    eq. 3.11.
+    What the cost of transport divides by ``m g SL``. ``"absolute_power"`` (default): every
+    actuator's ``∫ |power| dt`` over the stride — each joint's impulse at each transition
+    integrated through the impulse (its rate moving linearly from before to after, as every
+    velocity does while a transition's impulses act), each stance hip torque over its stance —
+    summed joint by joint, plus, at a transition whose ground impulses do positive work (a
+    lift-off's push), that work: the ground is passive, so the energy is the actuators'
+    (:func:`pinospine.energetics.absolute_power`). An actuator spends energy on negative work
+    too, and the model has no spring or regenerative drive that could return it, neither from
+    one joint to another nor from a joint's braking to its own re-acceleration.
+    ``"actuator_work"`` (the default until 2026-12-22): the same, with each joint impulse booked
+    at ``|net work|``, ``|I (rate before + rate after) / 2|``; where an impulse reverses a
+    joint's rate it nets the braking against the re-acceleration, as a lossless spring at the
+    joint would, and the cheapest gaits found under it do exactly that (docs/formulation.md,
+    "The cost of transport's measure"). ``"joint_work"``: ``"actuator_work"`` without the
+    ground's share, which an optimiser games (it moves the push-off's energy into the ground's
+    impulses; docs/study.md). ``"kinetic_energy"`` (the dissertation's eq. 3.11): the sum of the
+    absolute kinetic-energy changes of the five transitions and the two stances; a gait
+    optimised under it can make two joints do large equal and opposite works within one
+    transition that eq. 3.11 does not see. All four are always reported (metrics
+    ``absolute_power_work``, ``actuator_work``, ``kinetic_energy_work``, ``joint_work``). The
+    JSON ``formulation`` object and the store key write ``cost`` unless it is
+    ``"kinetic_energy"``: a formulation object without ``cost`` (every document and stored point
+    made before the option existed) means eq. 3.11.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ class Formulation:
     torque_mapping: str = "physical"
     joint_limits: bool = True
     force_limit: float | None = None
-    cost: str = "actuator_work"
+    cost: str = "absolute_power"
     min_stance: float | None = None
 
     def __post_init__(self):

@@ -83,29 +83,37 @@ def _physical(doc: dict) -> bool:
 
 
 def work_text(doc: dict, short: bool = False) -> str:
-    """Both measures of the stride's work (docs/formulation.md, "The cost of transport's
+    """The measures of the stride's work (docs/formulation.md, "The cost of transport's
     measure"), those the document's ``metrics`` hold: ``kinetic_energy_work`` (eq. 3.11, the
-    absolute kinetic-energy changes) and ``actuator_work`` (every actuator's absolute work),
-    with their ratio; ``""`` when it holds neither. ``short``: the form of a legend entry."""
+    absolute kinetic-energy changes), ``actuator_work`` (every actuator's absolute work, each
+    joint impulse at its net work) with its ratio to eq. 3.11's, and ``absolute_power_work``
+    (every actuator's |power| integrated through every impulse); ``""`` when it holds none.
+    ``short``: the form of a legend entry."""
     met = doc.get("metrics") or {}
-    ke, act = met.get("kinetic_energy_work"), met.get("actuator_work")
-    ke = float(ke) if ke is not None and math.isfinite(float(ke)) else None
-    act = float(act) if act is not None and math.isfinite(float(act)) else None
+
+    def num(key):
+        v = met.get(key)
+        return float(v) if v is not None and math.isfinite(float(v)) else None
+
+    ke, act, ab = num("kinetic_energy_work"), num("actuator_work"), num("absolute_power_work")
     ratio = act / ke if ke and act is not None else None
     if short:
         parts = ([f"{ke:.0f} J eq. 3.11"] if ke is not None else []) + \
                 ([f"{act:.0f} J actuators" + (f" (×{ratio:.1f})" if ratio is not None else "")]
-                 if act is not None else [])
+                 if act is not None else []) + \
+                ([f"{ab:.0f} J absolute power"] if ab is not None else [])
         return "work " + " / ".join(parts) if parts else ""
     parts = ([f"{ke:.1f} J by eq. 3.11 (kinetic-energy changes)"] if ke is not None else []) + \
             ([f"{act:.1f} J by the actuators (absolute work"
-              + (f", ×{ratio:.1f} eq. 3.11's)" if ratio is not None else ")")] if act is not None else [])
+              + (f", ×{ratio:.1f} eq. 3.11's)" if ratio is not None else ")")] if act is not None else []) + \
+            ([f"{ab:.1f} J of absolute power (through every impulse)"] if ab is not None else [])
     if not parts:
         return ""
     cost = (doc.get("formulation") or {}).get("cost", "kinetic_energy")
     uses = {"actuator_work": "the actuators' work" if act is not None else "",
             "kinetic_energy": "eq. 3.11's" if ke is not None else "",
-            "joint_work": "the joints' work alone"}.get(cost, "")
+            "joint_work": "the joints' work alone",
+            "absolute_power": "the absolute power" if ab is not None else ""}.get(cost, "")
     return "work per stride: " + ", ".join(parts) + (f"; the CoT uses {uses}" if uses else "")
 
 

@@ -76,6 +76,23 @@ def refine_point(model: str, speed: float, stride_frequency: float, starts: list
             "attempts": attempts, "start": first}
 
 
+def _coarse_first(jobs):
+    """The sort key of :func:`refine_store`'s jobs ``(model, (speed, sf), ...)``: ``(level, speed,
+    sf, model)``, level 0 for every other speed and stride frequency of the model's points."""
+    speeds, freqs = {}, {}
+    for model, (v, f), *_ in jobs:
+        speeds.setdefault(model, set()).add(v)
+        freqs.setdefault(model, set()).add(f)
+    rank = {m: ({v: i for i, v in enumerate(sorted(speeds[m]))}, {f: i for i, f in enumerate(sorted(freqs[m]))})
+            for m in speeds}
+
+    def key(job):
+        model, (v, f) = job[0], job[1]
+        sv, sf = rank[model]
+        return (0 if sv[v] % 2 == 0 and sf[f] % 2 == 0 else 1, v, f, model)
+    return key
+
+
 def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articulated"), budget: int = BUDGET,
                  neighbours: bool = False, again: bool = False, workers: int | None = None,
                  time_limit: float | None = None, progress: bool = True, from_formulation=None) -> dict:
@@ -161,7 +178,10 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                         skipped += 1  # refined already, and no cheaper neighbour to start from
                         continue
                 jobs.append((model, p, starts, r, firsts.get(p)))
-    # cheapest-looking first does not matter; the grid order keeps neighbours' refinements close
+    # a coarse grid first (every other speed and stride frequency of each model's stored points),
+    # both models interleaved by speed and stride frequency, then the rest: a pass stopped by its
+    # time limit leaves both backs covered evenly over the grid rather than one back done
+    jobs.sort(key=_coarse_first(jobs))
     out = {"refined": 0, "tried": 0, "skipped": skipped, "pending": 0}
     nworkers = min(workers or os.cpu_count() or 1, max(len(jobs), 1))
     bar = None

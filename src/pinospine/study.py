@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import PinospineError
-from .formulation import DEFAULT, KINETIC_ENERGY, LEGACY, Formulation
+from .formulation import KINETIC_ENERGY, LEGACY, Formulation
 from .store import STAGES, ResultStore
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS, sweep
 
@@ -77,11 +77,16 @@ MIN_STANCE = 0.02
 # 0.9-5.7 /s for both backs (the range of `common_grid`, every other frequency)
 _MIN_STANCE_EXTRA = (("rigid", (3.3, 3.9, 4.5, 5.1, 5.7)), ("articulated", (0.9, 1.5, 5.1, 5.7)))
 
+# The formulation of every variant below but `absolute_power`: the default until 2026-12-22, when the
+# default cost became the absolute power (docs/formulation.md, "The cost of transport's measure"). The
+# variants named `default*` are the computations of that formulation; their names are their files'.
+ACTUATOR_WORK = Formulation(cost="actuator_work")
+
 VARIANTS: dict[str, Variant] = {v.name: v for v in (
-    Variant("default", DEFAULT, False,
-            "the default formulation: free timing, physical torque mapping, joint ranges, the cost of transport "
-            "from every actuator's absolute work (computed from the `kinetic_energy` variant's gaits by the "
-            "refinement pass)", source="kinetic_energy"),
+    Variant("default", ACTUATOR_WORK, False,
+            "the actuator-work formulation (the default until 2026-12-22): free timing, physical torque mapping, "
+            "joint ranges, the cost of transport from every actuator's absolute work, each joint impulse at its net "
+            "work (computed from the `kinetic_energy` variant's gaits by the refinement pass)", source="kinetic_energy"),
     Variant("joint_work", Formulation(cost="joint_work"), False,
             "the default without the ground's positive work charged to the actuators: the joint impulses' and "
             "stance torques' absolute work only (computed from the `kinetic_energy` variant's gaits by the "
@@ -94,55 +99,55 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("dissertation_mapping", Formulation("mean_speed", "dissertation", False, None, KINETIC_ENERGY), True,
             "the dissertation's formulation as written: mean-speed timing, Appendix B's NON-PHYSICAL torque "
             "mapping, no joint ranges, eq. 3.11's cost"),
-    Variant("mean_speed", Formulation("mean_speed", "physical", True, None), True,
+    Variant("mean_speed", Formulation("mean_speed", "physical", True, None, "actuator_work"), True,
             "the default with mean-speed timing, searched from scratch with the refinement: isolates what free "
             "timing changes (compare `default_searched` at the same points)",
             refine=True, baseline="default_searched"),
-    Variant("no_joint_limits", Formulation("free", "physical", False, None), True,
+    Variant("no_joint_limits", Formulation("free", "physical", False, None, "actuator_work"), True,
             "the default without the anatomical joint ranges, searched from scratch with the refinement: isolates "
             "what the ranges change (compare `default_searched` at the same points)",
             refine=True, baseline="default_searched"),
-    Variant("force_limit_work", Formulation("free", "physical", True, 50.0), True,
+    Variant("force_limit_work", Formulation("free", "physical", True, 50.0, "actuator_work"), True,
             "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint, searched from "
             "scratch with the refinement",
             refine=True, baseline="default_searched"),
-    Variant("dissertation_work", Formulation("mean_speed", "dissertation", False, None), True,
+    Variant("dissertation_work", Formulation("mean_speed", "dissertation", False, None, "actuator_work"), True,
             "the dissertation's formulation as written (mean-speed timing, Appendix B's NON-PHYSICAL torque "
             "mapping, no joint ranges) measured by the actuator work instead of eq. 3.11, searched from scratch "
             "with the refinement",
             refine=True, baseline="default_searched"),
     Variant("force_limit", Formulation("free", "physical", True, 50.0, KINETIC_ENERGY), True,
             "the `kinetic_energy` variant with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint"),
-    Variant("default_annealed", DEFAULT, True,
-            "the default formulation searched from scratch (annealing, each search ending with the local "
+    Variant("default_annealed", ACTUATOR_WORK, True,
+            "the actuator-work formulation searched from scratch (annealing, each search ending with the local "
             "refinement) instead of from the eq. 3.11 gaits: whether the default's answer depends on where its "
             "searches started", refine=True),
-    Variant("default_searched", DEFAULT, False,
-            "the default formulation searched from scratch on the whole grid, each search ending with the local "
+    Variant("default_searched", ACTUATOR_WORK, False,
+            "the actuator-work formulation searched from scratch on the whole grid, each search ending with the local "
             "refinement by exact gradients (the quick budget, escalated while infeasible, neighbours' gaits as "
             "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
             refine=True),
-    Variant("min_stance", Formulation(min_stance=MIN_STANCE), True,
+    Variant("min_stance", Formulation(cost="actuator_work", min_stance=MIN_STANCE), True,
             "the default with every stance lasting at least 20 ms (`min_stance=0.02`), on every other speed and on "
             "stride frequencies 0.9-5.7 /s for both backs: the cheapest gaits of `common_grid` shrink their stances "
             "to 1-5 ms, down to the 1 ms numerical floor of every phase (docs/formulation.md, \"Shortest stance\")",
             refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
     # the same bound halved and doubled: how the answer moves with the bound (the 40 ms one is about half a
     # running dog's foot contact at these speeds); same grid, same baseline
-    Variant("min_stance_10ms", Formulation(min_stance=MIN_STANCE / 2), True,
+    Variant("min_stance_10ms", Formulation(cost="actuator_work", min_stance=MIN_STANCE / 2), True,
             "`min_stance` with the bound halved: every stance lasting at least 10 ms (`min_stance=0.01`)",
             refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
-    Variant("min_stance_40ms", Formulation(min_stance=2 * MIN_STANCE), True,
+    Variant("min_stance_40ms", Formulation(cost="actuator_work", min_stance=2 * MIN_STANCE), True,
             "`min_stance` with the bound doubled: every stance lasting at least 40 ms (`min_stance=0.04`), about "
             "half a running dog's foot contact at these speeds",
             refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),
-    Variant("default_paper", DEFAULT, False,
-            "the default formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
+    Variant("default_paper", ACTUATOR_WORK, False,
+            "the actuator-work formulation on the whole grid exactly as `pinospine sweep --preset paper` computes it "
             "(every search ending with the refinement, escalating quick -> standard -> paper while infeasible): "
             "the end-to-end measurement of the paper preset (docs/search.md); against `default_searched` (the same "
             "formulation, grid and first rung, another order of neighbours' seeds) it measures how far the search's "
             "result still moves", refine=True, preset="paper", baseline="default_searched"),
-    Variant("common_grid", DEFAULT, False,
+    Variant("common_grid", ACTUATOR_WORK, False,
             "`default_searched` with the stride-frequency ranges of the two backs extended over each other's "
             "(rigid up to 4.5 /s, articulated down to 0.9 /s) and then both up to 6.0 /s: the dissertation's grids "
             "give the backs different ranges, and the low-speed optima of both sat at 4.5 /s, the top of the "
@@ -164,7 +169,7 @@ SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_o
            "violation_measure", "max_impulse_force", "max_vertical_impulse", "max_impulsive_torque",
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
            "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
-           "joint_work", "ground_positive_work", "budget", "rng", "restarts",
+           "joint_work", "ground_positive_work", "absolute_power_work", "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
 
@@ -273,18 +278,23 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
             continue
         g = json.loads(r["gait"])
         met = g.get("metrics") or {}
-        if r["complete"] and "joint_work" not in met:
-            # stored before the three measures were reported as they are now (the actuator work
-            # charged with the ground's positive work): measured on the re-evaluated gait
+        if r["complete"] and ("joint_work" not in met or "absolute_power_work" not in met):
+            # stored before the four measures were reported as they are now (the actuator work
+            # charged with the ground's positive work; the absolute power): measured on the
+            # re-evaluated gait
             from .gait import reevaluate
 
-            met = dict(met)
             again = reevaluate(g).metrics
-            for k in ("kinetic_energy_work", "actuator_work", "actuator_work_parts", "joint_work"):
-                met[k] = again.get(k)
+            keys = ("absolute_power_work", "absolute_power_parts")
+            if "joint_work" not in met:
+                keys += ("kinetic_energy_work", "actuator_work", "actuator_work_parts", "joint_work")
+            met = {**met, **{k: again.get(k) for k in keys}}
         shares = met.get("work_shares") or {}
-        if (g.get("formulation") or {}).get("cost") in ("actuator_work", "joint_work") and met.get("actuator_work"):
+        cost = (g.get("formulation") or {}).get("cost")
+        if cost in ("actuator_work", "joint_work") and met.get("actuator_work"):
             shares = {k: v / met["actuator_work"] for k, v in (met.get("actuator_work_parts") or {}).items()}
+        elif cost == "absolute_power" and met.get("absolute_power_work"):
+            shares = {k: v / met["absolute_power_work"] for k, v in (met.get("absolute_power_parts") or {}).items()}
         dom = max(shares.items(), key=lambda kv: kv[1] if kv[1] is not None else -1.0, default=(None, None))
         mid, stance = math.nan, math.nan
         for t in g.get("transitions", []):
@@ -299,6 +309,7 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
         row.update({"stance_fraction": met.get("stance_fraction"), "dominant_part": dom[0], "dominant_share": dom[1],
                     "kinetic_energy_work": met.get("kinetic_energy_work", r.get("total_work")),
                     "actuator_work": met.get("actuator_work"), "joint_work": met.get("joint_work"),
+                    "absolute_power_work": met.get("absolute_power_work"),
                     "ground_positive_work": (met["actuator_work"] - met["joint_work"]
                                              if met.get("actuator_work") is not None
                                              and met.get("joint_work") is not None else None),
@@ -436,6 +447,7 @@ def read_summary(name: str, root: str | Path = ".") -> list[dict]:
 
 
 __all__ = [
+    "ACTUATOR_WORK",
     "CONVERGENCE_PAPER_POINTS",
     "CONVERGENCE_POINTS",
     "VARIANTS",

@@ -132,16 +132,17 @@ def refinement_section(root: str | Path = ".") -> str:
 
 
 def pooled_variants(formulation=None) -> list[str]:
-    """The study's variants computed under ``formulation`` (default: the default formulation),
-    each an independent search (or refinement pass) of the same problem at the points it covers."""
-    from .formulation import DEFAULT
+    """The study's variants computed under ``formulation`` (default: the actuator-work formulation,
+    ``study.ACTUATOR_WORK``, the one most variants computed), each an independent search (or
+    refinement pass) of the same problem at the points it covers."""
+    from .study import ACTUATOR_WORK
 
-    formulation = DEFAULT if formulation is None else formulation
+    formulation = ACTUATOR_WORK if formulation is None else formulation
     return [name for name, v in VARIANTS.items() if v.formulation == formulation]
 
 
 def pooled_section(all_rows: dict[str, list[dict]]) -> str:
-    """Every stored gait of the default formulation pooled over the variants that computed it:
+    """Every stored gait of the actuator-work formulation pooled over the variants that computed it:
     per model and speed the least CoT any of them found (its stride frequency, the variant, how
     many of them found a feasible gait at that point and the range of their CoT there), the
     articulated/rigid ratio per speed of those least CoT, and per model how far independent
@@ -149,7 +150,7 @@ def pooled_section(all_rows: dict[str, list[dict]]) -> str:
     same gait stored by two variants (one started from the other's store) counts once."""
     names = [n for n in pooled_variants() if all_rows.get(n)]
     if len(names) < 2:
-        return "Not computed yet (fewer than two variants of the default formulation have stored points)."
+        return "Not computed yet (fewer than two variants of the actuator-work formulation have stored points)."
     by = defaultdict(list)  # (model, speed, sf) -> [(cot, variant)]
     for n in names:
         for r in all_rows[n]:

@@ -74,8 +74,8 @@ def stance_ms(row: dict) -> float:
 
 def other_cot(row: dict, measure: str) -> float:
     """The cost of transport of a stored gait under ``measure`` (``"actuator_work"``,
-    ``"kinetic_energy_work"`` or ``"joint_work"``, all in the summary): that work over m g SL (the
-    models' 24 kg)."""
+    ``"kinetic_energy_work"``, ``"joint_work"`` or ``"absolute_power_work"``, all in the summary):
+    that work over m g SL (the models' 24 kg)."""
     w = row.get(measure)
     if w is None or not math.isfinite(w):
         return math.nan
@@ -99,7 +99,8 @@ def variant_section(name: str, rows: list[dict]) -> str:
     best = best_by_speed(rows)
     measures = {"actuator_work": ("actuator_work", "that gait's actuator-work CoT"),
                 "kinetic_energy": ("kinetic_energy_work", "that gait's eq. 3.11 CoT"),
-                "joint_work": ("joint_work", "that gait's joint-work CoT")}
+                "joint_work": ("joint_work", "that gait's joint-work CoT"),
+                "absolute_power": ("absolute_power_work", "that gait's absolute-power CoT")}
     others = [mv for c, mv in measures.items() if c != f.cost]
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
@@ -264,16 +265,21 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
             ground = [b["ground_positive_work"] / b["joint_work"] for b in bs
                       if b.get("joint_work") and math.isfinite(b.get("ground_positive_work", math.nan))]
             ground_share = float(np.mean(ground)) if ground else math.nan
+            through = [b["absolute_power_work"] / b["actuator_work"] for b in bs
+                       if b.get("actuator_work") and math.isfinite(b.get("absolute_power_work") or math.nan)]
+            reversal = float(np.mean(through)) if through else math.nan
             parts = defaultdict(int)
             for b in bs:
                 parts[b["dominant_part"]] += 1
             dom = ", ".join(f"{k} ×{n}" for k, n in sorted(parts.items(), key=lambda kv: -kv[1]))
             table.append([name, m, str(len(bs)), _f(cot, ".4f"), _f(stance, ".2f"), _f(stance_t, ".1f"),
-                          _f(imp, ".1f"), _f(mid, ".2f"), dom, _f(cancel, ".1f"), _f(ground_share, ".1f")])
+                          _f(imp, ".1f"), _f(mid, ".2f"), dom, _f(cancel, ".1f"), _f(ground_share, ".1f"),
+                          _f(reversal, ".1f")])
     return _table(["variant", "model", "speeds with a gait", "mean best CoT", "mean stance fraction",
                    "mean stance ms", "mean max vertical impulse N·s", "mean mid-flight joint impulse N·m·s",
                    "largest work share (count over speeds)", "mean actuator work / eq. 3.11 work",
-                   "mean ground's positive work / joints' work"], table)
+                   "mean ground's positive work / joints' work",
+                   "mean absolute power / actuator work"], table)
 
 
 def _back_ratio(best: dict, speed: float) -> float:
@@ -382,15 +388,16 @@ def render(root: str | Path = ".") -> str:
         else:
             lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
-    lines += ["## Each option against the default at the same points", "",
+    lines += ["## Each option against its baseline at the same points", "",
               "Each variant that changes one modelling choice of another (its baseline, both searched from scratch "
               "with the same pipeline) compared with it at the grid points both computed. `default_paper` changes "
               "none: against `default_searched` it is the same computation made again (its sweep took the points "
               "in another order, so its searches started from other neighbours' gaits), and its row measures how "
               "far a stored result still moves.", "",
               option_section(all_rows), ""]
-    lines += ["## Every search of the default formulation pooled", "",
-              "The variants of the default formulation are independent searches of the same problem (other "
+    lines += ["## Every search of the actuator-work formulation pooled", "",
+              "The variants of the actuator-work formulation (the default until 2026-12-22: each joint impulse "
+              "booked at its net work) are independent searches of the same problem (other "
               "starts, other orders of neighbours' seeds, other budgets); each stored gait is a complete, "
               "re-checkable stride, so at each point the cheapest of them is the best gait the project knows "
               "and the disagreement between them is the search noise left in any one variant.", "",
