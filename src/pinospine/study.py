@@ -86,7 +86,8 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
     Variant("default", ACTUATOR_WORK, False,
             "the actuator-work formulation (the default until 2026-12-22): free timing, physical torque mapping, "
             "joint ranges, the cost of transport from every actuator's absolute work, each joint impulse at its net "
-            "work (computed from the `kinetic_energy` variant's gaits by the refinement pass)", source="kinetic_energy"),
+            "work (computed from the `kinetic_energy` variant's gaits by the refinement pass)",
+            source="kinetic_energy"),
     Variant("joint_work", Formulation(cost="joint_work"), False,
             "the default without the ground's positive work charged to the actuators: the joint impulses' and "
             "stance torques' absolute work only (computed from the `kinetic_energy` variant's gaits by the "
