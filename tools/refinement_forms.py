@@ -5,7 +5,7 @@ The cost of transport sums absolute values (each joint impulse's work under the 
 cost), each with a kink where its term crosses zero. :func:`pinospine.refine_gait` offers three
 treatments (``absolute=``): ``direct`` (the cost itself, kinks and all), ``epigraph`` (one
 slack per term, two smooth inequalities each) and ``chained`` (half the budget direct, the rest
-in epigraph form from where it ended). ``--compute`` refines, under the default (actuator-work)
+in epigraph form from where it ended). ``--compute`` refines, under the actuator-work
 formulation and with 1500 evaluations each, the stored eq. 3.11 study gait (docs/study/
 kinetic_energy.jsonl.gz, the starts the `default` study variant is computed from) at every
 convergence point (:data:`pinospine.study.CONVERGENCE_POINTS`) with each form, writes
@@ -56,12 +56,13 @@ def _one(args) -> list[dict]:
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     import pinospine as ps
+    from pinospine.study import ACTUATOR_WORK  # the measure its stored results were computed under
 
     (model, v, sf), x = args
     rows = []
     for form in FORMS:
         t0 = time.perf_counter()
-        ref = ps.refine_gait(model, v, sf, x, budget=BUDGET, absolute=form)
+        ref = ps.refine_gait(model, v, sf, x, budget=BUDGET, absolute=form, formulation=ACTUATOR_WORK)
         rows.append({"model": model, "speed": v, "stride_frequency": sf, "start": ref.start.cost_of_transport,
                      "form": form, "feasible": int(bool(ref.gait.feasible)),
                      "cost_of_transport": ref.gait.cost_of_transport, "evaluations": ref.evaluations,

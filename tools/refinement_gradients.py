@@ -3,7 +3,7 @@
 
 For each point the start is the `kinetic_energy` study variant's stored gait
 (docs/study/kinetic_energy.jsonl.gz: eq. 3.11's optimum, the kind of start the `default` variant
-is refined from). It is refined under the default formulation (actuator work) with
+is refined from). It is refined under the actuator-work formulation (the default then) with
 ``refine_gait(gradients="exact")`` and ``gradients="differences"``, the same budget. The tool
 prints one markdown row per point and method: the start's cost of transport, the result's, the
 evaluations used, SLSQP's iterations and why it stopped, and the wall time.
@@ -34,6 +34,7 @@ def start(model: str, speed: float, sf: float) -> list[float]:
 
 def main(argv=None) -> int:
     import pinospine as ps
+    from pinospine.study import ACTUATOR_WORK  # the measure its stored results were computed under
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=int, default=1500, help="evaluations per refinement (default: %(default)s)")
@@ -45,7 +46,8 @@ def main(argv=None) -> int:
         x = start(model, speed, sf)
         for method in ("exact", "differences"):
             t0 = time.perf_counter()
-            r = ps.refine_gait(model, speed, sf, x, budget=args.budget, gradients=method)
+            r = ps.refine_gait(model, speed, sf, x, budget=args.budget, gradients=method,
+                               formulation=ACTUATOR_WORK)
             print(f"| {model} | {speed:g} | {sf:g} | {method} | {r.start.cost_of_transport:.4f} | "
                   f"{r.gait.cost_of_transport:.4f} | {r.gait.feasible} | {r.evaluations} | {r.iterations} | "
                   f"{r.status} | {time.perf_counter() - t0:.1f} |", flush=True)
