@@ -52,7 +52,9 @@ def rows(rev: str, rounds: int = 15) -> list[dict]:
     for name in ("rigid", "articulated"):
         ref = reference(name)
         m = ref.model
-        g = ps.evaluate_gait(m, ref.speed, ref.stride_frequency, ref.x, table=FixedPointTable(None), samples_per_step=1)
+        # (the actuator work, which revisions before the absolute power know too)
+        g = ps.evaluate_gait(m, ref.speed, ref.stride_frequency, ref.x, table=FixedPointTable(None), samples_per_step=1,
+                             cost="actuator_work")
         a, b = old(m, g), new(m, g)
         worst = max(float(np.max(np.abs(a[k] - b[k])) / max(1e-12, float(np.max(np.abs(a[k]))))) for k in a)
         ratios, t_old, t_new = [], [], []

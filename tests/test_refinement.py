@@ -75,7 +75,8 @@ def test_refinement_lowers_the_cost_keeps_feasibility_and_passes_the_independent
                                                                                rel=1e-9)
     assert ref.gait.feasible
     assert ref.improved, ref.status
-    # measured: 0.412 -> 0.351 within 400 evaluations at this point under the actuator-work cost
+    # measured: 0.412 -> 0.351 within 400 evaluations at this point under the actuator-work cost, the
+    # default then
     # (0.193 -> 0.103 under eq. 3.11's; a slope annealing never walks)
     assert ref.gait.cost_of_transport < 0.9 * ref.start.cost_of_transport
     assert ref.evaluations <= 400

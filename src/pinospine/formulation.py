@@ -128,7 +128,7 @@ class Formulation:
         return json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
 
     def label(self) -> str:
-        """Short human-readable name, e.g. ``free timing, joint limits`` (non-physical options
+        """Short human-readable name, e.g. ``free timing, joint limits, absolute-power CoT`` (non-physical options
         say so)."""
         parts = [f"{self.timing.replace('_', '-')} timing", "joint limits" if self.joint_limits else "no joint limits"]
         if self.torque_mapping != "physical":
@@ -143,6 +143,8 @@ class Formulation:
             parts.append("joint-work CoT")
         elif self.cost == "absolute_power":
             parts.append("absolute-power CoT")
+        elif self.cost == "actuator_work":
+            parts.append("actuator-work CoT")
         return ", ".join(parts)
 
 

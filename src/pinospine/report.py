@@ -332,8 +332,8 @@ def _pair_section(page: _Page, gaits: _Gaits, key: str, pair: tuple[str, str], r
                     f"{', '.join(f'{s:g}' for s in speeds)} m/s: stick-figure time lapse of the stride (stance foot "
                     "marked)")
         page.figure(f"{key}/best_gaits_energy{suffix}.png", lambda: _best_energy(gaits, chosen, title),
-                    "Kinetic and potential energy through the stride of the same best gaits (legend: both measures "
-                    "of each gait's work, eq. 3.11 and the actuators')")
+                    "Kinetic and potential energy through the stride of the same best gaits (legend: the measures "
+                    "of each gait's work, eq. 3.11's, the actuators' and the absolute power)")
 
 
 def _model_section(page: _Page, gaits: _Gaits, key: str, m: str, rows, title: str) -> None:
@@ -363,7 +363,7 @@ def _model_section(page: _Page, gaits: _Gaits, key: str, m: str, rows, title: st
                 lambda: _gait_figure(gaits, picked, stride_figures.plot_energy_through_stride,
                                      f"{m}, {speed:g} m/s: energy through the stride{title}"),
                 f"Potential and kinetic energy through the stride at {speed:g} m/s for a few stride frequencies "
-                "(legend: both measures of each gait's work, eq. 3.11 and the actuators')")
+                "(legend: the measures of each gait's work, eq. 3.11's, the actuators' and the absolute power)")
     page.figure(f"{key}/{m}_transition_energy_{speed:g}ms.png",
                 lambda: _gait_figure(gaits, picked, stride_figures.plot_transition_energy,
                                      f"{m}, {speed:g} m/s: kinetic-energy change at each transition{title}"),

@@ -89,27 +89,27 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "work (computed from the `kinetic_energy` variant's gaits by the refinement pass)",
             source="kinetic_energy"),
     Variant("joint_work", Formulation(cost="joint_work"), False,
-            "the default without the ground's positive work charged to the actuators: the joint impulses' and "
+            "`default` without the ground's positive work charged to the actuators: the joint impulses' and "
             "stance torques' absolute work only (computed from the `kinetic_energy` variant's gaits by the "
             "refinement pass, then from its neighbours')", source="kinetic_energy"),
     Variant("kinetic_energy", Formulation(cost=KINETIC_ENERGY), False,
-            "the default with the dissertation's cost of transport, eq. 3.11's kinetic-energy changes (the "
-            "project's default before the actuator-work cost)"),
+            "`default` with the dissertation's cost of transport, eq. 3.11's kinetic-energy changes "
+            "(the project's default before the actuator-work cost)"),
     Variant("legacy", LEGACY, True, "the formulation before the options: mean-speed timing, no joint ranges, "
             "eq. 3.11's cost"),
     Variant("dissertation_mapping", Formulation("mean_speed", "dissertation", False, None, KINETIC_ENERGY), True,
             "the dissertation's formulation as written: mean-speed timing, Appendix B's NON-PHYSICAL torque "
             "mapping, no joint ranges, eq. 3.11's cost"),
     Variant("mean_speed", Formulation("mean_speed", "physical", True, None, "actuator_work"), True,
-            "the default with mean-speed timing, searched from scratch with the refinement: isolates what free "
+            "`default` with mean-speed timing, searched from scratch with the refinement: isolates what free "
             "timing changes (compare `default_searched` at the same points)",
             refine=True, baseline="default_searched"),
     Variant("no_joint_limits", Formulation("free", "physical", False, None, "actuator_work"), True,
-            "the default without the anatomical joint ranges, searched from scratch with the refinement: isolates "
+            "`default` without the anatomical joint ranges, searched from scratch with the refinement: isolates "
             "what the ranges change (compare `default_searched` at the same points)",
             refine=True, baseline="default_searched"),
     Variant("force_limit_work", Formulation("free", "physical", True, 50.0, "actuator_work"), True,
-            "the default with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint, searched from "
+            "`default` with the 50 N*s foot impulse bound of §3.1.8.1 as a search constraint, searched from "
             "scratch with the refinement",
             refine=True, baseline="default_searched"),
     Variant("dissertation_work", Formulation("mean_speed", "dissertation", False, None, "actuator_work"), True,
@@ -129,7 +129,7 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "seeds): the pipeline that reaches the best found at the convergence points in 16-17 of 18 searches",
             refine=True),
     Variant("min_stance", Formulation(cost="actuator_work", min_stance=MIN_STANCE), True,
-            "the default with every stance lasting at least 20 ms (`min_stance=0.02`), on every other speed and on "
+            "`default` with every stance lasting at least 20 ms (`min_stance=0.02`), on every other speed and on "
             "stride frequencies 0.9-5.7 /s for both backs: the cheapest gaits of `common_grid` shrink their stances "
             "to 1-5 ms, down to the 1 ms numerical floor of every phase (docs/formulation.md, \"Shortest stance\")",
             refine=True, baseline="common_grid", extra_frequencies=_MIN_STANCE_EXTRA),

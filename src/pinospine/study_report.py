@@ -72,6 +72,11 @@ def stance_ms(row: dict) -> float:
     return 1e3 * row["stance_fraction"] / row["stride_frequency"] / 2.0
 
 
+# the summary column of each cost measure
+MEASURE_COLUMN = {"actuator_work": "actuator_work", "kinetic_energy": "kinetic_energy_work",
+                  "joint_work": "joint_work", "absolute_power": "absolute_power_work"}
+
+
 def other_cot(row: dict, measure: str) -> float:
     """The cost of transport of a stored gait under ``measure`` (``"actuator_work"``,
     ``"kinetic_energy_work"``, ``"joint_work"`` or ``"absolute_power_work"``, all in the summary):
@@ -300,7 +305,13 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
         def key(r):
             return r["model"], round(r["speed"], 6), round(r["stride_frequency"], 6)
 
-        base = {key(r): r for r in all_rows[v.baseline]}
+        base_rows = all_rows[v.baseline]
+        if VARIANTS[v.baseline].formulation.cost != v.formulation.cost:
+            # another measure than the baseline's: the baseline's gaits measured the variant's way
+            # (their summary column), so that the ratio is the re-optimisation's, not the measure's
+            column = MEASURE_COLUMN[v.formulation.cost]
+            base_rows = [dict(b, cost_of_transport=other_cot(b, column)) for b in base_rows]
+        base = {key(r): r for r in base_rows}
         pairs = [(r, base[key(r)]) for r in all_rows[name] if key(r) in base]
         for m in MODELS:
             both = [(a, b) for a, b in pairs if a["model"] == m and a["feasible"] and b["feasible"]
@@ -334,7 +345,10 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
                     "mean stance fraction (variant / baseline)",
                     "mean max vertical impulse N·s (variant / baseline)"], table)
             + "\n\nArticulated/rigid ratio of the best CoT per speed over the points feasible in both, under the "
-              "variant (and under its baseline):\n\n" + "\n".join(ratios))
+              "variant (and under its baseline):\n\n" + "\n".join(ratios)
+            + "\n\nA variant measured by another cost than its baseline's (`absolute_power` against `common_grid`) "
+              "is compared with the baseline's gaits measured its way (the baseline's summary column of that "
+              "measure): its ratios are what re-optimising under the measure changed, not the change of measure.")
 
 
 def render(root: str | Path = ".") -> str:
