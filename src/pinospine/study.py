@@ -164,6 +164,13 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "from `common_grid`'s gaits by the refinement pass, then from its neighbours'; docs/formulation.md)",
             source="common_grid", baseline="common_grid", refine=True,
             extra_frequencies=_COMMON_EXTRA),
+    Variant("absolute_power_paper", Formulation(cost="absolute_power"), False,
+            "the default formulation (the absolute power) on the dissertation's grid exactly as `pinospine sweep "
+            "--preset paper` computes it, searched from scratch (annealing, each search ending with the local "
+            "refinement, escalating quick -> standard -> paper while infeasible): the end-to-end measurement of the "
+            "paper preset under the default, and against `absolute_power` (started from `common_grid`'s gaits) "
+            "whether the answer depends on where the searches started", refine=True, preset="paper",
+            baseline="absolute_power"),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
