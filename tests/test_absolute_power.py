@@ -98,6 +98,10 @@ def test_absolute_power_changes_the_cost_only_and_rechecks_independently(kind):
         reversing += int((~keeps & (np.abs(through - net) > 1e-3)).sum())
     assert reversing > 0
     assert b.metrics["absolute_power_work"] > b.metrics["actuator_work"]
+    # split by who spends it: every joint and the ground's charged push-off work, summing to the whole
+    split = b.metrics["absolute_power_by_actuator"]
+    assert set(split) == set(m.joints) | {"ground"} and min(split.values()) >= 0.0
+    assert sum(split.values()) == pytest.approx(b.metrics["absolute_power_work"], rel=1e-12)
     out = recheck(json.loads(b.to_json()))  # every impulse integrated through, independently
     assert out["cost_of_transport"] == pytest.approx(b.cost_of_transport, rel=1e-4)
     assert out["absolute_power_work"] == pytest.approx(b.metrics["absolute_power_work"], rel=1e-4)

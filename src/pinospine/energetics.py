@@ -183,6 +183,23 @@ def absolute_power(m, phases, transitions, stance_torque, act_parts=None) -> tup
     return float(sum(parts.values())), parts
 
 
+def absolute_power_by_actuator(m, transitions, stance_torque, act_parts) -> dict[str, float]:
+    """The absolute power of :func:`absolute_power` split by who spends it (J): each joint (its
+    impulses through every transition, and, for a stance hip, its torque over the stance) and
+    ``"ground"`` (the ground's positive work at the stance transitions, charged to the legs'
+    actuators). Sums to the absolute power."""
+    out = dict.fromkeys(m.joints, 0.0)
+    out["ground"] = 0.0
+    for t in transitions.values():
+        for j, v in zip(m.joints, np.abs(impulse_powers(m, t)), strict=True):
+            out[j] += float(v)
+        out["ground"] += max(contact_work(m, t), 0.0)
+    for lab, tq in stance_torque.items():
+        ((j, _g),) = tq.items()
+        out[j] += act_parts[lab]
+    return out
+
+
 def integration_errors(phases) -> list[float]:
     """Per phase, the fixed point's end state (shooting grid) against the trajectory's
     (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
@@ -195,5 +212,5 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["absolute_power", "actuator_work", "contact_work", "impulse_powers", "integration_errors", "joint_columns",
-           "selection_objective", "stride_metrics", "through_impulse"]
+__all__ = ["absolute_power", "absolute_power_by_actuator", "actuator_work", "contact_work", "impulse_powers",
+           "integration_errors", "joint_columns", "selection_objective", "stride_metrics", "through_impulse"]

@@ -24,7 +24,7 @@ import pinocchio as pin
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
-from .energetics import absolute_power, actuator_work, selection_objective, stride_metrics
+from .energetics import absolute_power, absolute_power_by_actuator, actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
@@ -476,6 +476,8 @@ class StrideProblem:
         metrics["joint_work"] = joint_work
         metrics["absolute_power_work"] = abs_work
         metrics["absolute_power_parts"] = abs_parts
+        metrics["absolute_power_by_actuator"] = absolute_power_by_actuator(m, transitions, self.stance_torque,
+                                                                           act_parts)
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

@@ -177,7 +177,8 @@ SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_o
            "violation_measure", "max_impulse_force", "max_vertical_impulse", "max_impulsive_torque",
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
            "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
-           "joint_work", "ground_positive_work", "absolute_power_work", "budget", "rng", "restarts",
+           "joint_work", "ground_positive_work", "absolute_power_work", "absolute_power_hips", "absolute_power_knees",
+           "absolute_power_spine", "absolute_power_ground", "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
 
@@ -276,6 +277,17 @@ def write_outputs(name: str, root: str | Path = ".") -> int:
     return len(rows)
 
 
+def _by_actuator(parts: dict | None) -> dict:
+    """The summary's split of the absolute power (J): hips, knees, spine (0 for a rigid back) and
+    the ground's positive work charged to the legs (``energetics.absolute_power_by_actuator``)."""
+    if not parts:
+        return dict.fromkeys(("absolute_power_hips", "absolute_power_knees", "absolute_power_spine",
+                              "absolute_power_ground"))
+    return {"absolute_power_hips": parts.get("hip_rear", 0.0) + parts.get("hip_front", 0.0),
+            "absolute_power_knees": parts.get("knee_rear", 0.0) + parts.get("knee_front", 0.0),
+            "absolute_power_spine": parts.get("spine", 0.0), "absolute_power_ground": parts.get("ground", 0.0)}
+
+
 def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
     """One summary dict per stored point (final stage) of ``formulation``, with what the
     report needs from its gait document (stance fraction, the part of the stride that does the
@@ -286,14 +298,14 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
             continue
         g = json.loads(r["gait"])
         met = g.get("metrics") or {}
-        if r["complete"] and ("joint_work" not in met or "absolute_power_work" not in met):
+        if r["complete"] and ("joint_work" not in met or "absolute_power_by_actuator" not in met):
             # stored before the four measures were reported as they are now (the actuator work
             # charged with the ground's positive work; the absolute power): measured on the
             # re-evaluated gait
             from .gait import reevaluate
 
             again = reevaluate(g).metrics
-            keys = ("absolute_power_work", "absolute_power_parts")
+            keys = ("absolute_power_work", "absolute_power_parts", "absolute_power_by_actuator")
             if "joint_work" not in met:
                 keys += ("kinetic_energy_work", "actuator_work", "actuator_work_parts", "joint_work")
             met = {**met, **{k: again.get(k) for k in keys}}
@@ -318,6 +330,7 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
                     "kinetic_energy_work": met.get("kinetic_energy_work", r.get("total_work")),
                     "actuator_work": met.get("actuator_work"), "joint_work": met.get("joint_work"),
                     "absolute_power_work": met.get("absolute_power_work"),
+                    **_by_actuator(met.get("absolute_power_by_actuator")),
                     "ground_positive_work": (met["actuator_work"] - met["joint_work"]
                                              if met.get("actuator_work") is not None
                                              and met.get("joint_work") is not None else None),

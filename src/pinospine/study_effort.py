@@ -141,16 +141,17 @@ def pooled_variants(formulation=None) -> list[str]:
     return [name for name, v in VARIANTS.items() if v.formulation == formulation]
 
 
-def pooled_section(all_rows: dict[str, list[dict]]) -> str:
-    """Every stored gait of the actuator-work formulation pooled over the variants that computed it:
+def pooled_section(all_rows: dict[str, list[dict]], formulation=None) -> str:
+    """Every stored gait of ``formulation`` (default: the actuator-work formulation, as
+    :func:`pooled_variants`) pooled over the variants that computed it:
     per model and speed the least CoT any of them found (its stride frequency, the variant, how
     many of them found a feasible gait at that point and the range of their CoT there), the
     articulated/rigid ratio per speed of those least CoT, and per model how far independent
     searches of one point disagree (max / min CoT over the variants feasible at the point). The
     same gait stored by two variants (one started from the other's store) counts once."""
-    names = [n for n in pooled_variants() if all_rows.get(n)]
+    names = [n for n in pooled_variants(formulation) if all_rows.get(n)]
     if len(names) < 2:
-        return "Not computed yet (fewer than two variants of the actuator-work formulation have stored points)."
+        return "Not computed yet (fewer than two variants of this formulation have stored points)."
     by = defaultdict(list)  # (model, speed, sf) -> [(cot, variant)]
     for n in names:
         for r in all_rows[n]:

@@ -14,12 +14,14 @@ from pathlib import Path
 import numpy as np
 
 from .constraints import IMPULSE_LIMIT
+from .formulation import Formulation
 from .markdown_tables import _f, _table
 from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
 from .study_effort import convergence_section, pooled_section, refinement_section
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
+ABSOLUTE_POWER = Formulation(cost="absolute_power")  # the default formulation since 2026-12-22
 MODELS = ("rigid", "articulated")
 MASS = 24.0  # kg, both built-in models (docs/models.md)
 
@@ -287,6 +289,35 @@ def mechanism(all_rows: dict[str, list[dict]]) -> str:
                    "mean absolute power / actuator work"], table)
 
 
+def actuator_split(all_rows: dict[str, list[dict]]) -> str:
+    """Per variant measured by the absolute power, model and speed: the best gait's stride
+    frequency, CoT and absolute power per stride, and the shares of it spent by the hips, the
+    knees, the spine and the ground's charged positive work (summary columns
+    ``absolute_power_*``); "" when no such variant has rows."""
+    table = []
+    for name, rows in all_rows.items():
+        if not rows or VARIANTS[name].formulation.cost != "absolute_power":
+            continue
+        best = best_by_speed(rows)
+        for m in MODELS:
+            for sp in VARIANTS[name].speeds():
+                b = best.get((m, sp))
+                if b is None:
+                    continue
+                total = b.get("absolute_power_work")
+                cells = [b.get(f"absolute_power_{k}") for k in ("hips", "knees", "spine", "ground")]
+                if total is None or not math.isfinite(total) or total <= 0 or any(
+                        c is None or not math.isfinite(c) for c in cells):
+                    continue
+                table.append([f"`{name}`", m, _f(sp, "g"), _f(b["stride_frequency"], "g"),
+                              _f(b["cost_of_transport"], ".4f"), _f(total, ".1f")]
+                             + [_f(100 * c / total, ".0f") for c in cells])
+    if not table:
+        return ""
+    return _table(["variant", "model", "speed m/s", "SF 1/s", "best CoT", "absolute power J per stride", "hips %",
+                   "knees %", "spine %", "ground %"], table)
+
+
 def _back_ratio(best: dict, speed: float) -> float:
     """Articulated/rigid ratio of the best CoT at ``speed`` in a :func:`best_by_speed` dict."""
     a, r = best.get(("articulated", speed)), best.get(("rigid", speed))
@@ -402,6 +433,12 @@ def render(root: str | Path = ".") -> str:
         else:
             lines += [f"### `{name}` — {VARIANTS[name].purpose}", "", "Not computed yet.", ""]
     lines += ["## What differs between the variants", "", mechanism({k: r for k, r in all_rows.items() if r}), ""]
+    split = actuator_split(all_rows)
+    if split:
+        lines += ["Where the absolute power goes at each back's best gaits, in the variants measured by it (the "
+                  "hips' and knees' impulses and stance torques, the spine's impulses, and the ground's positive "
+                  "work at the push-offs, charged to the legs; shares of the stride's absolute power):", "",
+                  split, ""]
     lines += ["## Each option against its baseline at the same points", "",
               "Each variant that changes one modelling choice of another (its baseline, both searched from scratch "
               "with the same pipeline) compared with it at the grid points both computed. `default_paper` changes "
@@ -416,6 +453,13 @@ def render(root: str | Path = ".") -> str:
               "re-checkable stride, so at each point the cheapest of them is the best gait the project knows "
               "and the disagreement between them is the search noise left in any one variant.", "",
               pooled_section(all_rows), ""]
+    lines += ["## Every search of the default formulation (the absolute power) pooled", "",
+              "The same pooling over the variants measured by the absolute power, the default since 2026-12-22: "
+              "`absolute_power` (every `common_grid` gait refined under it, both backs over 0.9–6.0 strides/s) and "
+              "`absolute_power_paper` (the dissertation's grid searched from scratch with the paper preset; the "
+              "rigid back only up to 3.0 strides/s there). Where the two disagree, the least is the best gait "
+              "known and the disagreement is how far either one alone is from it.", "",
+              pooled_section(all_rows, ABSOLUTE_POWER), ""]
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
