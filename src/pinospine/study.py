@@ -171,6 +171,12 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "paper preset under the default, and against `absolute_power` (started from `common_grid`'s gaits) "
             "whether the answer depends on where the searches started", refine=True, preset="paper",
             baseline="absolute_power"),
+    Variant("absolute_power_searched", Formulation(cost="absolute_power"), False,
+            "the default formulation (the absolute power) on `common_grid`'s grid (both backs over 0.9-6.0 "
+            "strides/s) searched from scratch, each search ending with the local refinement: whether the rigid "
+            "back's cheapest gaits above the dissertation's range (3.6-4.2 strides/s in `absolute_power`) survive "
+            "a search that did not start from the actuator-work optima", refine=True, baseline="absolute_power",
+            extra_frequencies=_COMMON_EXTRA),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
