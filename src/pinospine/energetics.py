@@ -160,13 +160,17 @@ def impulse_powers(m, t: TransitionResult) -> np.ndarray:
     return imp * through_impulse(a, b)[0]
 
 
-def absolute_power(m, phases, transitions, stance_torque, act_parts=None) -> tuple[float, dict[str, float]]:
-    """Every actuator's ``∫ |power| dt`` over the stride (J) and its parts by transition and stance
-    (the ``cost="absolute_power"`` measure, docs/formulation.md "The cost of transport's
-    measure"): at each transition the sum over joints of ``|I_j| ∫_0^1 |rate(s)| ds`` with the
-    rate moving linearly through the impulse (:func:`through_impulse`), plus the ground's work
-    there when positive, as in :func:`actuator_work`; in each stance the hip torque's absolute
-    work, :func:`actuator_work`'s (``act_parts``, computed when not given).
+def absolute_power(m, phases, transitions, stance_torque,
+                   act_parts=None) -> tuple[float, dict[str, float], dict[str, float]]:
+    """Every actuator's ``∫ |power| dt`` over the stride (J), its parts by transition and stance,
+    and the same split by who spends it (the ``cost="absolute_power"`` measure, docs/formulation.md
+    "The cost of transport's measure"): at each transition the sum over joints of ``|I_j| ∫_0^1
+    |rate(s)| ds`` with the rate moving linearly through the impulse (:func:`through_impulse`),
+    plus the ground's work there when positive, as in :func:`actuator_work`; in each stance the
+    hip torque's absolute work, :func:`actuator_work`'s (``act_parts``, computed when not given).
+    Returns ``(total, parts, by_actuator)``, ``by_actuator`` keyed by joint (its impulses, and for
+    a stance hip its torque over the stance) and ``"ground"`` (the charged positive ground work);
+    both splits sum to the total.
 
     It differs from :func:`actuator_work` only where an impulse reverses a joint's rate: the
     mean-rate rule books ``|I (a + b) / 2|``, the net of the negative work before the reversal
@@ -175,29 +179,20 @@ def absolute_power(m, phases, transitions, stance_torque, act_parts=None) -> tup
     if act_parts is None:
         act_parts = actuator_work(m, phases, transitions, stance_torque)[1]
     parts: dict[str, float] = {}
+    by = dict.fromkeys(m.joints, 0.0)
+    by["ground"] = 0.0
     for lab, t in transitions.items():
         ground = max(contact_work(m, t), 0.0)
-        parts[lab] = float(np.abs(impulse_powers(m, t)).sum()) + ground
-    for lab in stance_torque:
-        parts[lab] = act_parts[lab]
-    return float(sum(parts.values())), parts
-
-
-def absolute_power_by_actuator(m, transitions, stance_torque, act_parts) -> dict[str, float]:
-    """The absolute power of :func:`absolute_power` split by who spends it (J): each joint (its
-    impulses through every transition, and, for a stance hip, its torque over the stance) and
-    ``"ground"`` (the ground's positive work at the stance transitions, charged to the legs'
-    actuators). Sums to the absolute power."""
-    out = dict.fromkeys(m.joints, 0.0)
-    out["ground"] = 0.0
-    for t in transitions.values():
-        for j, v in zip(m.joints, np.abs(impulse_powers(m, t)), strict=True):
-            out[j] += float(v)
-        out["ground"] += max(contact_work(m, t), 0.0)
+        powers = np.abs(impulse_powers(m, t)).tolist()
+        for j, v in zip(m.joints, powers, strict=True):
+            by[j] += v
+        by["ground"] += ground
+        parts[lab] = float(sum(powers)) + ground
     for lab, tq in stance_torque.items():
         ((j, _g),) = tq.items()
-        out[j] += act_parts[lab]
-    return out
+        parts[lab] = act_parts[lab]
+        by[j] += act_parts[lab]
+    return float(sum(parts.values())), parts, by
 
 
 def integration_errors(phases) -> list[float]:
@@ -212,5 +207,5 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["absolute_power", "absolute_power_by_actuator", "actuator_work", "contact_work", "impulse_powers",
+__all__ = ["absolute_power", "actuator_work", "contact_work", "impulse_powers",
            "integration_errors", "joint_columns", "selection_objective", "stride_metrics", "through_impulse"]

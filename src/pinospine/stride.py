@@ -24,7 +24,7 @@ import pinocchio as pin
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
-from .energetics import absolute_power, absolute_power_by_actuator, actuator_work, selection_objective, stride_metrics
+from .energetics import absolute_power, actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
@@ -456,7 +456,7 @@ class StrideProblem:
         ke_work = float(sum(parts.values()))
         act_work, act_parts, ground_charged = actuator_work(m, phases, transitions, self.stance_torque)
         joint_work = act_work - ground_charged
-        abs_work, abs_parts = absolute_power(m, phases, transitions, self.stance_torque, act_parts)
+        abs_work, abs_parts, abs_by = absolute_power(m, phases, transitions, self.stance_torque, act_parts)
         # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
         # positive work charged to them) with each joint impulse booked at its net work or
         # through it (absolute power), eq. 3.11's kinetic-energy changes, or the joints' and
@@ -476,8 +476,7 @@ class StrideProblem:
         metrics["joint_work"] = joint_work
         metrics["absolute_power_work"] = abs_work
         metrics["absolute_power_parts"] = abs_parts
-        metrics["absolute_power_by_actuator"] = absolute_power_by_actuator(m, transitions, self.stance_torque,
-                                                                           act_parts)
+        metrics["absolute_power_by_actuator"] = abs_by
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

@@ -285,7 +285,7 @@ def write_outputs(name: str, root: str | Path = ".") -> int:
 
 def _by_actuator(parts: dict | None) -> dict:
     """The summary's split of the absolute power (J): hips, knees, spine (0 for a rigid back) and
-    the ground's positive work charged to the legs (``energetics.absolute_power_by_actuator``)."""
+    the ground's positive work charged to the legs (``energetics.absolute_power``'s split by actuator)."""
     if not parts:
         return dict.fromkeys(("absolute_power_hips", "absolute_power_knees", "absolute_power_spine",
                               "absolute_power_ground"))
