@@ -102,6 +102,19 @@ def test_convergence_refuses_unknown_budgets_and_models(tmp_path):
         assert set(pts) <= set(study.CONVERGENCE_POINTS[m])
 
 
+def test_convergence_adds_the_common_grid_points_only_where_the_grid_has_them():
+    from pinospine import study
+
+    assert study.convergence_points("default") == study.CONVERGENCE_POINTS  # the dissertation's grid
+    common = study.convergence_points("absolute_power")  # common_grid's stride frequencies
+    for m, pts in study.CONVERGENCE_POINTS.items():
+        assert common[m] == pts + study.CONVERGENCE_COMMON_POINTS[m]
+    # the thin grid (every other speed) of absolute_power_min_stance has 6 m/s but not 7.5 m/s
+    thin = study.convergence_points("absolute_power_min_stance")
+    assert thin["rigid"] == study.CONVERGENCE_POINTS["rigid"] + ((6.0, 3.9),)
+    assert thin["articulated"] == study.CONVERGENCE_POINTS["articulated"] + ((6.0, 1.5),)
+
+
 def _row(model, speed, sf, cot, feasible=True, stance=0.1, imp=20.0):
     return {"model": model, "speed": speed, "stride_frequency": sf, "feasible": 1.0 if feasible else 0.0,
             "cost_of_transport": cot, "stance_fraction": stance, "max_vertical_impulse": imp}

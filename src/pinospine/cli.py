@@ -146,10 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     im.set_defaults(func=cmd_import)
 
     st = _sub(sub, "study", "the rigid-versus-spine study under each formulation variant (docs/study.md)")
-    st.add_argument("action", choices=["run", "refine", "convergence", "outputs", "report"],
+    st.add_argument("action", choices=["run", "refine", "convergence", "mechanism", "outputs", "report"],
                     help="run: compute (or continue) variants for --minutes and write their docs/study files; "
                          "refine: refine every stored gait locally (SLSQP) and rewrite those files; "
-                         "convergence: best CoT against budget and rng at six points per model; "
+                         "convergence: best CoT against budget and rng at six (or eight) points per model; "
+                         "mechanism: the ground ledger of the variants' best and shared-frequency gaits "
+                         "(docs/study/mechanism-<variant>.csv); "
                          "outputs: rewrite those files from the databases; report: write docs/study.md")
     st.add_argument("variant", nargs="*", default=["default"], help="variant names (pinospine.study.VARIANTS)")
     st.add_argument("--minutes", type=float, default=60.0, help="no point starts after this (default: %(default)s)")

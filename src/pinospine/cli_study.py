@@ -45,6 +45,12 @@ def cmd_study(args) -> int:
                                   points=study.CONVERGENCE_PAPER_POINTS if args.paper_points else None)
             print(f"{name}: {n} searches")
         return 0
+    if args.action == "mechanism":
+        from pinospine.study_mechanism import write_mechanism
+
+        for name in args.variant:
+            print(f"{name}: wrote {write_mechanism(name)}")
+        return 0
     if args.action == "outputs":
         for name in args.variant:
             print(f"{name}: {study.write_outputs(name)} points")

@@ -177,6 +177,13 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "back's cheapest gaits above the dissertation's range (3.6-4.2 strides/s in `absolute_power`) survive "
             "a search that did not start from the actuator-work optima", refine=True, baseline="absolute_power",
             extra_frequencies=_COMMON_EXTRA),
+    # the shortest-stance bound under the absolute power: its optima still shrink their stances to 1-26 ms
+    Variant("absolute_power_min_stance", Formulation(cost="absolute_power", min_stance=MIN_STANCE), True,
+            "the default formulation (the absolute power) with every stance lasting at least 20 ms "
+            "(`min_stance=0.02`), on `min_stance`'s grid (every other speed, 0.9-5.7 strides/s for both backs): "
+            "whether the answer under the absolute power survives stances long enough to be more than a pair of "
+            "impulses (computed from `min_stance`'s gaits, which already keep the bound, by the refinement pass)",
+            source="min_stance", baseline="absolute_power", refine=True, extra_frequencies=_MIN_STANCE_EXTRA),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
@@ -353,6 +360,13 @@ CONVERGENCE_POINTS = {
     "rigid": ((6.0, 1.2), (6.0, 2.4), (7.5, 1.5), (7.5, 2.7), (9.0, 1.2), (9.0, 2.4)),
     "articulated": ((6.0, 2.43), (6.0, 3.81), (7.5, 2.89), (7.5, 4.27), (9.0, 2.43), (9.0, 3.81)),
 }
+# Two more per model where the absolute power's cheapest gaits lie, outside each back's range on the
+# dissertation's grid (rigid 3.6-4.2, articulated 1.2-2.2 strides/s at 6-8 m/s in `absolute_power`):
+# searched as well for a variant whose grid has them (`common_grid`'s stride frequencies)
+CONVERGENCE_COMMON_POINTS = {
+    "rigid": ((6.0, 3.9), (7.5, 3.9)),
+    "articulated": ((6.0, 1.5), (7.5, 1.5)),
+}
 CONVERGENCE_BUDGETS = ("quick", "standard", "paper")
 # the paper budget (30,000 evaluations a search) at three of them per model, one per speed with low
 # and high stride frequencies mixed: 18 searches, about an hour on 2 cores
@@ -362,10 +376,22 @@ CONVERGENCE_PAPER_POINTS = {
 }
 
 
+def convergence_points(variant_name: str) -> dict[str, tuple]:
+    """The points :func:`convergence` searches for variant ``variant_name``: :data:`CONVERGENCE_POINTS`,
+    and :data:`CONVERGENCE_COMMON_POINTS` where the variant's grid has their stride frequencies."""
+    v = variant(variant_name)
+    out = {}
+    for m, pts in CONVERGENCE_POINTS.items():
+        extra = tuple(p for p in CONVERGENCE_COMMON_POINTS[m] if any(
+            math.isclose(p[1], f) for f in v.frequencies(m)) and any(math.isclose(p[0], s) for s in v.speeds()))
+        out[m] = pts + extra
+    return out
+
+
 def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int | None = None,
                 rngs=(0, 1, 2), budgets=CONVERGENCE_BUDGETS, variant_name: str = "default",
                 progress: bool = True, refine: bool = False, points=None) -> int:
-    """Search each of :data:`CONVERGENCE_POINTS` (or ``points``, the same form: ``{model:
+    """Search each of :func:`convergence_points` (or ``points``, the same form: ``{model:
     ((speed, stride frequency), ...)}``) at every budget and annealer seed (the same
     starts each time: the built-in and shipped seeds and the gaits the variant's study stored
     at the point's neighbours, not at the point itself), appending one row per search to
@@ -381,7 +407,7 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
     for b in budgets:
         if b not in CONVERGENCE_BUDGETS:
             raise ValueError(f"budgets: each must be one of {', '.join(CONVERGENCE_BUDGETS)}; got {b!r}")
-    chosen = CONVERGENCE_POINTS if points is None else points
+    chosen = points if points is not None else convergence_points(variant_name)
     for m in chosen:
         if m not in CONVERGENCE_POINTS:
             raise ValueError(f"points: models must be among {', '.join(CONVERGENCE_POINTS)}; got {m!r}")
@@ -475,11 +501,13 @@ def read_summary(name: str, root: str | Path = ".") -> list[dict]:
 
 __all__ = [
     "ACTUATOR_WORK",
+    "CONVERGENCE_COMMON_POINTS",
     "CONVERGENCE_PAPER_POINTS",
     "CONVERGENCE_POINTS",
     "VARIANTS",
     "Variant",
     "convergence",
+    "convergence_points",
     "paths",
     "read_summary",
     "refine_variant",

@@ -19,6 +19,7 @@ from .markdown_tables import _f, _table
 from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
 from .study_effort import convergence_section, pooled_section, refinement_section
+from .study_mechanism import SHARED_FREQUENCY, mechanism_section
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
 ABSOLUTE_POWER = Formulation(cost="absolute_power")  # the default formulation since 2026-12-22
@@ -439,6 +440,20 @@ def render(root: str | Path = ".") -> str:
                   "hips' and knees' impulses and stance torques, the spine's impulses, and the ground's positive "
                   "work at the push-offs, charged to the legs; shares of the stride's absolute power):", "",
                   split, ""]
+    ledger = mechanism_section(root)
+    if ledger:
+        lines += ["## The ground ledger: where the absolute power goes, transition by transition", "",
+                  "Each back's cheapest gait at each speed (`best`) and both backs at "
+                  f"{SHARED_FREQUENCY:g} strides/s (`shared`, the same vertical impulse per stride), evaluated "
+                  "again from their stored documents (`pinospine study mechanism`; `pinospine.study_mechanism`). "
+                  "The ground's dissipated work is its negative work at the transitions, lost; its charged work is "
+                  "its positive work there, paid by the legs' actuators; with the joint impulses' absolute power "
+                  "and the stance hips' (the rest) they make the absolute power. Per stance transition: the "
+                  "kinetic-energy change of the leg segments, of the torso (both halves for the articulated back) "
+                  "and the ground's work (foot force and ankle impulse). The last column checks the ledger against "
+                  "a law: a periodic stride whose flights feel gravity only receives from the ground a vertical "
+                  "impulse of its weight times its period.", "",
+                  ledger, ""]
     lines += ["## Each option against its baseline at the same points", "",
               "Each variant that changes one modelling choice of another (its baseline, both searched from scratch "
               "with the same pipeline) compared with it at the grid points both computed. `default_paper` changes "
@@ -471,7 +486,9 @@ def render(root: str | Path = ".") -> str:
     conv = conv or ["default"]
     for name in conv:
         lines += [f"## Convergence in search effort (`{name}`)", "",
-                  "Six points per model spread over the grid, each searched at the quick, standard and paper budgets "
+                  "Six points per model spread over the grid (for a variant on `common_grid`'s stride frequencies, "
+                  "two more per model where the absolute power's cheapest gaits lie: rigid 3.9 and articulated 1.5 "
+                  "strides/s at 6 and 7.5 m/s), each searched at the quick, standard and paper budgets "
                   "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
                   "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the "
                   "least feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
