@@ -68,6 +68,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(sol.y[n:, -1], p["qd1"], atol=atol_qd, err_msg=p["label"])
     total = 0.0
     absolute = actuator  # cost "absolute_power": the stances' part, then every impulse's |power| integrated
+    ankle_actuated = actuator  # cost "absolute_power_ankle": the same, the ankle an actuator of its own
     for t in doc["transitions"]:
         q = np.array(t["q"])
         dqd = np.array(t["qd_after"]) - np.array(t["qd_before"])
@@ -80,6 +81,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             col = np.zeros(n)
             col[doc["coordinates"].index(lower)] = col[doc["coordinates"].index(torso)] = 1.0
             gen = gen + col * t["impulses"]["ankle"]
+            ankle_col = col
         # to 1e-7 of the jump's largest generalized impulse (1e-7 N*s below 1): the fixed points
         # meet their end configurations to 1e-10 (fixed_points.TOLERANCE), which leaves the two
         # flights' velocities at the mid-flight join unequal by ~1e-9 m/s, a linear momentum jump
@@ -105,6 +107,7 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
             w = imp * float(col @ mean_rate)
             p_s = np.abs(imp * (qd_s @ col))
             absolute += float(np.sum(0.5 * (p_s[1:] + p_s[:-1]) * np.diff(s_grid)))
+            ankle_actuated += float(np.sum(0.5 * (p_s[1:] + p_s[:-1]) * np.diff(s_grid)))
             actuator += abs(w)
             joint_work += abs(w)
             joint_signed += w
@@ -113,6 +116,12 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         if t["foot"] is not None:  # the ground's work (what the joints' leave of the energy change),
             actuator += max(dke - joint_signed, 0.0)  # charged to the actuators when positive
             absolute += max(dke - joint_signed, 0.0)
+            # the ankle's |power| through the impulse (its rate on the lower leg's absolute angle)
+            # and the foot force's work P . J (mean velocity) where positive, each on its own
+            p_s = np.abs(t["impulses"]["ankle"] * (qd_s @ ankle_col))
+            ankle_actuated += float(np.sum(0.5 * (p_s[1:] + p_s[:-1]) * np.diff(s_grid)))
+            foot = float(np.array(t["impulses"]["force"]) @ (ref.foot_jacobian(q, t["foot"]) @ mean_rate))
+            ankle_actuated += max(foot, 0.0)
         total += abs(dke)
     for p in doc["phases"]:
         if p["kind"] != "flight":
@@ -129,17 +138,21 @@ def recheck(doc: dict, atol_q: float = 1e-8, atol_qd: float = 1e-6) -> dict:
         np.testing.assert_allclose(metrics["actuator_work"], joint_work, rtol=1e-3)
     if "absolute_power_work" in metrics:
         np.testing.assert_allclose(metrics["absolute_power_work"], absolute, rtol=1e-3)
-    if cost in ("actuator_work", "joint_work", "absolute_power"):
-        total = {"actuator_work": actuator, "joint_work": joint_work, "absolute_power": absolute}[cost]
+    if "absolute_power_ankle_work" in metrics:
+        np.testing.assert_allclose(metrics["absolute_power_ankle_work"], ankle_actuated, rtol=1e-3)
+    if cost in ("actuator_work", "joint_work", "absolute_power", "absolute_power_ankle"):
+        total = {"actuator_work": actuator, "joint_work": joint_work, "absolute_power": absolute,
+                 "absolute_power_ankle": ankle_actuated}[cost]
         np.testing.assert_allclose(total, doc["total_work"], rtol=1e-3)
         cot = total / (24.0 * 9.81 * doc["stride_length"])
         np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-3)
         return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator,
-                "absolute_power_work": absolute}
+                "absolute_power_work": absolute, "absolute_power_ankle_work": ankle_actuated}
     # (eq. 3.11's sum of |kinetic-energy changes|, each recomputed to ~1e-12 J: an optimum that
     # drives them all to zero, as eq. 3.11's do under the refinement, has a total of 1e-7 J, so
     # the comparison also allows 1e-10 J)
     np.testing.assert_allclose(total, doc["total_work"], rtol=1e-9, atol=1e-10)
     cot = total / (24.0 * 9.81 * doc["stride_length"])
     np.testing.assert_allclose(cot, doc["cost_of_transport"], rtol=1e-9, atol=1e-10 / (24.0 * 9.81))
-    return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator, "absolute_power_work": absolute}
+    return {"total_work": total, "cost_of_transport": cot, "actuator_work": actuator, "absolute_power_work": absolute,
+            "absolute_power_ankle_work": ankle_actuated}

@@ -107,6 +107,41 @@ def test_absolute_power_changes_the_cost_only_and_rechecks_independently(kind):
     assert out["absolute_power_work"] == pytest.approx(b.metrics["absolute_power_work"], rel=1e-4)
 
 
+@pytest.mark.parametrize("kind", ["rigid", "articulated"])
+def test_the_ankle_actuated_measure_books_the_ankle_and_the_foot_force_apart_and_rechecks(kind):
+    """``absolute_power_ankle``: the ankle impulse through it and the foot force's positive work,
+    each on its own, where ``absolute_power`` nets the two as the ground's work; the same stride
+    otherwise, checked against tests/recheck.py's independent integration."""
+    from recheck import recheck
+
+    from pinospine.energetics import ankle_power
+
+    m = ps.load_model(kind)
+    sf, x, form = _cheapest(kind, 6.0)
+    a = ps.evaluate_gait(m, 6.0, sf, x, table=False, formulation=make_formulation(form, cost="absolute_power"))
+    b = ps.evaluate_gait(m, 6.0, sf, x, table=False, formulation=make_formulation(form, cost="absolute_power_ankle"))
+    assert b.formulation.label().endswith("absolute-power CoT with the ankle actuated")
+    assert [(c.name, c.where, c.value) for c in a.constraint_values] == \
+        [(c.name, c.where, c.value) for c in b.constraint_values]
+    assert b.total_work == b.metrics["absolute_power_ankle_work"] == a.metrics["absolute_power_ankle_work"]
+    joints_a = {j: v for j, v in a.metrics["absolute_power_by_actuator"].items() if j in m.joints}
+    joints_b = {j: v for j, v in b.metrics["absolute_power_ankle_by_actuator"].items() if j in m.joints}
+    assert joints_a == pytest.approx(joints_b, rel=1e-12)
+    split = b.metrics["absolute_power_ankle_by_actuator"]
+    assert set(split) == set(m.joints) | {"ankle", "ground"} and min(split.values()) >= 0.0
+    assert sum(split.values()) == pytest.approx(b.total_work, rel=1e-12)
+    # never less than the netted booking: |x| + max(y, 0) >= max(x + y, 0) for each transition's two channels
+    feet = [t for t in b.transitions.values() if t.foot is not None]
+    for t in feet:
+        foot, ankle_net = t.work_by_joint["foot_force"], t.work_by_joint["ankle"]
+        assert abs(ankle_power(m, t)) >= abs(ankle_net) - 1e-12
+        assert abs(ankle_power(m, t)) + max(foot, 0.0) >= max(foot + ankle_net, 0.0) - 1e-12
+    assert b.total_work > a.total_work
+    out = recheck(json.loads(b.to_json()))
+    assert out["cost_of_transport"] == pytest.approx(b.cost_of_transport, rel=1e-4)
+    assert out["absolute_power_ankle_work"] == pytest.approx(b.total_work, rel=1e-4)
+
+
 def test_absolute_power_is_a_cost_choice_of_the_api_and_the_cli():
     assert "absolute_power" in make_formulation(cost="absolute_power").key()
     with pytest.raises(ValueError, match="absolute_power"):
@@ -116,3 +151,9 @@ def test_absolute_power_is_a_cost_choice_of_the_api_and_the_cli():
     args = build_parser().parse_args(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5",
                                       "--cost", "absolute_power"])
     assert args.cost == "absolute_power"
+    assert make_formulation().cost == "absolute_power_ankle"  # the default
+    with pytest.raises(ValueError, match="'absolute_power_ankle'"):
+        make_formulation(cost="ankle")
+    args = build_parser().parse_args(["search", "--model", "rigid", "--speed", "7.5", "--stride-frequency", "1.5",
+                                      "--cost", "absolute_power_ankle"])
+    assert args.cost == "absolute_power_ankle"

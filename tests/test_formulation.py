@@ -17,15 +17,15 @@ from pinospine.store import ResultStore
 
 
 def test_defaults_and_keys():
-    assert DEFAULT == Formulation("free", "physical", True, None, "absolute_power")
+    assert DEFAULT == Formulation("free", "physical", True, None, "absolute_power_ankle")
     assert LEGACY == Formulation("mean_speed", "physical", False, None, "kinetic_energy")
     # cost is written unless it is eq. 3.11's: a formulation object without it (every document
     # and stored point made before the option, and the eq. 3.11 variants' since) means eq. 3.11
     # min_stance is written only when given: every key made before the option is unchanged
     assert KEYS == ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
     assert tuple(DEFAULT.to_dict()) == KEYS[:5]
-    assert DEFAULT.cost == "absolute_power"
-    assert DEFAULT.key() == ('{"cost":"absolute_power","force_limit":null,"joint_limits":true,"timing":"free",'
+    assert DEFAULT.cost == "absolute_power_ankle"
+    assert DEFAULT.key() == ('{"cost":"absolute_power_ankle","force_limit":null,"joint_limits":true,"timing":"free",'
                              '"torque_mapping":"physical"}')
     # the default until 2026-12-22: its stored points and documents keep their key
     assert Formulation(cost="actuator_work").key() == (
@@ -70,7 +70,7 @@ def test_gait_documents_record_their_formulation():
     d = json.loads(g.to_json(trajectories=False))
     assert d["schema"] == "pinospine.gait/1"
     assert d["formulation"] == {"timing": "free", "torque_mapping": "physical", "joint_limits": True,
-                                "force_limit": 50.0, "cost": "absolute_power"}
+                                "force_limit": 50.0, "cost": "absolute_power_ankle"}
     assert d["physical"] is True and "notice" not in d
     assert ps.load_gait(d).formulation == d["formulation"]
     assert len(d["decision"]) == len(ps.decision_names(m, timing="free"))

@@ -16,7 +16,7 @@ import pytest
 import pinospine as ps
 from pinospine import stride
 from pinospine.decision import decision_size
-from pinospine.energetics import impulse_powers
+from pinospine.energetics import ankle_power, impulse_powers
 from pinospine.formulation import formulation as make_formulation
 from pinospine.torque_mapping import model_for
 
@@ -29,7 +29,8 @@ KINKED = {"midflight_closure@1a1b"}
 def _values(g) -> dict[str, float]:
     out = {"cost_of_transport": g.cost_of_transport, "selection_objective": g.selection_objective,
            "actuator_work": g.metrics["actuator_work"], "kinetic_energy_work": g.metrics["kinetic_energy_work"],
-           "joint_work": g.metrics["joint_work"], "absolute_power_work": g.metrics["absolute_power_work"]}
+           "joint_work": g.metrics["joint_work"], "absolute_power_work": g.metrics["absolute_power_work"],
+           "absolute_power_ankle_work": g.metrics["absolute_power_ankle_work"]}
     keys = [f"{c.name}@{c.where}" for c in g.constraint_values]
     dup = {k for k in keys if keys.count(k) > 1}
     for c, k in zip(g.constraint_values, keys, strict=True):
@@ -42,6 +43,8 @@ def _values(g) -> dict[str, float]:
             out[f"power:{label}:{j}"] = float(powers[i])
         if t.foot is not None:
             out[f"contact_work:{label}"] = t.work_by_joint["foot_force"] + t.work_by_joint["ankle"]
+            out[f"foot_work:{label}"] = t.work_by_joint["foot_force"]
+            out[f"power:{label}:ankle"] = ankle_power(model_for(ps.load_model(g.model), g.formulation), t)
     for lab in ("2", "4"):
         p = g.phases[lab]
         out[f"kinetic_energy_change:{lab}"] = g.metrics["stance_kinetic_energy_change"][lab]
@@ -118,7 +121,7 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="so
     return g
 
 
-@pytest.mark.parametrize("cost", ["actuator_work", "absolute_power"])
+@pytest.mark.parametrize("cost", ["actuator_work", "absolute_power", "absolute_power_ankle"])
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
 def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, cost, monkeypatch):
     model = ps.load_model(kind)

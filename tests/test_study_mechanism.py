@@ -83,6 +83,12 @@ def test_the_ledger_adds_up_to_the_absolute_power(ledgers):
         parts = res.metrics["absolute_power_parts"]
         assert led["stance_work"] == pytest.approx(parts["2"] + parts["4"], abs=1e-6)
         assert led["ground_charged"] == pytest.approx(res.metrics["absolute_power_by_actuator"]["ground"], abs=1e-6)
+        # the ankle actuated: the two channels of the contact charged apart, the joints and stances as before
+        by = res.metrics["absolute_power_ankle_by_actuator"]
+        assert led["ankle_power"] == pytest.approx(by["ankle"], abs=1e-6)
+        assert led["foot_push_work"] == pytest.approx(by["ground"], abs=1e-6)
+        assert led["absolute_power_ankle_work"] == pytest.approx(
+            led["joint_impulse_power"] + led["stance_work"] + led["ankle_power"] + led["foot_push_work"], abs=1e-6)
         ground = [led[f"{lab}_ground_work"] for lab in STANCE_TRANSITIONS]
         assert led["ground_dissipated"] == pytest.approx(-sum(min(g, 0.0) for g in ground), abs=1e-9)
         # each transition's kinetic-energy change is the ground's work plus the joint impulses'

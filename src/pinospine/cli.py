@@ -32,12 +32,15 @@ def _add_formulation(p: argparse.ArgumentParser) -> None:
     g.add_argument("--force-limit", metavar="N_S", help="enforce |foot impulse| <= N_S N*s (e.g. 50, §3.1.8.1)")
     g.add_argument("--min-stance", metavar="S",
                    help="each stance lasts at least S seconds (e.g. 0.02; default: only the 1 ms floor of every phase)")
-    g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work", "absolute_power"],
-                   help="what the CoT measures: absolute_power, every actuator's |power| integrated over the "
-                        "stride, through every impulse (the ground's positive work charged to them); "
+    g.add_argument("--cost", choices=["actuator_work", "kinetic_energy", "joint_work", "absolute_power",
+                                      "absolute_power_ankle"],
+                   help="what the CoT measures: absolute_power_ankle, every actuator's |power| integrated over the "
+                        "stride, through every impulse, the ankle impulse an actuator of its own (the foot "
+                        "force's positive work charged to them); absolute_power, the same with the ankle's and the "
+                        "foot force's works netted as the ground's; "
                         "actuator_work, the same with each joint impulse at its net work (the default until "
                         "2026-12-22); eq. 3.11's kinetic-energy changes (the dissertation's); or the joints' "
-                        "work alone (default: absolute_power)")
+                        "work alone (default: absolute_power_ankle)")
 
 
 def _sub(sub, name: str, text: str) -> argparse.ArgumentParser:

@@ -195,6 +195,67 @@ def absolute_power(m, phases, transitions, stance_torque,
     return float(sum(parts.values())), parts, by
 
 
+def ankle_column(m, foot: str) -> np.ndarray:
+    """The thesis generalized-force column of a unit ankle impulse at ``foot`` (constant: the
+    stance lower leg's absolute angle, its torso segment's angle plus its leg angle), built once
+    per model; the ankle's rate is ``column @ qd``."""
+    cache = m.__dict__.setdefault("_ankle_columns_thesis", {})
+    if foot not in cache:
+        cache[foot] = np.array(m.impulse_columns(np.zeros(m.n), foot)[:, -1], dtype=float)
+    return cache[foot]
+
+
+def ankle_power(m, t: TransitionResult) -> float:
+    """The ankle impulse's ``I h`` at a stance transition (J, signed as the impulse): ``I`` times
+    the lower leg's mean absolute rate through the impulse (:func:`through_impulse`); its
+    absolute value is the ankle actuator's absolute work there (``cost="absolute_power_ankle"``)."""
+    col = ankle_column(m, t.foot)
+    a = float(col @ np.asarray(t.qd_before, dtype=float))
+    b = float(col @ np.asarray(t.qd_after, dtype=float))
+    return float(t.impulses.ankle * through_impulse(a, b)[0])
+
+
+def absolute_power_ankle(m, phases, transitions, stance_torque,
+                         act_parts=None) -> tuple[float, dict[str, float], dict[str, float]]:
+    """:func:`absolute_power` with the ankle impulse booked as an actuator's (the
+    ``cost="absolute_power_ankle"`` measure, the default; docs/formulation.md "The cost of
+    transport's measure"): at each stance transition the ankle's ``|I| ∫_0^1 |rate(s)| ds``
+    (:func:`ankle_power`) and the foot force's work where positive, each on its own, instead of
+    the two netted as the ground's work.
+
+    Why: the dissertation adds the ankle impulse as the toe-off of the metatarsophalangeal joint's
+    muscles (§3.1.7.3), an actuator; and a passive ground under a point foot can take energy out
+    but not put it in, so a positive ankle work cannot pay for the foot force's loss (at a
+    touchdown) nor a negative one refund the foot force's push (at a lift-off). Netting the two
+    is the mean-rate rule's loophole again, between two channels of one contact; the cheapest
+    gaits under :func:`absolute_power` use it (docs/study.md, "The ground ledger").
+    Returns ``(total, parts, by_actuator)`` as :func:`absolute_power`, ``by_actuator`` with
+    ``"ankle"`` and ``"ground"`` (the foot force's positive work)."""
+    if act_parts is None:
+        act_parts = actuator_work(m, phases, transitions, stance_torque)[1]
+    parts: dict[str, float] = {}
+    by = dict.fromkeys(m.joints, 0.0)
+    by["ankle"] = 0.0
+    by["ground"] = 0.0
+    for lab, t in transitions.items():
+        powers = np.abs(impulse_powers(m, t)).tolist()
+        for j, v in zip(m.joints, powers, strict=True):
+            by[j] += v
+        part = float(sum(powers))
+        if t.foot is not None:
+            ankle = abs(ankle_power(m, t))
+            push = max(float(t.work_by_joint["foot_force"]), 0.0)
+            by["ankle"] += ankle
+            by["ground"] += push
+            part += ankle + push
+        parts[lab] = part
+    for lab, tq in stance_torque.items():
+        ((j, _g),) = tq.items()
+        parts[lab] = act_parts[lab]
+        by[j] += act_parts[lab]
+    return float(sum(parts.values())), parts, by
+
+
 def integration_errors(phases) -> list[float]:
     """Per phase, the fixed point's end state (shooting grid) against the trajectory's
     (re-simulated on a grid ``samples_per_step`` times finer, or the same grid): the largest
@@ -207,5 +268,6 @@ def integration_errors(phases) -> list[float]:
 
 
 
-__all__ = ["absolute_power", "actuator_work", "contact_work", "impulse_powers",
+__all__ = ["absolute_power", "absolute_power_ankle", "actuator_work", "ankle_column", "ankle_power", "contact_work",
+           "impulse_powers",
            "integration_errors", "joint_columns", "selection_objective", "stride_metrics", "through_impulse"]

@@ -32,15 +32,23 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
     (docs/formulation.md, "Shortest stance"). Written to the JSON ``formulation`` object and
     the store key only when given.
 ``cost``
-    What the cost of transport divides by ``m g SL``. ``"absolute_power"`` (default): every
+    What the cost of transport divides by ``m g SL``. ``"absolute_power_ankle"`` (default since
+    2026-12-22, afternoon): ``"absolute_power"`` with the ankle impulse an actuator of its own —
+    its ``|I| ∫ |rate|`` through each stance transition charged, and the foot force's work charged
+    where positive, instead of the two netted as the ground's work: the dissertation's ankle
+    impulse is the toe-off of the metatarsophalangeal joint's muscles (§3.1.7.3), and a passive
+    ground under a point foot cannot put energy in, so neither channel can pay for the other
+    (:func:`pinospine.energetics.absolute_power_ankle`). ``"absolute_power"`` (the default for a
+    few hours of 2026-12-22): every
     actuator's ``∫ |power| dt`` over the stride — each joint's impulse at each transition
     integrated through the impulse (its rate moving linearly from before to after, as every
     velocity does while a transition's impulses act), each stance hip torque over its stance —
     summed joint by joint, plus, at a transition whose ground impulses do positive work (a
-    lift-off's push), that work: the ground is passive, so the energy is the actuators'
-    (:func:`pinospine.energetics.absolute_power`). An actuator spends energy on negative work
-    too, and the model has no spring or regenerative drive that could return it, neither from
-    one joint to another nor from a joint's braking to its own re-acceleration.
+    lift-off's push), that work, the foot force's and the ankle impulse's netted: the ground is
+    passive, so the energy is the actuators' (:func:`pinospine.energetics.absolute_power`). An
+    actuator spends energy on negative work too, and the model has no spring or regenerative
+    drive that could return it, neither from one joint to another nor from a joint's braking to
+    its own re-acceleration.
     ``"actuator_work"`` (the default until 2026-12-22): the same, with each joint impulse booked
     at ``|net work|``, ``|I (rate before + rate after) / 2|``; where an impulse reverses a
     joint's rate it nets the braking against the re-acceleration, as a lossless spring at the
@@ -50,8 +58,9 @@ points by it, and ``evaluate_gait``, ``search_gait`` and ``sweep`` take each as 
     impulses; docs/study.md). ``"kinetic_energy"`` (the dissertation's eq. 3.11): the sum of the
     absolute kinetic-energy changes of the five transitions and the two stances; a gait
     optimised under it can make two joints do large equal and opposite works within one
-    transition that eq. 3.11 does not see. All four are always reported (metrics
-    ``absolute_power_work``, ``actuator_work``, ``kinetic_energy_work``, ``joint_work``). The
+    transition that eq. 3.11 does not see. All five are always reported (metrics
+    ``absolute_power_ankle_work``, ``absolute_power_work``, ``actuator_work``,
+    ``kinetic_energy_work``, ``joint_work``). The
     JSON ``formulation`` object and the store key write ``cost`` unless it is
     ``"kinetic_energy"``: a formulation object without ``cost`` (every document and stored point
     made before the option existed) means eq. 3.11.
@@ -67,7 +76,7 @@ from .errors import PinospineError
 
 TIMINGS = ("free", "mean_speed")
 TORQUE_MAPPINGS = ("physical", "dissertation")
-COSTS = ("actuator_work", "kinetic_energy", "joint_work", "absolute_power")
+COSTS = ("actuator_work", "kinetic_energy", "joint_work", "absolute_power", "absolute_power_ankle")
 KINETIC_ENERGY = "kinetic_energy"  # eq. 3.11; what a formulation dict without "cost" means
 KEYS = ("timing", "torque_mapping", "joint_limits", "force_limit", "cost", "min_stance")
 MAX_MIN_STANCE = 0.5  # s: the validator's cap (two such stances fill most of the grid's longest, 1.11 s, stride)
@@ -82,7 +91,7 @@ class Formulation:
     torque_mapping: str = "physical"
     joint_limits: bool = True
     force_limit: float | None = None
-    cost: str = "absolute_power"
+    cost: str = "absolute_power_ankle"
     min_stance: float | None = None
 
     def __post_init__(self):
@@ -143,6 +152,8 @@ class Formulation:
             parts.append("joint-work CoT")
         elif self.cost == "absolute_power":
             parts.append("absolute-power CoT")
+        elif self.cost == "absolute_power_ankle":
+            parts.append("absolute-power CoT with the ankle actuated")
         elif self.cost == "actuator_work":
             parts.append("actuator-work CoT")
         return ", ".join(parts)

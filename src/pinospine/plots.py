@@ -87,7 +87,8 @@ def work_text(doc: dict, short: bool = False) -> str:
     measure"), those the document's ``metrics`` hold: ``kinetic_energy_work`` (eq. 3.11, the
     absolute kinetic-energy changes), ``actuator_work`` (every actuator's absolute work, each
     joint impulse at its net work) with its ratio to eq. 3.11's, and ``absolute_power_work``
-    (every actuator's |power| integrated through every impulse); ``""`` when it holds none.
+    (every actuator's |power| integrated through every impulse), ``absolute_power_ankle_work`` (the
+    same with the ankle an actuator of its own); ``""`` when it holds none.
     ``short``: the form of a legend entry."""
     met = doc.get("metrics") or {}
 
@@ -96,24 +97,29 @@ def work_text(doc: dict, short: bool = False) -> str:
         return float(v) if v is not None and math.isfinite(float(v)) else None
 
     ke, act, ab = num("kinetic_energy_work"), num("actuator_work"), num("absolute_power_work")
+    ank = num("absolute_power_ankle_work")
     ratio = act / ke if ke and act is not None else None
     if short:
         parts = ([f"{ke:.0f} J eq. 3.11"] if ke is not None else []) + \
                 ([f"{act:.0f} J actuators" + (f" (×{ratio:.1f})" if ratio is not None else "")]
                  if act is not None else []) + \
-                ([f"{ab:.0f} J absolute power"] if ab is not None else [])
+                ([f"{ab:.0f} J absolute power"] if ab is not None else []) + \
+                ([f"{ank:.0f} J with the ankle actuated"] if ank is not None else [])
         return "work " + " / ".join(parts) if parts else ""
     parts = ([f"{ke:.1f} J by eq. 3.11 (kinetic-energy changes)"] if ke is not None else []) + \
             ([f"{act:.1f} J by the actuators (absolute work"
               + (f", ×{ratio:.1f} eq. 3.11's)" if ratio is not None else ")")] if act is not None else []) + \
-            ([f"{ab:.1f} J of absolute power (through every impulse)"] if ab is not None else [])
+            ([f"{ab:.1f} J of absolute power (through every impulse)"] if ab is not None else []) + \
+            ([f"{ank:.1f} J of absolute power with the ankle actuated"] if ank is not None else [])
     if not parts:
         return ""
     cost = (doc.get("formulation") or {}).get("cost", "kinetic_energy")
     uses = {"actuator_work": "the actuators' work" if act is not None else "",
             "kinetic_energy": "eq. 3.11's" if ke is not None else "",
             "joint_work": "the joints' work alone",
-            "absolute_power": "the absolute power" if ab is not None else ""}.get(cost, "")
+            "absolute_power": "the absolute power" if ab is not None else "",
+            "absolute_power_ankle": "the absolute power with the ankle actuated" if ank is not None else ""
+            }.get(cost, "")
     return "work per stride: " + ", ".join(parts) + (f"; the CoT uses {uses}" if uses else "")
 
 

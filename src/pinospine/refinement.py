@@ -124,13 +124,25 @@ def cost_terms(m, g: GaitResult) -> tuple[float, np.ndarray]:
     times the mean ``|rate|`` through it, ``energetics.impulse_powers``), the smooth part the stance
     torques' work, and (``actuator_work``, ``absolute_power``) each stance transition's ground work ``c`` charged
     when positive, ``max(c, 0) = c/2 + |c/2|``: ``c/2`` smooth and ``c/2`` a term;
+    ``absolute_power_ankle``: ``absolute_power``'s joint terms, each ankle impulse times the mean
+    ``|rate|`` through it (``energetics.ankle_power``) and the foot force's work in place of the
+    ground's;
     ``kinetic_energy`` (eq. 3.11): the terms are the signed kinetic-energy changes of the five
     transitions and the two stances, nothing smooth."""
-    from .energetics import contact_work, impulse_powers
+    from .energetics import ankle_power, contact_work, impulse_powers
 
     weight_sl = m.total_mass * GRAVITY * g.stride_length
     cost = g.formulation.cost
-    if cost in ("actuator_work", "joint_work", "absolute_power"):
+    if cost == "absolute_power_ankle":  # joints and ankle through their impulses, the foot force's push
+        mm = model_for(m, g.formulation)
+        terms = [float(v) for t in g.transitions.values() for v in impulse_powers(mm, t)]
+        feet = [t for t in g.transitions.values() if t.foot is not None]
+        terms += [ankle_power(mm, t) for t in feet]
+        half = [0.5 * float(t.work_by_joint["foot_force"]) for t in feet]
+        parts = g.metrics["actuator_work_parts"]
+        smooth = sum(parts[lab] for lab in ("2", "4") if lab in parts) + sum(half)
+        terms += half
+    elif cost in ("actuator_work", "joint_work", "absolute_power"):
         if cost == "absolute_power":  # each joint impulse through it (energetics.absolute_power)
             mm = model_for(m, g.formulation)
             terms = [float(v) for t in g.transitions.values() for v in impulse_powers(mm, t)]
@@ -228,6 +240,15 @@ class _Problem:
         weight_sl = m.total_mass * GRAVITY * g.stride_length
         if not self.epigraph:
             dsmooth, dterms = on_z(gr["cost_of_transport"]), np.zeros((0, self.nz))
+        elif g.formulation.cost == "absolute_power_ankle":
+            rows = [gr[f"power:{lab}:{j}"] for lab in g.transitions for j in m.joints]
+            feet = [lab for lab, t in g.transitions.items() if t.foot is not None]
+            rows += [gr[f"power:{lab}:ankle"] for lab in feet]
+            half = [0.5 * gr[f"foot_work:{lab}"] for lab in feet]
+            smooth = sum((gr[f"stance_work:{lab}"] for lab in ("2", "4") if f"stance_work:{lab}" in gr),
+                         np.zeros(len(g.decision))) + sum(half)
+            rows += half
+            dsmooth, dterms = on_z(smooth) / weight_sl, on_z(np.array(rows)) / weight_sl
         elif g.formulation.cost in ("actuator_work", "joint_work", "absolute_power"):
             piece = "power" if g.formulation.cost == "absolute_power" else "work"
             rows = [gr[f"{piece}:{lab}:{j}"] for lab in g.transitions for j in m.joints]

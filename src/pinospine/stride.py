@@ -24,7 +24,7 @@ import pinocchio as pin
 from .closure import closure_features, closure_tangents, rotate_apex
 from .constraints import CONSTRAINTS, Check, joint_range_checks, joint_range_violations, physical_limits
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
-from .energetics import absolute_power, actuator_work, selection_objective, stride_metrics
+from .energetics import absolute_power, absolute_power_ankle, actuator_work, selection_objective, stride_metrics
 from .fixed_point_table import FixedPointTable
 from .fixed_points import EXACT_TABLE_HIT, TOLERANCE, FixedPoint, _solve, end_state_error, refresh_jacobian
 from .formulation import Formulation
@@ -457,12 +457,13 @@ class StrideProblem:
         act_work, act_parts, ground_charged = actuator_work(m, phases, transitions, self.stance_torque)
         joint_work = act_work - ground_charged
         abs_work, abs_parts, abs_by = absolute_power(m, phases, transitions, self.stance_torque, act_parts)
+        ank_work, ank_parts, ank_by = absolute_power_ankle(m, phases, transitions, self.stance_torque, act_parts)
         # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
         # positive work charged to them) with each joint impulse booked at its net work or
-        # through it (absolute power), eq. 3.11's kinetic-energy changes, or the joints' and
-        # stance torques' work alone; all four are reported
+        # through it (absolute power; with the ankle as an actuator of its own), eq. 3.11's
+        # kinetic-energy changes, or the joints' and stance torques' work alone; all are reported
         total_work = {"actuator_work": act_work, "kinetic_energy": ke_work, "joint_work": joint_work,
-                      "absolute_power": abs_work}[self.formulation.cost]
+                      "absolute_power": abs_work, "absolute_power_ankle": ank_work}[self.formulation.cost]
         weight = m.total_mass * GRAVITY
         cot = total_work / (weight * self.sl)
         sm = selection_objective(transitions, self.stance_torque, geo.durations)
@@ -477,6 +478,9 @@ class StrideProblem:
         metrics["absolute_power_work"] = abs_work
         metrics["absolute_power_parts"] = abs_parts
         metrics["absolute_power_by_actuator"] = abs_by
+        metrics["absolute_power_ankle_work"] = ank_work
+        metrics["absolute_power_ankle_parts"] = ank_parts
+        metrics["absolute_power_ankle_by_actuator"] = ank_by
         return GaitResult(decision=decision, complete=True, violations=viol, phases=phases, transitions=transitions,
                           total_work=total_work, cost_of_transport=cot, selection_objective=sm, metrics=metrics,
                           constraint_values=tuple(self.checks), **self.common)

@@ -40,7 +40,7 @@ from .coordinates import FEET
 from .cycle import LIFTED_OFF, PHASE_KIND, PHASE_LABELS, STANCE_FOOT, TOUCHDOWNS, TOUCHING_DOWN, TRANSITION_FOOT
 from .decision import decision_size, split
 from .derivative_workspace import mass_matrix_products, workspace
-from .energetics import joint_columns, through_impulse
+from .energetics import ankle_column, joint_columns, through_impulse
 from .geometry_derivatives import body_offset_jacobians, geometry_derivatives
 from .models import _FOOT_INDEX, GRAVITY, load_model
 from .phase_derivatives import torque_matrix
@@ -179,6 +179,12 @@ class _Layout:
         # columns, in _LINKS order
         self.power_keys = {label: [f"power:{label}:{j}" for j in m.joints] for label in _LINKS}
         self.joint_columns = np.array([joint_columns(m, TRANSITION_FOOT[label]).T for label in _LINKS])
+        # the ankle actuator's terms and the foot force's work (cost="absolute_power_ankle") at the
+        # stance transitions, in _LINKS order, and the ankle's (constant) rate columns
+        feet = [label for label in _LINKS if TRANSITION_FOOT[label] is not None]
+        self.ankle_keys = [f"power:{label}:ankle" for label in feet]
+        self.foot_work_keys = [f"foot_work:{label}" for label in feet]
+        self.ankle_columns = np.array([ankle_column(m, TRANSITION_FOOT[label]) for label in feet])
         self._keys: dict[tuple, list[str]] = {}
 
     def keys(self, idents: tuple) -> list[str]:
@@ -232,12 +238,14 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     -------
     dict
         ``"cost_of_transport"``, ``"selection_objective"``, ``"actuator_work"``,
-        ``"kinetic_energy_work"``, ``"joint_work"``, ``"absolute_power_work"`` (J), one entry per check of
+        ``"kinetic_energy_work"``, ``"joint_work"``, ``"absolute_power_work"``,
+        ``"absolute_power_ankle_work"`` (J), one entry per check of
         ``g.constraint_values`` keyed ``name@where`` (a joint range's two limits
         ``joint_range@where/lower`` and ``/upper``), and the signed pieces the work measures
         add up (J): ``work:<transition>:<joint>`` (each joint impulse's work),
         ``power:<transition>:<joint>`` (its impulse times the mean ``|rate|`` through it, the
-        absolute power's term: ``energetics.impulse_powers``),
+        absolute power's term: ``energetics.impulse_powers``), ``power:<transition>:ankle`` (the
+        ankle impulse's, ``energetics.ankle_power``), ``foot_work:<transition>`` (the foot force's),
         ``contact_work:<transition>`` (the ground's), ``kinetic_energy_change:<transition or
         stance>``, ``stance_work:<stance>`` (``|G|`` times the angle's total variation): arrays
         as long as ``g.decision``, per unit of each decision variable (rad, m, s, m/s, N·m).
@@ -410,7 +418,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     # what the checks and the energetics read of them in whole-stride arrays (t: transitions in
     # _LINKS order; the foot rows [ix, iz, ankle] of the four at a stance foot)
     X_j, dX_j, w_j, dw_j, dke_t, ddke_t = [], [], [], [], [], []
-    X_f, dX_f, w_f, dw_f, vel = [], [], [], [], []
+    X_f, dX_f, w_f, dw_f, vel, wf_rows = [], [], [], [], [], []
     qd_ba, dqd_ba = [], []  # each transition's velocities before and after, and their derivatives
     for label, (before, after, at) in _LINKS.items():
         foot = TRANSITION_FOOT[label]
@@ -430,6 +438,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
             X_f.append(X[nj:nj + 3])
             dX_f.append(dX[nj:nj + 3])
             w_f.append(float(works[nj:].sum()))
+            wf_rows.append(works[nj:nj + 2])
             dw_f.append(dworks[nj:])
             vel.append((label, dvf_b, dvf_a, vf_b))
     X_j, dX_j, w_j, dw_j = np.array(X_j), np.array(dX_j), np.array(w_j), np.array(dw_j)
@@ -485,9 +494,24 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     h, ha, hb = through_impulse(ab[0], ab[1])
     dpow = h[..., None] * dX_j + X_j[..., None] * (ha[..., None] * dab[0] + hb[..., None] * dab[1])
     d_abs = np.einsum("tj,tjw->w", np.sign(X_j), dpow) + dcharged
+    # the absolute power with the ankle actuated: the ankle impulse through it (its rate on the
+    # lower leg's absolute angle) and the foot force's work where positive, each on its own
+    # (energetics.absolute_power_ankle; f: stance transitions in _LINKS order)
+    feet_t = [i for i, lab in enumerate(_LINKS) if TRANSITION_FOOT[lab] is not None]
+    qd_f, dqd_f = np.asarray(qd_ba, dtype=float)[feet_t], np.asarray(dqd_ba, dtype=float)[feet_t]
+    om = np.einsum("fn,fkn->kf", lay.ankle_columns, qd_f)
+    dom = np.einsum("fn,fknw->kfw", lay.ankle_columns, dqd_f)
+    ha_, ha_a, ha_b = through_impulse(om[0], om[1])
+    dank_pow = ha_[:, None] * dank + ank[:, None] * (ha_a[:, None] * dom[0] + ha_b[:, None] * dom[1])
+    foot_w = np.array([float(r[0] + r[1]) for r in wf_rows])  # the foot force's work (J)
+    dfoot_w = np.array([d[0] + d[1] for d in dw_f])
+    d_ank = (np.einsum("tj,tjw->w", np.sign(X_j), dpow) + np.sign(ank * ha_) @ dank_pow
+             + (dfoot_w * (foot_w > 0.0)[:, None]).sum(axis=0))
     terms: dict[str, np.ndarray] = {}  # the signed pieces the work measures add up (refinement.cost_terms)
     for t_i, names in enumerate(lay.power_keys.values()):
         terms.update(zip(names, dpow[t_i], strict=True))
+    terms.update(zip(lay.ankle_keys, dank_pow, strict=True))
+    terms.update(zip(lay.foot_work_keys, dfoot_w, strict=True))
     i_f = 0
     for t_i, names in enumerate(lay.work_keys.values()):
         terms[names[0]] = ddke_t[t_i]
@@ -522,6 +546,7 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         dstance = np.sign(gval) * dG[j] * tv + abs(gval) * dtv
         d_act = d_act + dstance
         d_abs = d_abs + dstance
+        d_ank = d_ank + dstance
         # the stance's kinetic-energy change: end state from the trajectory's last sample
         p = g.phases[lab]
         qK = np.asarray(p.q1, dtype=float)
@@ -541,10 +566,11 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
         sm_grad += 2.0 * gval * p.duration * (dG[j] * p.duration + gval * dT[lab])
     d_joint = d_act - dcharged
     total = {"actuator_work": d_act, "kinetic_energy": d_ke, "joint_work": d_joint,
-             "absolute_power": d_abs}[form.cost]
+             "absolute_power": d_abs, "absolute_power_ankle": d_ank}[form.cost]
     weight = m.total_mass * GRAVITY
     rows = {"cost_of_transport": total / (weight * sl), "selection_objective": sm_grad, "actuator_work": d_act,
-            "kinetic_energy_work": d_ke, "joint_work": d_joint, "absolute_power_work": d_abs, **terms}
+            "kinetic_energy_work": d_ke, "joint_work": d_joint, "absolute_power_work": d_abs,
+            "absolute_power_ankle_work": d_ank, **terms}
     for ident, key in zip(idents, keys, strict=True):
         grad = grads.get(ident)
         if grad is not None:

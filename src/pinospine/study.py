@@ -177,6 +177,21 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "back's cheapest gaits above the dissertation's range (3.6-4.2 strides/s in `absolute_power`) survive "
             "a search that did not start from the actuator-work optima", refine=True, baseline="absolute_power",
             extra_frequencies=_COMMON_EXTRA),
+    # the ankle an actuator of its own (the default since 2026-12-22, afternoon): the cheapest absolute-power
+    # gaits net the ankle impulse's positive work against the foot force's loss (docs/study.md, "The ground ledger")
+    Variant("absolute_power_ankle", Formulation(cost="absolute_power_ankle"), False,
+            "the default formulation (the absolute power with the ankle actuated: the ankle impulse's |power| "
+            "through it and the foot force's positive work each charged, `cost=\"absolute_power_ankle\"`) on "
+            "`common_grid`'s grid, computed from `absolute_power`'s gaits by the refinement pass: the cheapest "
+            "`absolute_power` gaits let the ankle impulse's positive work pay for the foot force's loss at the "
+            "touchdowns, and its negative work refund the foot force's push at the lift-offs, within one contact "
+            "(docs/formulation.md, \"The cost of transport's measure\")",
+            source="absolute_power", baseline="absolute_power", refine=True, extra_frequencies=_COMMON_EXTRA),
+    Variant("absolute_power_ankle_paper", Formulation(cost="absolute_power_ankle"), False,
+            "the default formulation (the absolute power with the ankle actuated) on the dissertation's grid exactly "
+            "as `pinospine sweep --preset paper` computes it, searched from scratch: whether the answer depends on "
+            "where `absolute_power_ankle`'s searches started", refine=True, preset="paper",
+            baseline="absolute_power_ankle"),
     # the shortest-stance bound under the absolute power: its optima still shrink their stances to 1-26 ms
     Variant("absolute_power_min_stance", Formulation(cost="absolute_power", min_stance=MIN_STANCE), True,
             "the default formulation (the absolute power) with every stance lasting at least 20 ms "
@@ -191,7 +206,8 @@ SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_o
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
            "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
            "joint_work", "ground_positive_work", "absolute_power_work", "absolute_power_hips", "absolute_power_knees",
-           "absolute_power_spine", "absolute_power_ground", "budget", "rng", "restarts",
+           "absolute_power_spine", "absolute_power_ground", "absolute_power_ankle_work", "ankle_power",
+           "foot_push_work", "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
 
@@ -311,23 +327,28 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
             continue
         g = json.loads(r["gait"])
         met = g.get("metrics") or {}
-        if r["complete"] and ("joint_work" not in met or "absolute_power_by_actuator" not in met):
+        cost = (g.get("formulation") or {}).get("cost")
+        if r["complete"] and ("joint_work" not in met or "absolute_power_by_actuator" not in met or (
+                "absolute_power_ankle_work" not in met and cost in ("absolute_power", "absolute_power_ankle"))):
             # stored before the four measures were reported as they are now (the actuator work
             # charged with the ground's positive work; the absolute power): measured on the
             # re-evaluated gait
             from .gait import reevaluate
 
             again = reevaluate(g).metrics
-            keys = ("absolute_power_work", "absolute_power_parts", "absolute_power_by_actuator")
+            keys = ("absolute_power_work", "absolute_power_parts", "absolute_power_by_actuator",
+                    "absolute_power_ankle_work", "absolute_power_ankle_by_actuator")
             if "joint_work" not in met:
                 keys += ("kinetic_energy_work", "actuator_work", "actuator_work_parts", "joint_work")
             met = {**met, **{k: again.get(k) for k in keys}}
         shares = met.get("work_shares") or {}
-        cost = (g.get("formulation") or {}).get("cost")
         if cost in ("actuator_work", "joint_work") and met.get("actuator_work"):
             shares = {k: v / met["actuator_work"] for k, v in (met.get("actuator_work_parts") or {}).items()}
         elif cost == "absolute_power" and met.get("absolute_power_work"):
             shares = {k: v / met["absolute_power_work"] for k, v in (met.get("absolute_power_parts") or {}).items()}
+        elif cost == "absolute_power_ankle" and met.get("absolute_power_ankle_work"):
+            shares = {k: v / met["absolute_power_ankle_work"]
+                      for k, v in (met.get("absolute_power_ankle_parts") or {}).items()}
         dom = max(shares.items(), key=lambda kv: kv[1] if kv[1] is not None else -1.0, default=(None, None))
         mid, stance = math.nan, math.nan
         for t in g.get("transitions", []):
@@ -344,6 +365,9 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
                     "actuator_work": met.get("actuator_work"), "joint_work": met.get("joint_work"),
                     "absolute_power_work": met.get("absolute_power_work"),
                     **_by_actuator(met.get("absolute_power_by_actuator")),
+                    "absolute_power_ankle_work": met.get("absolute_power_ankle_work"),
+                    "ankle_power": (met.get("absolute_power_ankle_by_actuator") or {}).get("ankle"),
+                    "foot_push_work": (met.get("absolute_power_ankle_by_actuator") or {}).get("ground"),
                     "ground_positive_work": (met["actuator_work"] - met["joint_work"]
                                              if met.get("actuator_work") is not None
                                              and met.get("joint_work") is not None else None),

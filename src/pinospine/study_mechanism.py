@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .energetics import contact_work, impulse_powers
+from .energetics import ankle_power, contact_work, impulse_powers
 from .errors import PinospineError
 
 # the stance transitions in cycle order: front touchdown, front lift-off, rear touchdown, rear lift-off
@@ -44,7 +44,8 @@ SHARED_FREQUENCY = 1.5
 
 MECHANISM_COLUMNS = (
     "model", "speed", "stride_frequency", "selection", "cost_of_transport", "absolute_power_work",
-    "ground_dissipated", "ground_charged", "joint_impulse_power", "stance_work", "weight_impulse",
+    "ground_dissipated", "ground_charged", "joint_impulse_power", "stance_work", "absolute_power_ankle_work",
+    "ankle_power", "foot_push_work", "weight_impulse",
     "vertical_impulse_total", "legs_energy_gained",
     *(f"{lab}_{k}" for lab in STANCE_TRANSITIONS
       for k in ("vertical_impulse", "foot_vertical_speed", "foot_speed", "foot_work", "ankle_work",
@@ -74,6 +75,8 @@ def ledger(result, model) -> dict:
         changes of the leg segments and of the torso (or torso halves) (J). Per stride: the
         ground's dissipated (negative) and charged
         (positive) work, the joint impulses' absolute power and the stance hip torques' work (J),
+        the ankle impulses' absolute work through them and the foot force's positive work, the two
+        charged apart by ``cost="absolute_power_ankle"`` (whose total is ``absolute_power_ankle_work``),
         the vertical impulse the stride needs (``m g / SF``) and the one its transitions and
         stances deliver (N*s; stance ``m dvz + m g T`` from the centre of mass's velocity), and
         the energy the legs gain over the transitions (J).
@@ -83,7 +86,7 @@ def ledger(result, model) -> dict:
     mass = model.total_mass
     gravity = float(-model.pin_model.gravity.linear[2])  # m/s^2
     out: dict = {}
-    dissipated = charged = joints = legs_gained = 0.0
+    dissipated = charged = joints = legs_gained = ankle_abs = push = 0.0
     total_pz = 0.0
     for lab, t in result.transitions.items():
         joints += float(np.abs(impulse_powers(model, t)).sum())
@@ -100,6 +103,8 @@ def ledger(result, model) -> dict:
         u_a = model.foot_velocity(t.q, t.qd_after, t.foot)
         moving = u_b if np.linalg.norm(u_b) >= np.linalg.norm(u_a) else u_a
         foot_work = float(p @ (u_b + u_a) / 2.0)
+        ankle_abs += abs(ankle_power(model, t))
+        push += max(foot_work, 0.0)
         total_pz += float(p[1])
         out.update({f"{lab}_vertical_impulse": float(p[1]), f"{lab}_foot_vertical_speed": float(abs(moving[1])),
                     f"{lab}_foot_speed": float(np.linalg.norm(moving)), f"{lab}_foot_work": foot_work,
@@ -115,7 +120,8 @@ def ledger(result, model) -> dict:
     ap = float(result.metrics["absolute_power_work"])
     out.update({"cost_of_transport": float(result.cost_of_transport), "absolute_power_work": ap,
                 "ground_dissipated": dissipated, "ground_charged": charged, "joint_impulse_power": joints,
-                "stance_work": ap - charged - joints,
+                "stance_work": ap - charged - joints, "ankle_power": ankle_abs, "foot_push_work": push,
+                "absolute_power_ankle_work": float(result.metrics["absolute_power_ankle_work"]),
                 "weight_impulse": mass * gravity / float(result.stride_frequency),
                 "vertical_impulse_total": total_pz, "legs_energy_gained": legs_gained})
     return out
@@ -218,13 +224,16 @@ def mechanism_section(root: str | Path = ".") -> str:
                      f"{r[f'{lab}_ground_work']:+.0f}" for lab in STANCE_TRANSITIONS]
             table.append([f"`{name}`", r["model"], _f(r["speed"], "g"), _f(r["stride_frequency"], "g"),
                           r["selection"], _f(r["cost_of_transport"], ".3f"), _f(r["absolute_power_work"], ".0f"),
+                          _f(r["absolute_power_ankle_work"], ".0f"),
                           _f(r["ground_dissipated"], ".0f"), _f(r["ground_charged"], ".0f"),
+                          _f(r["foot_push_work"], ".0f"), _f(r["ankle_power"], ".0f"),
                           _f(r["joint_impulse_power"], ".0f"), *cells,
                           f"{r['vertical_impulse_total']:.1f} / {r['weight_impulse']:.1f}"])
     if not table:
         return ""
     return _table(["variant", "model", "speed m/s", "SF 1/s", "gait", "CoT", "absolute power J",
-                   "ground dissipated J", "ground charged J", "joint impulses J"]
+                   "with the ankle actuated J", "ground dissipated J", "ground charged J (netted)",
+                   "foot force's push J", "ankle |work| J", "joint impulses J"]
                   + [f"{_NAMES[lab]}: legs / torso / ground J" for lab in STANCE_TRANSITIONS]
                   + ["vertical impulse / m g T N·s"], table)
 

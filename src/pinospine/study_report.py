@@ -22,7 +22,8 @@ from .study_effort import convergence_section, pooled_section, refinement_sectio
 from .study_mechanism import SHARED_FREQUENCY, mechanism_section
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
-ABSOLUTE_POWER = Formulation(cost="absolute_power")  # the default formulation since 2026-12-22
+ABSOLUTE_POWER = Formulation(cost="absolute_power")  # the default formulation for a few hours of 2026-12-22
+ABSOLUTE_POWER_ANKLE = Formulation(cost="absolute_power_ankle")  # the default since 2026-12-22, afternoon
 MODELS = ("rigid", "articulated")
 MASS = 24.0  # kg, both built-in models (docs/models.md)
 
@@ -77,7 +78,8 @@ def stance_ms(row: dict) -> float:
 
 # the summary column of each cost measure
 MEASURE_COLUMN = {"actuator_work": "actuator_work", "kinetic_energy": "kinetic_energy_work",
-                  "joint_work": "joint_work", "absolute_power": "absolute_power_work"}
+                  "joint_work": "joint_work", "absolute_power": "absolute_power_work",
+                  "absolute_power_ankle": "absolute_power_ankle_work"}
 
 
 def other_cot(row: dict, measure: str) -> float:
@@ -108,7 +110,8 @@ def variant_section(name: str, rows: list[dict]) -> str:
     measures = {"actuator_work": ("actuator_work", "that gait's actuator-work CoT"),
                 "kinetic_energy": ("kinetic_energy_work", "that gait's eq. 3.11 CoT"),
                 "joint_work": ("joint_work", "that gait's joint-work CoT"),
-                "absolute_power": ("absolute_power_work", "that gait's absolute-power CoT")}
+                "absolute_power": ("absolute_power_work", "that gait's absolute-power CoT"),
+                "absolute_power_ankle": ("absolute_power_ankle_work", "that gait's CoT with the ankle actuated")}
     others = [mv for c, mv in measures.items() if c != f.cost]
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
@@ -297,7 +300,8 @@ def actuator_split(all_rows: dict[str, list[dict]]) -> str:
     ``absolute_power_*``); "" when no such variant has rows."""
     table = []
     for name, rows in all_rows.items():
-        if not rows or VARIANTS[name].formulation.cost != "absolute_power":
+        cost = VARIANTS[name].formulation.cost
+        if not rows or cost not in ("absolute_power", "absolute_power_ankle"):
             continue
         best = best_by_speed(rows)
         for m in MODELS:
@@ -305,18 +309,23 @@ def actuator_split(all_rows: dict[str, list[dict]]) -> str:
                 b = best.get((m, sp))
                 if b is None:
                     continue
-                total = b.get("absolute_power_work")
-                cells = [b.get(f"absolute_power_{k}") for k in ("hips", "knees", "spine", "ground")]
+                keys = ["absolute_power_hips", "absolute_power_knees", "absolute_power_spine"]
+                if cost == "absolute_power":  # the ankle netted into the ground's work
+                    total, keys = b.get("absolute_power_work"), keys + [None, "absolute_power_ground"]
+                else:
+                    total, keys = b.get("absolute_power_ankle_work"), keys + ["ankle_power", "foot_push_work"]
+                cells = [b.get(k) if k else 0.0 for k in keys]
                 if total is None or not math.isfinite(total) or total <= 0 or any(
                         c is None or not math.isfinite(c) for c in cells):
                     continue
                 table.append([f"`{name}`", m, _f(sp, "g"), _f(b["stride_frequency"], "g"),
                               _f(b["cost_of_transport"], ".4f"), _f(total, ".1f")]
-                             + [_f(100 * c / total, ".0f") for c in cells])
+                             + [_f(100 * c / total, ".0f") if k else "(in ground)" for c, k in zip(cells, keys,
+                                                                                                 strict=True)])
     if not table:
         return ""
-    return _table(["variant", "model", "speed m/s", "SF 1/s", "best CoT", "absolute power J per stride", "hips %",
-                   "knees %", "spine %", "ground %"], table)
+    return _table(["variant", "model", "speed m/s", "SF 1/s", "best CoT", "the variant's measure J per stride",
+                   "hips %", "knees %", "spine %", "ankle %", "ground %"], table)
 
 
 def _back_ratio(best: dict, speed: float) -> float:
@@ -468,13 +477,21 @@ def render(root: str | Path = ".") -> str:
               "re-checkable stride, so at each point the cheapest of them is the best gait the project knows "
               "and the disagreement between them is the search noise left in any one variant.", "",
               pooled_section(all_rows), ""]
-    lines += ["## Every search of the default formulation (the absolute power) pooled", "",
-              "The same pooling over the variants measured by the absolute power, the default since 2026-12-22: "
+    lines += ["## Every search of the absolute power (ankle netted with the foot force) pooled", "",
+              "The same pooling over the variants measured by the absolute power with the ankle impulse's work "
+              "netted against the foot force's as the ground's (`cost=\"absolute_power\"`, the default for a few "
+              "hours of 2026-12-22): "
               "`absolute_power` (every `common_grid` gait refined under it, both backs over 0.9–6.0 strides/s) and "
               "`absolute_power_paper` (the dissertation's grid searched from scratch with the paper preset; the "
               "rigid back only up to 3.0 strides/s there). Where the two disagree, the least is the best gait "
               "known and the disagreement is how far either one alone is from it.", "",
               pooled_section(all_rows, ABSOLUTE_POWER), ""]
+    lines += ["## Every search of the default formulation (the absolute power with the ankle actuated) pooled", "",
+              "The same pooling over the variants of the default since 2026-12-22, afternoon "
+              "(`cost=\"absolute_power_ankle\"`: the ankle impulse an actuator of its own, the foot force's push "
+              "charged apart): "
+              + ", ".join(f"`{n}`" for n, v in VARIANTS.items() if v.formulation == ABSOLUTE_POWER_ANKLE) + ".", "",
+              pooled_section(all_rows, ABSOLUTE_POWER_ANKLE), ""]
     lines += ["## What the local refinement changed", "",
               "The annealed gaits of each point, refined locally (SLSQP on the CoT under every feasibility check; "
               "docs/search.md, \"Local refinement\"); the ratio compares the refined gait's CoT with the annealed "
