@@ -109,8 +109,8 @@ def test_convergence_adds_the_common_grid_points_only_where_the_grid_has_them():
     common = study.convergence_points("absolute_power")  # common_grid's stride frequencies
     for m, pts in study.CONVERGENCE_POINTS.items():
         assert common[m] == pts + study.CONVERGENCE_COMMON_POINTS[m]
-    # the thin grid (every other speed) of absolute_power_min_stance has 6 m/s but not 7.5 m/s
-    thin = study.convergence_points("absolute_power_min_stance")
+    # the thin grid (every other speed) of absolute_power_ankle_min_stance has 6 m/s but not 7.5 m/s
+    thin = study.convergence_points("absolute_power_ankle_min_stance")
     assert thin["rigid"] == study.CONVERGENCE_POINTS["rigid"] + ((6.0, 3.9),)
     assert thin["articulated"] == study.CONVERGENCE_POINTS["articulated"] + ((6.0, 1.5),)
 

@@ -192,13 +192,13 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "as `pinospine sweep --preset paper` computes it, searched from scratch: whether the answer depends on "
             "where `absolute_power_ankle`'s searches started", refine=True, preset="paper",
             baseline="absolute_power_ankle"),
-    # the shortest-stance bound under the absolute power: its optima still shrink their stances to 1-26 ms
-    Variant("absolute_power_min_stance", Formulation(cost="absolute_power", min_stance=MIN_STANCE), True,
-            "the default formulation (the absolute power) with every stance lasting at least 20 ms "
-            "(`min_stance=0.02`), on `min_stance`'s grid (every other speed, 0.9-5.7 strides/s for both backs): "
-            "whether the answer under the absolute power survives stances long enough to be more than a pair of "
-            "impulses (computed from `min_stance`'s gaits, which already keep the bound, by the refinement pass)",
-            source="min_stance", baseline="absolute_power", refine=True, extra_frequencies=_MIN_STANCE_EXTRA),
+    # the shortest-stance bound under the default: the absolute-power optima still shrink their stances to 1-26 ms
+    Variant("absolute_power_ankle_min_stance", Formulation(cost="absolute_power_ankle", min_stance=MIN_STANCE), True,
+            "the default formulation (the absolute power with the ankle actuated) with every stance lasting at "
+            "least 20 ms (`min_stance=0.02`), on `min_stance`'s grid (every other speed, 0.9-5.7 strides/s for both "
+            "backs): whether the answer survives stances long enough to be more than a pair of impulses (computed "
+            "from `min_stance`'s gaits, which already keep the bound, by the refinement pass)",
+            source="min_stance", baseline="absolute_power_ankle", refine=True, extra_frequencies=_MIN_STANCE_EXTRA),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
