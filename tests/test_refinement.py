@@ -214,7 +214,8 @@ def test_a_neighbour_pass_resumes_without_repeating_its_neighbours(annealed, tmp
     assert second["tried"] == 0 and second["skipped"] == 2
 
 
-@pytest.mark.parametrize("cost", ["actuator_work", "kinetic_energy", "joint_work", "absolute_power"])
+@pytest.mark.parametrize("cost", ["actuator_work", "kinetic_energy", "joint_work", "absolute_power",
+                                  "absolute_power_ankle"])
 def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
     """The refinement's epigraph form (a slack per absolute value): smooth part plus the sum of
     the terms' absolute values is the gait's CoT; under the actuator work the terms are the joint
@@ -228,7 +229,9 @@ def test_the_epigraph_terms_add_up_to_the_cost_of_transport(annealed, cost):
     assert smooth + np.abs(terms).sum() == pytest.approx(g.cost_of_transport, rel=1e-12)
     # joint works (and, under the actuator work, each stance transition's ground work, halved)
     n = {"actuator_work": len(g.transitions) * len(m.joints) + 4, "joint_work": len(g.transitions) * len(m.joints),
-         "kinetic_energy": len(g.transitions) + 2, "absolute_power": len(g.transitions) * len(m.joints) + 4}[cost]
+         "kinetic_energy": len(g.transitions) + 2, "absolute_power": len(g.transitions) * len(m.joints) + 4,
+         # (the ankle's term and half the foot force's work at each of the four stance transitions)
+         "absolute_power_ankle": len(g.transitions) * len(m.joints) + 4 + 4}[cost]
     assert len(terms) == n and np.any(terms < 0) and np.any(terms > 0)
     with pytest.raises(PinospineError, match="absolute"):
         ps.refine_gait(*POINT, annealed.x, budget=5, absolute="smooth")

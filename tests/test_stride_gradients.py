@@ -158,6 +158,11 @@ def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, cost
         reversals += [(lab, j) for i, j in enumerate(model.joints)
                       if abs(t.impulses.joints[j]) > 1e-3 and before[i] * after[i] < 0]
     assert reversals
+    if cost == "absolute_power_ankle":  # and the ankle's: an ankle impulse that reverses the lower leg's rate
+        from pinospine.energetics import ankle_column
+        turns = [lab for lab, t in g.transitions.items() if t.foot is not None and abs(t.impulses.ankle) > 1e-3
+                 and (ankle_column(model, t.foot) @ t.qd_before) * (ankle_column(model, t.foot) @ t.qd_after) < 0]
+        assert turns
 
 
 def test_gradients_match_central_differences_with_denser_samples_and_mean_speed_timing(monkeypatch):

@@ -12,6 +12,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import pinospine as ps
@@ -84,11 +85,23 @@ def test_the_ledger_adds_up_to_the_absolute_power(ledgers):
         assert led["stance_work"] == pytest.approx(parts["2"] + parts["4"], abs=1e-6)
         assert led["ground_charged"] == pytest.approx(res.metrics["absolute_power_by_actuator"]["ground"], abs=1e-6)
         # the ankle actuated: the two channels of the contact charged apart, the joints and stances as before
+        # (the ankle's |power| integrated through each impulse here, the lower leg's rate written out
+        # from the conventions and moving linearly; the foot force's work from the foot's velocity)
+        s = np.linspace(0.0, 1.0, 20001)
+        ankle_abs = 0.0
+        for lab in STANCE_TRANSITIONS:
+            t = res.transitions[lab]
+            seg, low = LOWER_LEG[res.model][t.foot]
+            w0, w1 = (qd[seg] + qd[low] for qd in (t.qd_before, t.qd_after))
+            p = np.abs(t.impulses.ankle * (w0 + s * (w1 - w0)))
+            ankle_abs += float(np.sum(0.5 * (p[1:] + p[:-1]) * np.diff(s)))
         by = res.metrics["absolute_power_ankle_by_actuator"]
-        assert led["ankle_power"] == pytest.approx(by["ankle"], abs=1e-6)
-        assert led["foot_push_work"] == pytest.approx(by["ground"], abs=1e-6)
+        assert led["ankle_abs_work"] == pytest.approx(ankle_abs, rel=1e-6, abs=1e-6)
+        assert by["ankle"] == pytest.approx(ankle_abs, rel=1e-6, abs=1e-6)
+        assert by["ground"] == pytest.approx(sum(max(led[f"{lab}_foot_work"], 0.0) for lab in STANCE_TRANSITIONS),
+                                             abs=1e-6)
         assert led["absolute_power_ankle_work"] == pytest.approx(
-            led["joint_impulse_power"] + led["stance_work"] + led["ankle_power"] + led["foot_push_work"], abs=1e-6)
+            led["joint_impulse_power"] + led["stance_work"] + ankle_abs + led["foot_push_work"], abs=1e-5)
         ground = [led[f"{lab}_ground_work"] for lab in STANCE_TRANSITIONS]
         assert led["ground_dissipated"] == pytest.approx(-sum(min(g, 0.0) for g in ground), abs=1e-9)
         # each transition's kinetic-energy change is the ground's work plus the joint impulses'

@@ -212,7 +212,11 @@ def compute(workers: int = 1) -> None:
     names = [n for _, rigid, art in _models() for n in (rigid, art)]
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "robots.sqlite"
-        rep = ps.sweep(names, preset="quick", db=db, workers=workers, rng=0, progress=True, refine=True)
+        # the measure the committed table was computed with (the default until the ankle became an
+        # actuator of its own, 2026-12-22 afternoon), so that --compute reproduces it
+        form = ps.Formulation(cost="absolute_power")
+        rep = ps.sweep(names, preset="quick", db=db, workers=workers, rng=0, progress=True, refine=True,
+                       formulation=form)
         if rep.failed:
             raise SystemExit(f"failed points: {rep.failed}")
         with ps.ResultStore(db) as store:

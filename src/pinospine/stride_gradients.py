@@ -501,11 +501,11 @@ def stride_gradients(model, g, *, closure: str = "solve") -> dict[str, np.ndarra
     qd_f, dqd_f = np.asarray(qd_ba, dtype=float)[feet_t], np.asarray(dqd_ba, dtype=float)[feet_t]
     om = np.einsum("fn,fkn->kf", lay.ankle_columns, qd_f)
     dom = np.einsum("fn,fknw->kfw", lay.ankle_columns, dqd_f)
-    ha_, ha_a, ha_b = through_impulse(om[0], om[1])
-    dank_pow = ha_[:, None] * dank + ank[:, None] * (ha_a[:, None] * dom[0] + ha_b[:, None] * dom[1])
+    h_ank, h_ank_a, h_ank_b = through_impulse(om[0], om[1])
+    dank_pow = h_ank[:, None] * dank + ank[:, None] * (h_ank_a[:, None] * dom[0] + h_ank_b[:, None] * dom[1])
     foot_w = np.array([float(r[0] + r[1]) for r in wf_rows])  # the foot force's work (J)
     dfoot_w = np.array([d[0] + d[1] for d in dw_f])
-    d_ank = (np.einsum("tj,tjw->w", np.sign(X_j), dpow) + np.sign(ank * ha_) @ dank_pow
+    d_ank = (np.einsum("tj,tjw->w", np.sign(X_j), dpow) + np.sign(ank * h_ank) @ dank_pow
              + (dfoot_w * (foot_w > 0.0)[:, None]).sum(axis=0))
     terms: dict[str, np.ndarray] = {}  # the signed pieces the work measures add up (refinement.cost_terms)
     for t_i, names in enumerate(lay.power_keys.values()):

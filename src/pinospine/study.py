@@ -165,17 +165,20 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             source="common_grid", baseline="common_grid", refine=True,
             extra_frequencies=_COMMON_EXTRA),
     Variant("absolute_power_paper", Formulation(cost="absolute_power"), False,
-            "the default formulation (the absolute power) on the dissertation's grid exactly as `pinospine sweep "
-            "--preset paper` computes it, searched from scratch (annealing, each search ending with the local "
-            "refinement, escalating quick -> standard -> paper while infeasible): the end-to-end measurement of the "
-            "paper preset under the default, and against `absolute_power` (started from `common_grid`'s gaits) "
-            "whether the answer depends on where the searches started", refine=True, preset="paper",
+            "the absolute power (ankle and foot force netted; the default for a few hours of 2026-12-22) on the "
+            "dissertation's grid exactly as `pinospine sweep --preset paper` computes it, searched from scratch "
+            "(annealing, each search ending with the local refinement, escalating quick -> standard -> paper while "
+            "infeasible): the end-to-end measurement of the paper preset under that measure, and against "
+            "`absolute_power` (started from `common_grid`'s gaits) whether the answer depends on where the "
+            "searches started", refine=True, preset="paper",
             baseline="absolute_power"),
     Variant("absolute_power_searched", Formulation(cost="absolute_power"), False,
-            "the default formulation (the absolute power) on `common_grid`'s grid (both backs over 0.9-6.0 "
-            "strides/s) searched from scratch, each search ending with the local refinement: whether the rigid "
-            "back's cheapest gaits above the dissertation's range (3.6-4.2 strides/s in `absolute_power`) survive "
-            "a search that did not start from the actuator-work optima", refine=True, baseline="absolute_power",
+            "the absolute power (ankle and foot force netted; the default for a few hours of 2026-12-22) on "
+            "`common_grid`'s grid (both backs over 0.9-6.0 strides/s) searched from scratch, each search ending with "
+            "the local refinement: whether the rigid back's cheapest gaits above the dissertation's range (3.6-4.2 "
+            "strides/s in `absolute_power`) survive a search that did not start from the actuator-work optima (at "
+            "the dissertation's points its sweep repeats `absolute_power_paper`'s, the same deterministic first rung; "
+            "stopped at 167 of 266 points when the measure changed)", refine=True, baseline="absolute_power",
             extra_frequencies=_COMMON_EXTRA),
     # the ankle an actuator of its own (the default since 2026-12-22, afternoon): the cheapest absolute-power
     # gaits net the ankle impulse's positive work against the foot force's loss (docs/study.md, "The ground ledger")
@@ -206,7 +209,7 @@ SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_o
            "max_impulsive_torque_joint", "max_impulsive_torque_where", "stance_fraction", "dominant_part",
            "dominant_share", "midflight_joint_impulse", "stance_joint_impulse", "kinetic_energy_work", "actuator_work",
            "joint_work", "ground_positive_work", "absolute_power_work", "absolute_power_hips", "absolute_power_knees",
-           "absolute_power_spine", "absolute_power_ground", "absolute_power_ankle_work", "ankle_power",
+           "absolute_power_spine", "absolute_power_ground", "absolute_power_ankle_work", "ankle_abs_work",
            "foot_push_work", "budget", "rng", "restarts",
            "evaluations", "wall_time", "seed_origin", "seed_point", "formulation", "physical")
 
@@ -366,7 +369,7 @@ def summary_rows(store: ResultStore, formulation: Formulation) -> list[dict]:
                     "absolute_power_work": met.get("absolute_power_work"),
                     **_by_actuator(met.get("absolute_power_by_actuator")),
                     "absolute_power_ankle_work": met.get("absolute_power_ankle_work"),
-                    "ankle_power": (met.get("absolute_power_ankle_by_actuator") or {}).get("ankle"),
+                    "ankle_abs_work": (met.get("absolute_power_ankle_by_actuator") or {}).get("ankle"),
                     "foot_push_work": (met.get("absolute_power_ankle_by_actuator") or {}).get("ground"),
                     "ground_positive_work": (met["actuator_work"] - met["joint_work"]
                                              if met.get("actuator_work") is not None

@@ -45,7 +45,7 @@ SHARED_FREQUENCY = 1.5
 MECHANISM_COLUMNS = (
     "model", "speed", "stride_frequency", "selection", "cost_of_transport", "absolute_power_work",
     "ground_dissipated", "ground_charged", "joint_impulse_power", "stance_work", "absolute_power_ankle_work",
-    "ankle_power", "foot_push_work", "weight_impulse",
+    "ankle_abs_work", "foot_push_work", "weight_impulse",
     "vertical_impulse_total", "legs_energy_gained",
     *(f"{lab}_{k}" for lab in STANCE_TRANSITIONS
       for k in ("vertical_impulse", "foot_vertical_speed", "foot_speed", "foot_work", "ankle_work",
@@ -101,7 +101,7 @@ def ledger(result, model) -> dict:
         p = np.asarray(t.impulses.force, dtype=float)
         u_b = model.foot_velocity(t.q, t.qd_before, t.foot)
         u_a = model.foot_velocity(t.q, t.qd_after, t.foot)
-        moving = u_b if np.linalg.norm(u_b) >= np.linalg.norm(u_a) else u_a
+        moving = u_b if lab in ("1b2", "34") else u_a  # the foot stops at a touchdown, starts at a lift-off
         foot_work = float(p @ (u_b + u_a) / 2.0)
         ankle_abs += abs(ankle_power(model, t))
         push += max(foot_work, 0.0)
@@ -120,7 +120,7 @@ def ledger(result, model) -> dict:
     ap = float(result.metrics["absolute_power_work"])
     out.update({"cost_of_transport": float(result.cost_of_transport), "absolute_power_work": ap,
                 "ground_dissipated": dissipated, "ground_charged": charged, "joint_impulse_power": joints,
-                "stance_work": ap - charged - joints, "ankle_power": ankle_abs, "foot_push_work": push,
+                "stance_work": ap - charged - joints, "ankle_abs_work": ankle_abs, "foot_push_work": push,
                 "absolute_power_ankle_work": float(result.metrics["absolute_power_ankle_work"]),
                 "weight_impulse": mass * gravity / float(result.stride_frequency),
                 "vertical_impulse_total": total_pz, "legs_energy_gained": legs_gained})
@@ -221,12 +221,12 @@ def mechanism_section(root: str | Path = ".") -> str:
     for name in VARIANTS:
         for r in read_mechanism(name, root):
             cells = [f"{r[f'{lab}_legs_energy_change']:+.0f} / {r[f'{lab}_torso_energy_change']:+.0f} / "
-                     f"{r[f'{lab}_ground_work']:+.0f}" for lab in STANCE_TRANSITIONS]
+                     f"{r[f'{lab}_foot_work']:+.0f} / {r[f'{lab}_ankle_work']:+.0f}" for lab in STANCE_TRANSITIONS]
             table.append([f"`{name}`", r["model"], _f(r["speed"], "g"), _f(r["stride_frequency"], "g"),
                           r["selection"], _f(r["cost_of_transport"], ".3f"), _f(r["absolute_power_work"], ".0f"),
                           _f(r["absolute_power_ankle_work"], ".0f"),
                           _f(r["ground_dissipated"], ".0f"), _f(r["ground_charged"], ".0f"),
-                          _f(r["foot_push_work"], ".0f"), _f(r["ankle_power"], ".0f"),
+                          _f(r["foot_push_work"], ".0f"), _f(r["ankle_abs_work"], ".0f"),
                           _f(r["joint_impulse_power"], ".0f"), *cells,
                           f"{r['vertical_impulse_total']:.1f} / {r['weight_impulse']:.1f}"])
     if not table:
@@ -234,7 +234,7 @@ def mechanism_section(root: str | Path = ".") -> str:
     return _table(["variant", "model", "speed m/s", "SF 1/s", "gait", "CoT", "absolute power J",
                    "with the ankle actuated J", "ground dissipated J", "ground charged J (netted)",
                    "foot force's push J", "ankle |work| J", "joint impulses J"]
-                  + [f"{_NAMES[lab]}: legs / torso / ground J" for lab in STANCE_TRANSITIONS]
+                  + [f"{_NAMES[lab]}: legs / torso / foot force / ankle J" for lab in STANCE_TRANSITIONS]
                   + ["vertical impulse / m g T N·s"], table)
 
 

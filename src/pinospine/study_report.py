@@ -112,7 +112,9 @@ def variant_section(name: str, rows: list[dict]) -> str:
                 "joint_work": ("joint_work", "that gait's joint-work CoT"),
                 "absolute_power": ("absolute_power_work", "that gait's absolute-power CoT"),
                 "absolute_power_ankle": ("absolute_power_ankle_work", "that gait's CoT with the ankle actuated")}
-    others = [mv for c, mv in measures.items() if c != f.cost]
+    # the other measures the variant's summary holds (older summaries lack the newer ones)
+    others = [mv for c, mv in measures.items() if c != f.cost
+              and any(math.isfinite(r.get(mv[0], math.nan)) for r in rows)]
     header = ["model", "speed m/s", "feasible / stored", "best CoT", "at SF 1/s", "max vertical impulse N·s",
               "max impulsive torque N·m·s (joint@transition)", "mid-flight joint impulse N·m·s", "stance fraction",
               "mean stance ms", "largest work share"] + [label for _, label in others]
@@ -313,7 +315,7 @@ def actuator_split(all_rows: dict[str, list[dict]]) -> str:
                 if cost == "absolute_power":  # the ankle netted into the ground's work
                     total, keys = b.get("absolute_power_work"), keys + [None, "absolute_power_ground"]
                 else:
-                    total, keys = b.get("absolute_power_ankle_work"), keys + ["ankle_power", "foot_push_work"]
+                    total, keys = b.get("absolute_power_ankle_work"), keys + ["ankle_abs_work", "foot_push_work"]
                 cells = [b.get(k) if k else 0.0 for k in keys]
                 if total is None or not math.isfinite(total) or total <= 0 or any(
                         c is None or not math.isfinite(c) for c in cells):
@@ -446,8 +448,11 @@ def render(root: str | Path = ".") -> str:
     split = actuator_split(all_rows)
     if split:
         lines += ["Where the absolute power goes at each back's best gaits, in the variants measured by it (the "
-                  "hips' and knees' impulses and stance torques, the spine's impulses, and the ground's positive "
-                  "work at the push-offs, charged to the legs; shares of the stride's absolute power):", "",
+                  "hips' and knees' impulses and stance torques, the spine's impulses, the ankle impulses' absolute "
+                  "work where the ankle is an actuator of its own (`absolute_power_ankle*`; under `absolute_power` "
+                  "it is netted into the ground's), and the ground's positive work at the push-offs, charged to the "
+                  "legs: the foot force's alone under `absolute_power_ankle*`, foot force and ankle netted under "
+                  "`absolute_power*`; shares of the variant's measure):", "",
                   split, ""]
     ledger = mechanism_section(root)
     if ledger:
@@ -504,8 +509,8 @@ def render(root: str | Path = ".") -> str:
     for name in conv:
         lines += [f"## Convergence in search effort (`{name}`)", "",
                   "Six points per model spread over the grid (for a variant on `common_grid`'s stride frequencies, "
-                  "two more per model where the absolute power's cheapest gaits lie: rigid 3.9 and articulated 1.5 "
-                  "strides/s at 6 and 7.5 m/s), each searched at the quick, standard and paper budgets "
+                  "one or two more per model where the absolute power's cheapest gaits lie: rigid 3.9 and "
+                  "articulated 1.5 strides/s at 6 and 7.5 m/s), each searched at the quick, standard and paper budgets "
                   "with three annealer seeds from the same starts (`pinospine study convergence`; `+refine`: the "
                   "search ends with the local refinement, `pinospine study convergence --refine`). Each cell: the "
                   "least feasible CoT over the seeds, how many seeds found a feasible gait, the spread of their CoT "
