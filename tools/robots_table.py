@@ -208,13 +208,14 @@ def compute(workers: int = 1) -> None:
     """Run the quick preset for both backs of every model into a fresh store (each search ending
     with the local refinement); write the CSV and the export."""
     import pinospine as ps
+    from pinospine.formulation import Formulation
 
     names = [n for _, rigid, art in _models() for n in (rigid, art)]
     with tempfile.TemporaryDirectory() as tmp:
         db = Path(tmp) / "robots.sqlite"
         # the measure the committed table was computed with (the default until the ankle became an
         # actuator of its own, 2026-12-22 afternoon), so that --compute reproduces it
-        form = ps.Formulation(cost="absolute_power")
+        form = Formulation(cost="absolute_power")
         rep = ps.sweep(names, preset="quick", db=db, workers=workers, rng=0, progress=True, refine=True,
                        formulation=form)
         if rep.failed:
