@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import gzip
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from test_study_results import _rows
 
 import pinospine as ps
 from pinospine.errors import PinospineError
@@ -36,14 +36,8 @@ LOWER_LEG = {"rigid": {"rear": (2, 3), "front": (2, 6)}, "articulated": {"rear":
 
 
 def _gaits(k: int = 3) -> list[dict]:
-    out, count = [], {}
-    with gzip.open(EXPORT, "rt") as f:
-        for line in f:
-            r = json.loads(line)
-            if r["stage"] == "optimisation" and r["feasible"] and count.get(r["model"], 0) < k:
-                count[r["model"]] = count.get(r["model"], 0) + 1
-                out.append(json.loads(r["gait"]))
-    return out
+    """The gait documents of the first ``k`` feasible points of each model in the export."""
+    return [json.loads(r["gait"]) for r in _rows(EXPORT, k)]
 
 
 @pytest.fixture(scope="module")
