@@ -389,7 +389,8 @@ def option_section(all_rows: dict[str, list[dict]]) -> str:
                     "mean max vertical impulse N·s (variant / baseline)"], table)
             + "\n\nArticulated/rigid ratio of the best CoT per speed over the points feasible in both, under the "
               "variant (and under its baseline):\n\n" + "\n".join(ratios)
-            + "\n\nA variant measured by another cost than its baseline's (`absolute_power` against `common_grid`) "
+            + "\n\nA variant measured by another cost than its baseline's (`absolute_power` against `common_grid`, "
+              "`absolute_power_ankle` against `absolute_power`) "
               "is compared with the baseline's gaits measured its way (the baseline's summary column of that "
               "measure): its ratios are what re-optimising under the measure changed, not the change of measure.")
 
