@@ -161,7 +161,10 @@ def test_energy_figures_give_both_measures_of_work(gaits):
     assert f"{ke:.1f} J by eq. 3.11" in title and f"{act:.1f} J by the actuators" in title
     assert f"×{act / ke:.1f}" in title
     ab = g.metrics["absolute_power_work"]
-    assert f"{ab:.1f} J of absolute power" in title and title.endswith("the CoT uses the absolute power")
+    assert f"{ab:.1f} J of absolute power" in title
+    ank = g.metrics["absolute_power_ankle_work"]
+    assert f"{ank:.1f} J of absolute power with the ankle actuated" in title
+    assert title.endswith("the CoT uses the absolute power with the ankle actuated")  # the default
 
     def legend_texts(fig):
         return [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
@@ -417,7 +420,13 @@ ROBOTS_EXPORT = Path(__file__).resolve().parents[1] / "docs" / "robots" / "quick
 
 @pytest.fixture(scope="module")
 def derived_db(db, tmp_path_factory) -> Path:
-    """The fixture store's default points and a derived pair, laikago and laikago_spine."""
+    """The fixture store's default points and a derived pair, laikago and laikago_spine.
+
+    The pair's stored gaits (docs/robots/quick.jsonl.gz) were computed under the absolute power
+    with the ankle netted, the default formulation when that table was made; they are stored
+    here under today's default key, because these tests are about how the report pairs a
+    derived robot with its spine variant and lays out their comparison, not about the numbers
+    (which the report reads from the rows as stored)."""
     import gzip
 
     folder = tmp_path_factory.mktemp("derived")
@@ -426,10 +435,21 @@ def derived_db(db, tmp_path_factory) -> Path:
         for line in f:
             if json.loads(line)["model"] in ("laikago", "laikago_spine"):
                 out.write(line)
+    staged = folder / "staged.sqlite"
+    with ResultStore(staged) as st:
+        assert st.import_rows(pair) > 0
+        forms = st.formulations()
+        assert len(forms) == 1
+        imported = st.points(with_gait=True, formulation=forms[0])
     with ResultStore(db, readonly=True) as src, ResultStore(path) as dst:
         for r in src.points(with_gait=True, formulation=DEFAULT):
             dst.put_point([r])
-        assert dst.import_rows(pair) > 0
+        points: dict[tuple, list[dict]] = {}
+        for r in imported:  # each point's rows together, as a search stores them
+            points.setdefault((r["model"], r["speed"], r["stride_frequency"]), []).append(
+                {**r, "formulation": DEFAULT.key()})
+        for rows_ in points.values():
+            assert dst.put_point(rows_) == len(rows_)
     return path
 
 
