@@ -121,7 +121,10 @@ def _check(model, speed, sf, x, form, samples_per_step, monkeypatch, closure="so
     return g
 
 
-@pytest.mark.parametrize("cost", ["actuator_work", "absolute_power", "absolute_power_ankle"])
+# (the netted absolute power, the default for a few hours, in the slow run only: the default suite
+# stays under ten minutes, and its gradient's joint terms are the ankle-actuated measure's too)
+@pytest.mark.parametrize("cost", ["actuator_work", pytest.param("absolute_power", marks=pytest.mark.slow),
+                                  "absolute_power_ankle"])
 @pytest.mark.parametrize("kind", ["rigid", "articulated"])
 def test_gradients_match_central_differences_at_a_feasible_study_gait(kind, cost, monkeypatch):
     model = ps.load_model(kind)
