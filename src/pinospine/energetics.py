@@ -215,8 +215,8 @@ def ankle_power(m, t: TransitionResult) -> float:
     return float(t.impulses.ankle * through_impulse(a, b)[0])
 
 
-def absolute_power_ankle(m, phases, transitions, stance_torque,
-                         act_parts=None) -> tuple[float, dict[str, float], dict[str, float]]:
+def absolute_power_ankle(m, phases, transitions, stance_torque, act_parts=None,
+                         netted=None) -> tuple[float, dict[str, float], dict[str, float]]:
     """:func:`absolute_power` with the ankle impulse booked as an actuator's (the
     ``cost="absolute_power_ankle"`` measure, the default; docs/formulation.md "The cost of
     transport's measure"): at each stance transition the ankle's ``|I| ∫_0^1 |rate(s)| ds``
@@ -230,18 +230,18 @@ def absolute_power_ankle(m, phases, transitions, stance_torque,
     is the mean-rate rule's loophole again, between two channels of one contact; the cheapest
     gaits under :func:`absolute_power` use it (docs/study.md, "The ground ledger").
     Returns ``(total, parts, by_actuator)`` as :func:`absolute_power`, ``by_actuator`` with
-    ``"ankle"`` and ``"ground"`` (the foot force's positive work)."""
-    if act_parts is None:
-        act_parts = actuator_work(m, phases, transitions, stance_torque)[1]
+    ``"ankle"`` and ``"ground"`` (the foot force's positive work). ``netted``: the
+    :func:`absolute_power` of the same stride, whose joint terms are these (reused, not computed
+    again: the evaluation reports both)."""
+    if netted is None:
+        netted = absolute_power(m, phases, transitions, stance_torque, act_parts)
+    _total, n_parts, n_by = netted
     parts: dict[str, float] = {}
-    by = dict.fromkeys(m.joints, 0.0)
+    by = {j: n_by[j] for j in m.joints}  # every joint's impulses and stance torque, as netted
     by["ankle"] = 0.0
     by["ground"] = 0.0
     for lab, t in transitions.items():
-        powers = np.abs(impulse_powers(m, t)).tolist()
-        for j, v in zip(m.joints, powers, strict=True):
-            by[j] += v
-        part = float(sum(powers))
+        part = n_parts[lab] - max(contact_work(m, t), 0.0)  # the joints' impulses alone
         if t.foot is not None:
             ankle = abs(ankle_power(m, t))
             push = max(float(t.work_by_joint["foot_force"]), 0.0)
@@ -249,10 +249,8 @@ def absolute_power_ankle(m, phases, transitions, stance_torque,
             by["ground"] += push
             part += ankle + push
         parts[lab] = part
-    for lab, tq in stance_torque.items():
-        ((j, _g),) = tq.items()
-        parts[lab] = act_parts[lab]
-        by[j] += act_parts[lab]
+    for lab in stance_torque:
+        parts[lab] = n_parts[lab]
     return float(sum(parts.values())), parts, by
 
 

@@ -457,7 +457,8 @@ class StrideProblem:
         act_work, act_parts, ground_charged = actuator_work(m, phases, transitions, self.stance_torque)
         joint_work = act_work - ground_charged
         abs_work, abs_parts, abs_by = absolute_power(m, phases, transitions, self.stance_torque, act_parts)
-        ank_work, ank_parts, ank_by = absolute_power_ankle(m, phases, transitions, self.stance_torque, act_parts)
+        ank_work, ank_parts, ank_by = absolute_power_ankle(m, phases, transitions, self.stance_torque, act_parts,
+                                                     (abs_work, abs_parts, abs_by))
         # the CoT's measure (formulation.cost): every actuator's absolute work (the ground's
         # positive work charged to them) with each joint impulse booked at its net work or
         # through it (absolute power; with the ankle as an actuator of its own), eq. 3.11's
