@@ -326,3 +326,55 @@ def test_refinement_is_the_default_of_the_search_the_sweep_and_the_cli():
     for cmd, argv in base.items():
         assert parser.parse_args(argv).refine is True, cmd
         assert parser.parse_args([*argv, "--no-refine"]).refine is False, cmd
+
+
+def _stored_absolute_power_gait(model="rigid", speed=9.0, sf=1.2):
+    """The committed `absolute_power` export's stored rows of one point (both stages)."""
+    import gzip
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "study" / "absolute_power.jsonl.gz"
+    with gzip.open(path, "rt") as f:
+        rows = [json.loads(line) for line in f]
+    return [r for r in rows if r["model"] == model and r["speed"] == speed and math.isclose(r["stride_frequency"], sf)]
+
+
+def test_a_stored_gait_whose_fixed_points_a_fresh_evaluation_misses_is_refined_from_its_own_velocities(tmp_path):
+    """The rigid 9 m/s, 1.2 strides/s `absolute_power` gait: evaluated fresh, Newton's method
+    from the straight-line guess misses a phase's fixed point; seeded with the document's own
+    phase velocities (gait.document_table) it re-finds them. A refinement pass from another
+    formulation's gaits starts from them too (it stored this point as infeasible before), and
+    ``retry_infeasible`` redoes a point stored infeasible."""
+    from pinospine.formulation import Formulation
+    from pinospine.gait import document_table
+    from pinospine.refinement_pass import refine_point
+    from pinospine.store import formulation_key
+
+    rows = _stored_absolute_power_gait()
+    final = next(r for r in rows if r["stage"] == "optimisation")
+    assert final["feasible"]
+    doc = json.loads(final["gait"])
+    ankle = Formulation(cost="absolute_power_ankle")
+    fresh = ps.evaluate_gait("rigid", 9.0, 1.2, doc["decision"], table=False, formulation=ankle)
+    assert not fresh.complete and {v.name for v in fresh.violations} == {"fixed_point"}
+    seeded = ps.evaluate_gait("rigid", 9.0, 1.2, doc["decision"], table=document_table(doc), formulation=ankle)
+    assert seeded.complete and seeded.feasible
+    # the same root as the stored one: the netted measure it was stored under agrees
+    assert ps.reevaluate(doc).cost_of_transport == pytest.approx(final["cost_of_transport"], rel=1e-8)
+    start = [("own", doc["decision"], None)]
+    assert refine_point("rigid", 9.0, 1.2, start, ankle, budget=2, document=final["gait"])["start"].complete
+    assert not refine_point("rigid", 9.0, 1.2, start, ankle, budget=2)["start"].complete
+    # the pass: a point stored infeasible under the target formulation is skipped, unless retried
+    db = tmp_path / "v.sqlite"
+    src = Formulation(cost="absolute_power")
+    with ResultStore(db) as store:
+        store.put_point([{k: v for k, v in r.items()} for r in rows])
+        stale = [{**r, "formulation": formulation_key(ankle), "feasible": 0} for r in rows]
+        store.put_point(stale)
+    kw = dict(formulation=ankle, from_formulation=src, budget=2, workers=1, progress=False, models=("rigid",))
+    assert ps.refine_store(db, **kw)["tried"] == 0
+    assert ps.refine_store(db, retry_infeasible=True, **kw)["tried"] == 1
+    with ResultStore(db, readonly=True) as store:
+        new = store.get("rigid", 9.0, 1.2, formulation=ankle)
+        assert new.row["feasible"] and new.cost_of_transport == pytest.approx(seeded.cost_of_transport, rel=1e-6)
+    assert ps.refine_store(db, retry_infeasible=True, **kw)["tried"] == 0

@@ -132,26 +132,30 @@ def evaluate_gait(model, speed: float, stride_frequency: float, x, active_torque
     return g
 
 
-def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
-    """Evaluate a stored gait again from its decision vector, under its recorded formulation,
-    with the document's own phase velocities as the fixed points' starting guesses.
+def document_table(document, model=None) -> FixedPointTable:
+    """A fixed-point table holding a stored gait's own phase velocities: each phase's ``qd0``
+    under the features (start and end configurations, duration, torques, step count) its
+    fixed point is looked up by, at every step size an evaluation of the document may use.
 
     A fixed point is a root of the phase's end conditions; a search found it from warm starts
     that a fresh evaluation (``table=False``) does not have, and a Newton iteration from the
     straight-line guess may then miss it (measured: a few per cent of stored gaits, more under
-    the dissertation's torque mapping). Starting from the document's ``qd0`` re-finds the same
-    root, and the solve still has to bring the residual under its tolerance: this re-checks the
-    document, it does not copy it. ``document``: a path, JSON text, dict or LoadedGait.
+    the dissertation's torque mapping). Evaluating the document's decision with this table
+    re-finds the same root, and the solve still has to bring the residual under its tolerance.
+    The dynamics do not depend on the cost of transport's measure, so the table also serves an
+    evaluation of the same decision under another cost (the refinement pass from another
+    variant's gaits). ``document``: a path, JSON text, dict or LoadedGait; ``model``: the
+    QuadrupedModel to key it by (default: the document's, under its formulation).
     """
-    from .fixed_point_table import FixedPointTable
     from .fixed_points import table_features
     from .phases import MAX_STEP, engine, n_steps_for
     from .stride import GAIT_FLIGHT_STEP, GAIT_STANCE_STEP
 
     doc = gait_document(document)
-    form = make_formulation(doc.get("formulation", LEGACY.to_dict()))
-    m = model_for(load_model(doc["model"]), form)
-    eng = engine(m)
+    if model is None:
+        form = make_formulation(doc.get("formulation", LEGACY.to_dict()))
+        model = model_for(load_model(doc["model"]), form)
+    eng = engine(model)
     table = FixedPointTable(None)
     refined = (doc.get("metrics") or {}).get("refined_max_step") or {}
     for p in doc["phases"]:
@@ -165,11 +169,23 @@ def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
             steps.add(float(refined[p["label"]]))
         for h in steps:
             n = n_steps_for(p["duration"], h, kind)
-            table.add(m.name, kind, table_features(kind, q0, q1, p["duration"], tau, n), qd0)
-    return evaluate_gait(m, doc["speed"], doc["stride_frequency"], doc["decision"], table=table,
+            table.add(model.name, kind, table_features(kind, q0, q1, p["duration"], tau, n), qd0)
+    return table
+
+
+def reevaluate(document, samples_per_step: int = 4) -> GaitResult:
+    """Evaluate a stored gait again from its decision vector, under its recorded formulation,
+    with the document's own phase velocities as the fixed points' starting guesses
+    (:func:`document_table`): this re-checks the document, it does not copy it.
+    ``document``: a path, JSON text, dict or LoadedGait.
+    """
+    doc = gait_document(document)
+    form = make_formulation(doc.get("formulation", LEGACY.to_dict()))
+    m = model_for(load_model(doc["model"]), form)
+    return evaluate_gait(m, doc["speed"], doc["stride_frequency"], doc["decision"], table=document_table(doc, m),
                          samples_per_step=samples_per_step, formulation=form)
 
 
 __all__ = ["Formulation", "PHASE_KIND", "PHASE_LABELS", "SCHEMA", "TRANSITION_FOOT", "TRANSITION_LABELS", "GaitResult",
-           "LoadedGait", "PhaseResult", "StrideGeometry", "TransitionResult", "Violation", "evaluate_gait",
-           "gait_document", "load_gait", "reevaluate", "selection_objective", "stride_geometry"]
+           "LoadedGait", "PhaseResult", "StrideGeometry", "TransitionResult", "Violation", "document_table",
+           "evaluate_gait", "gait_document", "load_gait", "reevaluate", "selection_objective", "stride_geometry"]

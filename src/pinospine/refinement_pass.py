@@ -39,12 +39,17 @@ def _refined_from(row: dict) -> set[str]:
 
 
 def refine_point(model: str, speed: float, stride_frequency: float, starts: list[tuple[str, list, tuple | None]],
-                 formulation, budget: int = BUDGET) -> dict:
+                 formulation, budget: int = BUDGET, document: str | None = None) -> dict:
     """Refine one point from each start ``(origin, decision, found_at)`` (runs in a worker
     process): ``{"origin", "gait", "evaluations", "attempts", "start"}`` — the best refined
     gait (feasible first, then the lowest cost of transport; None when no start gave a feasible
-    one) and the first start as evaluated under ``formulation``."""
+    one) and the first start as evaluated under ``formulation``. ``document``: the point's stored
+    gait (JSON text), whose phase velocities seed the fixed points of the ``"own"`` start
+    (:func:`pinospine.gait.document_table`): evaluated fresh, a stored gait's fixed points can be
+    missed by Newton's method from its straight-line guess, and the start then looks incomplete."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
+    from .fixed_point_table import FixedPointTable
+    from .gait import document_table
     from .models import load_model
 
     m = load_model(model)
@@ -60,7 +65,8 @@ def refine_point(model: str, speed: float, stride_frequency: float, starts: list
             if len(c) != base + 2:
                 continue
             t0 = time.perf_counter()
-            ref = refine_gait(m, speed, stride_frequency, c, formulation=form, budget=budget)
+            table = document_table(document) if origin == "own" and document is not None else FixedPointTable(None)
+            ref = refine_gait(m, speed, stride_frequency, c, formulation=form, budget=budget, table=table)
             evaluations += ref.evaluations
             first = first or ref.start
             g = ref.gait
@@ -95,7 +101,8 @@ def _coarse_first(jobs):
 
 def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articulated"), budget: int = BUDGET,
                  neighbours: bool = False, again: bool = False, workers: int | None = None,
-                 time_limit: float | None = None, progress: bool = True, from_formulation=None) -> dict:
+                 time_limit: float | None = None, progress: bool = True, from_formulation=None,
+                 retry_infeasible: bool = False) -> dict:
     """Refine the stored points of ``formulation`` in ``db`` (see the module docstring).
 
     Parameters
@@ -123,8 +130,11 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
         Start from the gaits stored under this other formulation (same decision layout) and
         store the refined ones under ``formulation``: a variant computed from another's gaits
         without annealing again. A point already stored under ``formulation`` is skipped unless
-        ``again``; one whose refinement finds no feasible gait is stored as its start evaluated
-        under ``formulation``.
+        ``again`` (or ``retry_infeasible`` and it is stored infeasible); one whose refinement finds
+        no feasible gait is stored as its start evaluated under ``formulation``.
+    retry_infeasible : bool
+        With ``from_formulation``: refine again, from the other formulation's gait, each point
+        stored infeasible under ``formulation``.
 
     Returns
     -------
@@ -150,6 +160,9 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     with ResultStore(db, readonly=True) as store:
         for model in models:
             done_here = set() if source is None else set(store.finished(model, formulation=form))
+            if source is not None and retry_infeasible:
+                done_here -= {(r["speed"], r["stride_frequency"]) for r in store.points(model, formulation=form)
+                              if r["stage"] == STAGES[-1] and not r["feasible"]}
             rows = [r for r in store.points(model, with_gait=True, formulation=source or form)]
             finals = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[-1]}
             firsts = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[0]}
@@ -194,7 +207,7 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
         while jobs or running:
             while jobs and len(running) < nworkers and (time_limit is None or time.perf_counter() - t0 < time_limit):
                 model, p, starts, final, first = jobs.pop(0)
-                fut = pool.submit(refine_point, model, p[0], p[1], starts, form, budget)
+                fut = pool.submit(refine_point, model, p[0], p[1], starts, form, budget, final.get("gait"))
                 running[fut] = (model, p, final, first)
             if not running:
                 break

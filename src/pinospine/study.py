@@ -233,7 +233,8 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     that), then write its CSV summary and compressed export. ``preset``: the budget ladder
     (default: the variant's own, else ``"standard"``; a variant that has its own refuses
     another). ``retry_infeasible``: search the stored infeasible points again (e.g. with
-    ``preset="paper"``). Returns what was done."""
+    ``preset="paper"``; a variant computed from another's gaits refines them again from the
+    source's). Returns what was done."""
     v = variant(name)
     if v.preset is not None and preset is not None and preset != v.preset:
         raise PinospineError(f"variant {name!r} is computed with the {v.preset!r} preset; got preset={preset!r}")
@@ -255,7 +256,8 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
         with ResultStore(p["db"]) as store:
             out["imported"] += store.import_rows(src)
         out.update(refine_store(p["db"], formulation=v.formulation, from_formulation=variant(v.source).formulation,
-                                workers=workers, time_limit=minutes * 60.0, progress=progress, models=models))
+                                workers=workers, time_limit=minutes * 60.0, progress=progress, models=models,
+                                retry_infeasible=retry_infeasible))
         write_outputs(name, root)
         return out
     # both models in one sweep: the coordinator alternates between their frontiers
