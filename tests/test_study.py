@@ -171,3 +171,33 @@ def test_pooled_section_takes_the_least_cot_of_independent_searches_and_counts_s
     assert "| `default_searched` | rigid | 2 | 1.50 | 1 | 1 |" in text  # 0.2/0.1 and 0.4/0.4
     assert not any(r.startswith("| `common_grid`") for r in lines)  # its shared gaits count for default_searched
     assert pooled_section({"default_searched": searched}).startswith("Not computed yet")
+
+
+def test_a_variant_that_extends_another_starts_from_its_points_and_searches_only_the_added_ones(root, monkeypatch):
+    """Variant.extends: the first run imports the extended variant's export into the new store (the
+    same formulation: its points count as finished), so that only the added grid points are
+    searched; a later run resumes from the variant's own export; a formulation that differs is
+    refused. Here `legacy`'s two points extended with one stride frequency per model, with no
+    time to search it (minutes=1e-9): the store and outputs hold the imported points, one pending."""
+    import dataclasses
+
+    base = study.VARIANTS["legacy"]
+    ext = dataclasses.replace(base, name="legacy_ext", extends="legacy", thin=False,
+                              extra_frequencies=(("rigid", (1.8,)), ("articulated", (3.3,))))
+    monkeypatch.setitem(study.VARIANTS, "legacy_ext", ext)
+    out = study.run_variant("legacy_ext", 1e-9, root=root, workers=1, progress=False)
+    assert out["imported"] == 4 and out["done"] == 0
+    rows = study.read_summary("legacy_ext", root)
+    legacy = {(r["model"], r["speed"], r["stride_frequency"]): r for r in study.read_summary("legacy", root)}
+    assert {(r["model"], r["speed"], r["stride_frequency"]) for r in rows} == set(legacy)
+    for r in rows:
+        old = legacy[r["model"], r["speed"], r["stride_frequency"]]
+        assert r["feasible"] == old["feasible"]
+        assert r["cost_of_transport"] == old["cost_of_transport"] or not (r["feasible"] or old["feasible"])
+    assert out["pending"] > 0
+    from pinospine.formulation import Formulation
+
+    bad = dataclasses.replace(ext, name="legacy_bad", formulation=Formulation(cost="joint_work"))
+    monkeypatch.setitem(study.VARIANTS, "legacy_bad", bad)
+    with pytest.raises(ps.PinospineError, match="extends 'legacy', whose formulation differs"):
+        study.run_variant("legacy_bad", 1e-9, root=root, workers=1, progress=False)

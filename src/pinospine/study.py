@@ -48,6 +48,10 @@ class Variant:
     baseline: str | None = None
     # the sweep preset (budget ladder) it is computed with; None: the one `study run` is given
     preset: str | None = None
+    # a variant of the same formulation whose stored points this one's store starts with (imported
+    # from its export on the first run): kept as they are, they seed this variant's added grid
+    # points by continuation, and only the added points are searched
+    extends: str | None = None
 
     def speeds(self) -> tuple[float, ...]:
         return PAPER_SPEEDS[::2] if self.thin else PAPER_SPEEDS
@@ -73,6 +77,12 @@ _COMMON_EXTRA = (("rigid", (3.3, 3.6, 3.9, 4.2, 4.5) + _ABOVE), ("articulated", 
 # still 3-5 times shorter than a running dog's foot contact (about 60-100 ms at 6-9 m/s): a bound
 # on the impulsive idealisation, not an anatomical value.
 MIN_STANCE = 0.02
+# The stride frequencies `absolute_power_ankle_long_strides` adds below `common_grid`'s 0.9 /s, for both
+# backs: under the default measure the rigid back's cheapest gaits from 8 m/s lie at 0.9 /s, the grid's
+# bottom edge. 0.6 /s is a 10-15 m stride at 6-9 m/s, far below anything measured in running dogs
+# (about 2-4 strides/s); in the grid only to find where the model's cost turns up, not as a claim
+# that such strides are anatomical.
+_BELOW = (0.6, 0.75)
 # the stride frequencies the `min_stance` variants add to every other one of the dissertation's grid:
 # 0.9-5.7 /s for both backs (the range of `common_grid`, every other frequency)
 _MIN_STANCE_EXTRA = (("rigid", (3.3, 3.9, 4.5, 5.1, 5.7)), ("articulated", (0.9, 1.5, 5.1, 5.7)))
@@ -195,6 +205,12 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "as `pinospine sweep --preset paper` computes it, searched from scratch: whether the answer depends on "
             "where `absolute_power_ankle`'s searches started", refine=True, preset="paper",
             baseline="absolute_power_ankle"),
+    Variant("absolute_power_ankle_long_strides", Formulation(cost="absolute_power_ankle"), False,
+            "`absolute_power_ankle` with both backs also searched at 0.6 and 0.75 strides/s, below `common_grid`'s "
+            "0.9 /s, where the rigid back's cheapest gaits lie from 8 m/s: whether the optimum at the grid's edge "
+            "is the model's (its store starts with `absolute_power_ankle`'s points, which seed the added ones by "
+            "continuation; each added search ends with the local refinement)", refine=True,
+            extra_frequencies=tuple((m, f + _BELOW) for m, f in _COMMON_EXTRA), extends="absolute_power_ankle"),
     # the shortest-stance bound under the default: the absolute-power optima still shrink their stances to 1-26 ms
     Variant("absolute_power_ankle_min_stance", Formulation(cost="absolute_power_ankle", min_stance=MIN_STANCE), True,
             "the default formulation (the absolute power with the ankle actuated) with every stance lasting at "
@@ -246,6 +262,14 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     if not p["db"].exists() and p["export"].exists():  # a new machine: resume from the committed export
         with ResultStore(p["db"]) as store:
             imported = store.import_rows(p["export"])
+    elif not p["db"].exists() and v.extends is not None:  # the first run: the extended variant's points
+        ext = paths(v.extends, root)["export"]
+        if variant(v.extends).formulation != v.formulation:
+            raise PinospineError(f"variant {name!r} extends {v.extends!r}, whose formulation differs")
+        if not ext.exists():
+            raise PinospineError(f"variant {name!r} extends {v.extends!r}'s points: run that first")
+        with ResultStore(p["db"]) as store:
+            imported = store.import_rows(ext)
     out = {"variant": name, "imported": imported}
     if v.source is not None:  # from the source variant's gaits, refined under this formulation
         from .refinement_pass import refine_store
