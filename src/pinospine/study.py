@@ -218,6 +218,20 @@ VARIANTS: dict[str, Variant] = {v.name: v for v in (
             "backs): whether the answer survives stances long enough to be more than a pair of impulses (computed "
             "from `min_stance`'s gaits, which already keep the bound, by the refinement pass)",
             source="min_stance", baseline="absolute_power_ankle", refine=True, extra_frequencies=_MIN_STANCE_EXTRA),
+    # the same bound halved and doubled under the default, from the actuator-work gaits that keep them
+    Variant("absolute_power_ankle_min_stance_10ms",
+            Formulation(cost="absolute_power_ankle", min_stance=MIN_STANCE / 2), True,
+            "`absolute_power_ankle_min_stance` with the bound halved: every stance lasting at least 10 ms "
+            "(computed from `min_stance_10ms`'s gaits by the refinement pass)",
+            source="min_stance_10ms", baseline="absolute_power_ankle", refine=True,
+            extra_frequencies=_MIN_STANCE_EXTRA),
+    Variant("absolute_power_ankle_min_stance_40ms",
+            Formulation(cost="absolute_power_ankle", min_stance=2 * MIN_STANCE), True,
+            "`absolute_power_ankle_min_stance` with the bound doubled: every stance lasting at least 40 ms, about "
+            "half a running dog's foot contact at these speeds (computed from `min_stance_40ms`'s gaits by the "
+            "refinement pass)",
+            source="min_stance_40ms", baseline="absolute_power_ankle", refine=True,
+            extra_frequencies=_MIN_STANCE_EXTRA),
 )}
 
 SUMMARY = ("model", "speed", "stride_frequency", "feasible", "complete", "cost_of_transport", "total_work",
