@@ -183,6 +183,19 @@ def pooled_section(all_rows: dict[str, list[dict]], formulation=None) -> str:
     for sp in speeds:
         a, r = best.get(("articulated", sp)), best.get(("rigid", sp))
         ratio.append(f"{_f(sp, 'g')}: {_f(a[0] / r[0], '.2f') if a and r else '–'}")
+    # the same on the dissertation's own stride frequencies of each back
+    from .sweep import PAPER_FREQUENCIES
+
+    own = {m: {round(f, 6) for f in fs} for m, fs in PAPER_FREQUENCIES.items()}
+    best_own = {}
+    for (m, sp, sf), found in by.items():
+        if sf in own.get(m, ()) and ((m, sp) not in best_own or min(found)[0] < best_own[(m, sp)][0]):
+            best_own[(m, sp)] = (min(found)[0], sf)
+    ratio_own = []
+    for sp in speeds:
+        a, r = best_own.get(("articulated", sp)), best_own.get(("rigid", sp))
+        cell = f"{_f(a[0] / r[0], '.2f')} ({_f(a[1], 'g')} / {_f(r[1], 'g')})" if a and r else "–"
+        ratio_own.append(f"{_f(sp, 'g')}: {cell}")
     spread = []
     for m in MODELS:
         s = np.array([max(c for c, _ in f) / min(c for c, _ in f) for (mm, _, _), f in by.items()
@@ -203,6 +216,11 @@ def pooled_section(all_rows: dict[str, list[dict]], formulation=None) -> str:
             + _table(["model", "speed (m/s)", "least CoT found", "at stride frequency (/s)", "found by",
                       "variants feasible at that point", "their CoT there"], table)
             + "\n\nArticulated/rigid ratio of those least CoT per speed: " + "; ".join(ratio) + " m/s.\n\n"
+            + "The same on the dissertation's own stride frequencies of each back (rigid "
+              f"{_f(min(PAPER_FREQUENCIES['rigid']), 'g')}–{_f(max(PAPER_FREQUENCIES['rigid']), 'g')}, articulated "
+              f"{_f(min(PAPER_FREQUENCIES['articulated']), 'g')}–{_f(max(PAPER_FREQUENCIES['articulated']), 'g')} "
+              "strides/s; in brackets the articulated and the rigid best's stride frequency): "
+            + "; ".join(ratio_own) + " m/s.\n\n"
             + "How far independent searches of one point disagree (points where at least two of the pooled "
               "variants found a feasible gait; max / min of their CoT):\n\n"
             + _table(["model", "points", "median max / min", "90th percentile", "largest"], spread)

@@ -137,6 +137,12 @@ def variant_section(name: str, rows: list[dict]) -> str:
     lines.append("")
     lines.append(ratio_table(rows, v.speeds()))
     lines.append("")
+    if v.extra_frequencies:
+        lines += ["Within the dissertation's stride-frequency ranges alone (each back's own: rigid "
+                  f"{_f(PAPER_FREQUENCIES['rigid'][0], 'g')}–{_f(PAPER_FREQUENCIES['rigid'][-1], 'g')}, articulated "
+                  f"{_f(PAPER_FREQUENCIES['articulated'][0], 'g')}–{_f(PAPER_FREQUENCIES['articulated'][-1], 'g')} "
+                  "strides/s), against the whole grid of this variant:", "",
+                  dissertation_range_table(rows, v.speeds()), ""]
     matched = matched_table(rows, v.speeds(), {m: v.frequencies(m) for m in MODELS})
     if matched:
         lines += ["At the same stride frequency (the grid points both backs computed, both feasible), and whether "
@@ -144,6 +150,26 @@ def variant_section(name: str, rows: list[dict]) -> str:
                   "lie beyond it):", "", matched, ""]
     lines.append(answer(name, rows, v.speeds()))
     return "\n".join(lines)
+
+
+def dissertation_range_table(rows: list[dict], speeds) -> str:
+    """Per speed, each back's best CoT and its stride frequency among the stored points on the
+    dissertation's own stride frequencies of that back (:data:`PAPER_FREQUENCIES`), their ratio,
+    and the ratio over every stored point: how much of the answer the added stride frequencies
+    make."""
+    own = {m: {round(f, 6) for f in PAPER_FREQUENCIES[m]} for m in MODELS}
+    inside = [r for r in rows if round(r["stride_frequency"], 6) in own[r["model"]]]
+    best_in, rat_in, rat_all = best_by_speed(inside), ratios(inside, speeds), ratios(rows, speeds)
+    table = []
+    for sp in speeds:
+        cells = [_f(sp, "g")]
+        for m in MODELS:
+            b = best_in.get((m, sp))
+            cells.append(f"{_f(b['cost_of_transport'], '.4f')} ({_f(b['stride_frequency'], 'g')})" if b else "–")
+        cells += [_f(rat_in.get(sp, math.nan), ".2f"), _f(rat_all.get(sp, math.nan), ".2f")]
+        table.append(cells)
+    return _table(["speed m/s"] + [f"{m} best CoT (SF 1/s) on the dissertation's range" for m in MODELS]
+                  + ["articulated / rigid there", "articulated / rigid on the whole grid"], table)
 
 
 def matched_table(rows: list[dict], speeds, frequencies: dict[str, tuple]) -> str:
