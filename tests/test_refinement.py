@@ -378,3 +378,5 @@ def test_a_stored_gait_whose_fixed_points_a_fresh_evaluation_misses_is_refined_f
         new = store.get("rigid", 9.0, 1.2, formulation=ankle)
         assert new.row["feasible"] and new.cost_of_transport == pytest.approx(seeded.cost_of_transport, rel=1e-6)
     assert ps.refine_store(db, retry_infeasible=True, **kw)["tried"] == 0
+    with pytest.raises(PinospineError, match="retry_infeasible .* give from_formulation"):
+        ps.refine_store(db, formulation=ankle, retry_infeasible=True, workers=1, progress=False)

@@ -165,6 +165,9 @@ def test_pooled_section_takes_the_least_cot_of_independent_searches_and_counts_s
     art = [r for r in lines if r.startswith("| articulated | 6 |")][0]
     assert "| 0.040 | 5.7 | `common_grid` | 1 | 0.040–0.040 |" in art
     assert "6: 0.40 m/s" in text  # 0.04 / 0.1
+    # on the dissertation's ranges the articulated 5.7 /s gait is left out: 0.1 (2.2) / 0.1 (1.5)
+    assert "strides/s; in brackets the articulated and the rigid best's stride frequency): 6: 1.00 (2.2 / 1.5) m/s" \
+        in text
     # disagreement: rigid 1.5 (0.2 / 0.1) and 2.1 (0.8 / 0.4): both 2.0; articulated 2.2: 3.0
     assert "| rigid | 2 | 2.00 | 2.00 | 2.00 |" in text
     assert "| articulated | 1 | 3.00 | 3.00 | 3.00 |" in text
@@ -174,19 +177,24 @@ def test_pooled_section_takes_the_least_cot_of_independent_searches_and_counts_s
 
 
 def test_a_variant_that_extends_another_starts_from_its_points_and_searches_only_the_added_ones(root, monkeypatch):
-    """Variant.extends: the first run imports the extended variant's export into the new store (the
-    same formulation: its points count as finished), so that only the added grid points are
-    searched; a later run resumes from the variant's own export; a formulation that differs is
-    refused. Here `legacy`'s two points extended with one stride frequency per model, with no
-    time to search it (minutes=1e-9): the store and outputs hold the imported points, one pending."""
+    """Variant.extends: every run imports the extended variant's export into the variant's store
+    (the same formulation: its points count as finished, a point stored better here is kept); a
+    new machine resumes from the variant's own export; a formulation that differs, or an
+    extended variant not run yet, is refused. Here `legacy`'s two points (7.5 m/s) under a
+    variant on the whole grid plus one stride frequency per model, with no time to search
+    (minutes=1e-9): the store and outputs hold the imported points, every other point pending."""
     import dataclasses
+
+    from pinospine.formulation import Formulation
 
     base = study.VARIANTS["legacy"]
     ext = dataclasses.replace(base, name="legacy_ext", extends="legacy", thin=False,
-                              extra_frequencies=(("rigid", (1.8,)), ("articulated", (3.3,))))
+                              extra_frequencies=(("rigid", (4.2,)), ("articulated", (3.0,))))
     monkeypatch.setitem(study.VARIANTS, "legacy_ext", ext)
+    grid = sum(len(ext.speeds()) * len(ext.frequencies(m)) for m in ("rigid", "articulated"))
     out = study.run_variant("legacy_ext", 1e-9, root=root, workers=1, progress=False)
     assert out["imported"] == 4 and out["done"] == 0
+    assert out["skipped"] == 2 and out["pending"] == grid - 2  # the imported points are finished
     rows = study.read_summary("legacy_ext", root)
     legacy = {(r["model"], r["speed"], r["stride_frequency"]): r for r in study.read_summary("legacy", root)}
     assert {(r["model"], r["speed"], r["stride_frequency"]) for r in rows} == set(legacy)
@@ -194,10 +202,44 @@ def test_a_variant_that_extends_another_starts_from_its_points_and_searches_only
         old = legacy[r["model"], r["speed"], r["stride_frequency"]]
         assert r["feasible"] == old["feasible"]
         assert r["cost_of_transport"] == old["cost_of_transport"] or not (r["feasible"] or old["feasible"])
-    assert out["pending"] > 0
-    from pinospine.formulation import Formulation
+    # its own points: none (every row is the extended variant's)
+    from pinospine.study_effort import not_extended
 
+    assert not_extended(rows, study.read_summary("legacy", root)) == []
+    assert len(not_extended(rows, [])) == 2
+    # a second run imports nothing new; a new machine resumes from the variant's own export
+    assert study.run_variant("legacy_ext", 1e-9, root=root, workers=1, progress=False)["imported"] == 0
+    study.paths("legacy_ext", root)["db"].unlink()
+    assert study.run_variant("legacy_ext", 1e-9, root=root, workers=1, progress=False)["imported"] == 4
     bad = dataclasses.replace(ext, name="legacy_bad", formulation=Formulation(cost="joint_work"))
     monkeypatch.setitem(study.VARIANTS, "legacy_bad", bad)
     with pytest.raises(ps.PinospineError, match="extends 'legacy', whose formulation differs"):
         study.run_variant("legacy_bad", 1e-9, root=root, workers=1, progress=False)
+    monkeypatch.setitem(study.VARIANTS, "legacy_unrun", dataclasses.replace(base, name="legacy_unrun"))
+    monkeypatch.setitem(study.VARIANTS, "legacy_ext2", dataclasses.replace(ext, name="legacy_ext2",
+                                                                           extends="legacy_unrun"))
+    with pytest.raises(ps.PinospineError, match="run that first"):
+        study.run_variant("legacy_ext2", 1e-9, root=root, workers=1, progress=False)
+
+
+def test_the_best_on_the_dissertations_ranges_leaves_out_the_added_stride_frequencies():
+    """study_ranges.dissertation_range_table: each back's best among its own dissertation stride
+    frequencies (rigid 0.9-3.0, articulated 2.2-4.5 /s), against the whole grid's ratio."""
+    rows = [_row("rigid", 6.0, 1.5, 0.2), _row("rigid", 6.0, 3.9, 0.1), _row("articulated", 6.0, 1.5, 0.05),
+            _row("articulated", 6.0, 2.2, 0.15), _row("articulated", 6.0, 2.43, 0.01, feasible=False)]
+    line = [r for r in study_report.dissertation_range_table(rows, (6.0,)).splitlines() if r.startswith("| 6 |")][0]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells == ["6", "0.2000 (1.5)", "0.1500 (2.2)", "0.75", "0.50"]  # 0.15 / 0.2; 0.05 / 0.1
+
+
+def test_every_variant_that_extends_another_holds_its_grid_and_formulation():
+    """A variant with ``extends`` is searched by the sweep (no ``source``), under the extended
+    variant's formulation, on a grid that holds the extended variant's."""
+    for name, v in study.VARIANTS.items():
+        if v.extends is None:
+            continue
+        other = study.VARIANTS[v.extends]
+        assert v.source is None and v.formulation == other.formulation, name
+        assert set(other.speeds()) <= set(v.speeds()), name
+        for m in ("rigid", "articulated"):
+            assert {round(f, 6) for f in other.frequencies(m)} <= {round(f, 6) for f in v.frequencies(m)}, (name, m)

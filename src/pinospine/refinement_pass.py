@@ -44,13 +44,15 @@ def refine_point(model: str, speed: float, stride_frequency: float, starts: list
     process): ``{"origin", "gait", "evaluations", "attempts", "start"}`` — the best refined
     gait (feasible first, then the lowest cost of transport; None when no start gave a feasible
     one) and the first start as evaluated under ``formulation``. ``document``: the point's stored
-    gait (JSON text), whose phase velocities seed the fixed points of the ``"own"`` start
-    (:func:`pinospine.gait.document_table`): evaluated fresh, a stored gait's fixed points can be
-    missed by Newton's method from its straight-line guess, and the start then looks incomplete."""
+    gait (JSON text), whose phase velocities are the fixed-point warm starts of every evaluation
+    of the refinement from the ``"own"`` start (:func:`pinospine.gait.document_table`; the table
+    then grows with that refinement's own fixed points): evaluated fresh, a stored gait's fixed
+    points can be missed by Newton's method from its straight-line guess, and the start then looks
+    incomplete. A neighbour's start has a fresh table."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from .fixed_point_table import FixedPointTable
     from .gait import document_table
-    from .models import load_model
+    from .models import load_model, model_for
 
     m = load_model(model)
     form = make_formulation(formulation)
@@ -65,7 +67,8 @@ def refine_point(model: str, speed: float, stride_frequency: float, starts: list
             if len(c) != base + 2:
                 continue
             t0 = time.perf_counter()
-            table = document_table(document) if origin == "own" and document is not None else FixedPointTable(None)
+            table = (document_table(document, model_for(m, form)) if origin == "own" and document is not None
+                     else FixedPointTable(None))
             ref = refine_gait(m, speed, stride_frequency, c, formulation=form, budget=budget, table=table)
             evaluations += ref.evaluations
             first = first or ref.start
@@ -153,6 +156,9 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
         raise PinospineError(f"budget must be a positive integer number of evaluations, got {budget!r}")
     form = make_formulation(formulation)
     source = None if from_formulation is None else make_formulation(from_formulation)
+    if retry_infeasible and source is None:
+        raise PinospineError("retry_infeasible refines points again from another formulation's gaits: give "
+                             "from_formulation (a pass within one formulation refines every stored point anyway)")
     if source is not None and source.timing != form.timing:
         raise PinospineError("from_formulation must have the same timing as formulation (the same decision layout)")
     t0 = time.perf_counter()

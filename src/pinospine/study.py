@@ -48,9 +48,9 @@ class Variant:
     baseline: str | None = None
     # the sweep preset (budget ladder) it is computed with; None: the one `study run` is given
     preset: str | None = None
-    # a variant of the same formulation whose stored points this one's store starts with (imported
-    # from its export on the first run): kept as they are, they seed this variant's added grid
-    # points by continuation, and only the added points are searched
+    # a variant of the same formulation whose stored points this one's store holds (imported from
+    # its export at every run, a point stored better here kept): they seed this variant's added
+    # grid points by continuation, and only the added points are searched
     extends: str | None = None
 
     def speeds(self) -> tuple[float, ...]:
@@ -276,14 +276,14 @@ def run_variant(name: str, minutes: float = 60.0, *, root: str | Path = ".", wor
     if not p["db"].exists() and p["export"].exists():  # a new machine: resume from the committed export
         with ResultStore(p["db"]) as store:
             imported = store.import_rows(p["export"])
-    elif not p["db"].exists() and v.extends is not None:  # the first run: the extended variant's points
+    if v.extends is not None:  # the extended variant's points, on every run: its later fixes reach this one
         ext = paths(v.extends, root)["export"]
         if variant(v.extends).formulation != v.formulation:
             raise PinospineError(f"variant {name!r} extends {v.extends!r}, whose formulation differs")
         if not ext.exists():
             raise PinospineError(f"variant {name!r} extends {v.extends!r}'s points: run that first")
-        with ResultStore(p["db"]) as store:
-            imported = store.import_rows(ext)
+        with ResultStore(p["db"]) as store:  # a point stored better here is kept (import_rows: "better")
+            imported += store.import_rows(ext)
     out = {"variant": name, "imported": imported}
     if v.source is not None:  # from the source variant's gaits, refined under this formulation
         from .refinement_pass import refine_store

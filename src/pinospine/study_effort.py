@@ -18,6 +18,22 @@ from .study import VARIANTS, paths, read_summary
 MODELS = ("rigid", "articulated")
 
 
+def not_extended(rows: list[dict], extended: list[dict]) -> list[dict]:
+    """The rows of a variant that :attr:`Variant.extends` another which are its own: those not
+    also among ``extended`` (the other variant's rows) as the same point with the same outcome
+    (feasibility and CoT to 1e-12 relative), i.e. the points it searched or improved itself."""
+    def key(r):
+        return (r["model"], round(float(r["speed"]), 6), round(float(r["stride_frequency"]), 6))
+
+    theirs = {key(r): r for r in extended}
+
+    def same(r, o):
+        a, b = float(r["cost_of_transport"]), float(o["cost_of_transport"])
+        return bool(r["feasible"]) == bool(o["feasible"]) and (a == b or abs(a - b) <= 1e-12 * abs(b)
+                                                             or (math.isnan(a) and math.isnan(b)))
+    return [r for r in rows if key(r) not in theirs or not same(r, theirs[key(r)])]
+
+
 def convergence_section(root: str | Path, variant_name: str = "default") -> str:
     """Best CoT against search effort at the convergence points (docs/study/convergence-*.csv):
     per point and budget the least feasible CoT over the annealer seeds and its spread (max -
@@ -110,6 +126,8 @@ def refinement_section(root: str | Path = ".") -> str:
         if VARIANTS[name].source is not None:  # its starts were another variant's gaits, under another measure
             continue
         rows = refinement_rows(root, name)
+        if VARIANTS[name].extends is not None:  # the extended variant's points are not this one's work
+            rows = [r for r in rows if r not in refinement_rows(root, VARIANTS[name].extends)]
         for m in MODELS:
             rs = [r for r in rows if r["model"] == m]
             if not rs:
@@ -148,7 +166,9 @@ def pooled_section(all_rows: dict[str, list[dict]], formulation=None) -> str:
     many of them found a feasible gait at that point and the range of their CoT there), the
     articulated/rigid ratio per speed of those least CoT, and per model how far independent
     searches of one point disagree (max / min CoT over the variants feasible at the point). The
-    same gait stored by two variants (one started from the other's store) counts once."""
+    same gait stored by two variants (one started from the other's store) counts once. The ratio
+    is also given on the dissertation's own stride frequencies of each back
+    (:data:`pinospine.sweep.PAPER_FREQUENCIES`), with the two best gaits' stride frequencies."""
     names = [n for n in pooled_variants(formulation) if all_rows.get(n)]
     if len(names) < 2:
         return "Not computed yet (fewer than two variants of this formulation have stored points)."

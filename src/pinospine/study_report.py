@@ -18,29 +18,15 @@ from .formulation import Formulation
 from .markdown_tables import _f, _table
 from .models import GRAVITY
 from .study import VARIANTS, paths, read_summary
-from .study_effort import convergence_section, pooled_section, refinement_section
+from .study_effort import convergence_section, not_extended, pooled_section, refinement_section
 from .study_mechanism import SHARED_FREQUENCY, mechanism_section
+from .study_ranges import best_by_speed, dissertation_range_table, matched_table, ratios
 from .sweep import PAPER_FREQUENCIES, PAPER_SPEEDS
 
 ABSOLUTE_POWER = Formulation(cost="absolute_power")  # the default formulation for a few hours of 2026-12-22
 ABSOLUTE_POWER_ANKLE = Formulation(cost="absolute_power_ankle")  # the default since 2026-12-22, afternoon
 MODELS = ("rigid", "articulated")
 MASS = 24.0  # kg, both built-in models (docs/models.md)
-
-
-def best_by_speed(rows: list[dict], impulse_limit: float | None = None) -> dict[tuple[str, float], dict]:
-    """``{(model, speed): the feasible row of least CoT}`` (with ``impulse_limit``: among the
-    rows whose largest vertical impulse is within it, N*s)."""
-    out = {}
-    for r in rows:
-        if not r["feasible"] or not math.isfinite(r["cost_of_transport"]):
-            continue
-        if impulse_limit is not None and not abs(r["max_vertical_impulse"]) <= impulse_limit:
-            continue
-        k = (r["model"], r["speed"])
-        if k not in out or r["cost_of_transport"] < out[k]["cost_of_transport"]:
-            out[k] = r
-    return out
 
 
 def coverage(rows: list[dict], model: str, speed: float | None = None) -> tuple[int, int]:
@@ -150,69 +136,6 @@ def variant_section(name: str, rows: list[dict]) -> str:
                   "lie beyond it):", "", matched, ""]
     lines.append(answer(name, rows, v.speeds()))
     return "\n".join(lines)
-
-
-def dissertation_range_table(rows: list[dict], speeds) -> str:
-    """Per speed, each back's best CoT and its stride frequency among the stored points on the
-    dissertation's own stride frequencies of that back (:data:`PAPER_FREQUENCIES`), their ratio,
-    and the ratio over every stored point: how much of the answer the added stride frequencies
-    make."""
-    own = {m: {round(f, 6) for f in PAPER_FREQUENCIES[m]} for m in MODELS}
-    inside = [r for r in rows if round(r["stride_frequency"], 6) in own[r["model"]]]
-    best_in, rat_in, rat_all = best_by_speed(inside), ratios(inside, speeds), ratios(rows, speeds)
-    table = []
-    for sp in speeds:
-        cells = [_f(sp, "g")]
-        for m in MODELS:
-            b = best_in.get((m, sp))
-            cells.append(f"{_f(b['cost_of_transport'], '.4f')} ({_f(b['stride_frequency'], 'g')})" if b else "–")
-        cells += [_f(rat_in.get(sp, math.nan), ".2f"), _f(rat_all.get(sp, math.nan), ".2f")]
-        table.append(cells)
-    return _table(["speed m/s"] + [f"{m} best CoT (SF 1/s) on the dissertation's range" for m in MODELS]
-                  + ["articulated / rigid there", "articulated / rigid on the whole grid"], table)
-
-
-def matched_table(rows: list[dict], speeds, frequencies: dict[str, tuple]) -> str:
-    """Per speed, the articulated/rigid CoT ratio at every stride frequency both models have a
-    feasible stored gait at (how many, at how many the spine is cheaper, median and range), and
-    whether each model's best gait of the speed is at the lowest or highest stride frequency of
-    its grid. Empty when the two grids share no stride frequency."""
-    shared = {round(f, 6) for f in frequencies["rigid"]} & {round(f, 6) for f in frequencies["articulated"]}
-    if not shared:
-        return ""
-    feas = {(r["model"], r["speed"], round(r["stride_frequency"], 6)): r for r in rows
-            if r["feasible"] and math.isfinite(r["cost_of_transport"]) and r["cost_of_transport"] > 0}
-    best = best_by_speed(rows)
-
-    def edge(m, sp):
-        b = best.get((m, sp))
-        if b is None:
-            return "–"
-        f = round(b["stride_frequency"], 6)
-        lo, hi = round(min(frequencies[m]), 6), round(max(frequencies[m]), 6)
-        return f"{_f(f, 'g')} (top)" if f == hi else f"{_f(f, 'g')} (bottom)" if f == lo else f"{_f(f, 'g')}"
-
-    table = []
-    for sp in speeds:
-        rr = [feas[("articulated", sp, f)]["cost_of_transport"] / feas[("rigid", sp, f)]["cost_of_transport"]
-              for f in sorted(shared) if ("articulated", sp, f) in feas and ("rigid", sp, f) in feas]
-        table.append([_f(sp, "g"), str(len(rr)), str(sum(1 for x in rr if x < 1.0)),
-                      _f(float(np.median(rr)), ".2f") if rr else "–",
-                      f"{_f(min(rr), '.2f')}–{_f(max(rr), '.2f')}" if rr else "–", edge("rigid", sp),
-                      edge("articulated", sp)])
-    return _table(["speed m/s", "shared stride frequencies, both feasible", "spine cheaper at",
-                   "median articulated / rigid CoT", "range", "rigid best at SF 1/s", "articulated best at SF 1/s"],
-                  table)
-
-
-def ratios(rows: list[dict], speeds, impulse_limit: float | None = None) -> dict[float, float]:
-    best = best_by_speed(rows, impulse_limit)
-    out = {}
-    for s in speeds:
-        r, a = best.get(("rigid", s)), best.get(("articulated", s))
-        if r is not None and a is not None:
-            out[s] = a["cost_of_transport"] / r["cost_of_transport"]
-    return out
 
 
 def ratio_table(rows: list[dict], speeds) -> str:
@@ -459,8 +382,11 @@ def render(root: str | Path = ".") -> str:
             k, n = coverage(rows, m)
             total = len(v.speeds()) * len(v.frequencies(m))
             cells.append(f"{n}/{total} stored, {k} feasible")
-        core = sum(r["wall_time"] for r in rows if math.isfinite(r.get("wall_time", math.nan))) / 3600.0
-        evals = sum(r["evaluations"] for r in rows if math.isfinite(r.get("evaluations", math.nan)))
+        # the search time and evaluations of this variant's own points (an `extends` variant's
+        # imported points are the extended variant's work)
+        own = rows if v.extends is None else not_extended(rows, all_rows.get(v.extends, []))
+        core = sum(r["wall_time"] for r in own if math.isfinite(r.get("wall_time", math.nan))) / 3600.0
+        evals = sum(r["evaluations"] for r in own if math.isfinite(r.get("evaluations", math.nan)))
         st.append([f"`{name}`", "yes" if exists else "not run yet"] + cells
                   + [_f(core, ".2f") if rows else "–", f"{evals:.0f}" if rows else "–"])
     lines.append(_table(["variant", "computed", "rigid", "articulated", "search time (core-hours)",
