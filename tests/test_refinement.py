@@ -347,7 +347,7 @@ def test_a_stored_gait_whose_fixed_points_a_fresh_evaluation_misses_is_refined_f
     ``retry_infeasible`` redoes a point stored infeasible."""
     from pinospine.formulation import Formulation
     from pinospine.gait import document_table
-    from pinospine.refinement_pass import refine_point
+    from pinospine.refinement_pass import _refined_from, refine_point
     from pinospine.store import formulation_key
 
     rows = _stored_absolute_power_gait()
@@ -377,6 +377,33 @@ def test_a_stored_gait_whose_fixed_points_a_fresh_evaluation_misses_is_refined_f
     with ResultStore(db, readonly=True) as store:
         new = store.get("rigid", 9.0, 1.2, formulation=ankle)
         assert new.row["feasible"] and new.cost_of_transport == pytest.approx(seeded.cost_of_transport, rel=1e-6)
+        # the source's attempts, the formulation mark, then this pass's: none of the source's
+        # neighbour starts counts as tried under the new formulation
+        attempts = json.loads(new.row["attempts"])
+        marks = [i for i, a in enumerate(attempts) if a.get("budget") == "formulation"]
+        assert len(marks) == 1 and attempts[marks[0]]["formulation"] == ankle.key()
+        assert [a["start"] for a in attempts[marks[0] + 1:]] == ["own"]
+        assert _refined_from(new.row) == {"own"}
     assert ps.refine_store(db, retry_infeasible=True, **kw)["tried"] == 0
     with pytest.raises(PinospineError, match="retry_infeasible .* give from_formulation"):
         ps.refine_store(db, formulation=ankle, retry_infeasible=True, workers=1, progress=False)
+
+
+def test_the_starts_a_pass_tried_are_those_under_the_rows_own_formulation():
+    """refinement_pass._refined_from: every refine start of a row searched under its formulation;
+    of a row computed from another variant's gaits, only those after the formulation mark, and
+    none when it was stored before the mark existed (its attempts are the source's)."""
+    from pinospine.refinement_pass import _refined_from
+
+    def row(attempts, origin="neighbour"):
+        return {"attempts": json.dumps(attempts), "seed_origin": origin}
+
+    own = {"budget": "refine", "start": "own"}
+    nb = {"budget": "refine", "start": "neighbour@6,1.5"}
+    mark = {"budget": "formulation", "formulation": "{}"}
+    search = {"budget": "quick", "rng": 0}
+    assert _refined_from(row([search, own, nb])) == {"own", "neighbour@6,1.5"}
+    assert _refined_from(row([search, own, nb], origin="variant")) == set()
+    assert _refined_from(row([search, nb, mark, own], origin="variant")) == {"own"}
+    assert _refined_from(row([nb, mark, own, mark], origin="variant")) == set()
+    assert _refined_from({"attempts": None}) == set()

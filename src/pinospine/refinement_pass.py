@@ -32,9 +32,26 @@ def _torques(x: np.ndarray, reference: np.ndarray, base: int) -> np.ndarray:
     return x if len(x) == base + 2 else np.concatenate([x[:base], reference[-2:]])
 
 
+# The attempt entry that separates a stored point's attempts under another formulation (the source
+# variant's, carried over by a pass ``from_formulation``) from those under its own
+FORMULATION_MARK = "formulation"
+
+
+def _mark(form) -> dict:
+    return {"budget": FORMULATION_MARK, "formulation": form.key()}
+
+
 def _refined_from(row: dict) -> set[str]:
-    """The starts (``"own"``, ``"neighbour@SPEED,SF"``) a pass already refined a stored row from."""
+    """The starts (``"own"``, ``"neighbour@SPEED,SF"``) a pass already refined a stored row from
+    under the row's own formulation: the attempts after the last :data:`FORMULATION_MARK` entry.
+    A row computed from another variant's gaits (``seed_origin="variant"``) stored before the mark
+    existed has none that can be told apart from the source's: none counts."""
     attempts = json.loads(row["attempts"]) if row.get("attempts") else []
+    marks = [i for i, a in enumerate(attempts) if a.get("budget") == FORMULATION_MARK]
+    if marks:
+        attempts = attempts[marks[-1] + 1:]
+    elif row.get("seed_origin") == "variant":
+        attempts = []
     return {a["start"] for a in attempts if a.get("budget") == "refine" and "start" in a}
 
 
@@ -121,7 +138,7 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
         Also start from the stored gait of every feasible neighbour that costs less than the
         point's own (any feasible neighbour when the point is infeasible; timing carried over
         as the sweep's continuation does), each neighbour once (a neighbour the point's attempts
-        show it was refined from is not tried again); with ``again``, a refined point without
+        show it was refined from under this formulation is not tried again); with ``again``, a refined point without
         such a neighbour left is skipped.
     again : bool
         Refine points already refined (a second pass, e.g. with ``neighbours`` after the first).
@@ -248,7 +265,11 @@ def _store(store: ResultStore, final: dict, first: dict | None, res: dict, form,
     From another formulation's gaits (``source``): the start and the refined gait (or the start
     again) as the point's two rows under ``form``."""
     old_attempts = json.loads(final["attempts"]) if final.get("attempts") else []
-    attempts = old_attempts + res["attempts"]
+    # from another formulation's gaits (or a row made so before the mark existed): the source's
+    # attempts, then the mark, then this formulation's (_refined_from reads only those after it)
+    unmarked = final.get("seed_origin") == "variant" and not any(
+        a.get("budget") == FORMULATION_MARK for a in old_attempts)
+    attempts = old_attempts + ([_mark(form)] if source is not None or unmarked else []) + res["attempts"]
     label = str(final["budget"]) if REFINED in str(final["budget"]) else f"{final['budget']}{REFINED}"
     evaluations = int(final["evaluations"] or 0) + res["evaluations"]
     g = res["gait"]
