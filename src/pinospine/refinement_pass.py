@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .continuation import neighbour_seeds
+from .continuation import neighbour_radius, neighbour_seeds
 from .decision import decision_size, timed_candidates
 from .errors import PinospineError
 from .formulation import formulation as make_formulation
@@ -135,7 +135,9 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
     budget : int
         Evaluations per refinement start.
     neighbours : bool
-        Also start from the stored gait of every feasible neighbour that costs less than the
+        Also start from the stored gait of every feasible neighbour (the surrounding points of
+        the stored grid, on its own spacing: :func:`pinospine.continuation.neighbour_radius`,
+        as the sweep's continuation takes them) that costs less than the
         point's own (any feasible neighbour when the point is infeasible; timing carried over
         as the sweep's continuation does), each neighbour once (a neighbour the point's attempts
         show it was refined from under this formulation is not tried again); with ``again``, a refined point without
@@ -191,6 +193,9 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
             firsts = {(r["speed"], r["stride_frequency"]): r for r in rows if r["stage"] == STAGES[0]}
             decided = {p: {"feasible": bool(r["feasible"]), "complete": bool(r["complete"]),
                            "decision": json.loads(r["gait"])["decision"]} for p, r in finals.items()}
+            # a point's surrounding points on the stored grid's own spacing (every other speed and
+            # stride frequency: twice as far in grid steps), as the sweep's continuation takes them
+            radius = neighbour_radius(finals)
             for p, r in finals.items():
                 if not r["complete"]:
                     skipped += 1
@@ -205,7 +210,7 @@ def refine_store(db: str | Path, *, formulation=None, models=("rigid", "articula
                     # a neighbour this point was already refined from (its attempts say so) is not
                     # tried again, so that a killed neighbour pass resumes where it stopped
                     tried = _refined_from(r)
-                    for origin, x in neighbour_seeds(decided, p):
+                    for origin, x in neighbour_seeds(decided, p, radius):
                         at = tuple(float(v) for v in origin.split("@", 1)[1].split(","))
                         if origin not in tried and decided[at]["feasible"] and (
                                 not r["feasible"] or finals[at]["cost_of_transport"] < r["cost_of_transport"]):

@@ -500,12 +500,12 @@ def convergence(minutes: float = 60.0, *, root: str | Path = ".", workers: int |
                                                                    "decision": json.loads(r["gait"])["decision"]}
                              for r in store.points(m, with_gait=True, formulation=v.formulation)
                              if r["stage"] == STAGES[-1]}
-    from .continuation import neighbour_seeds
+    from .continuation import neighbour_radius, neighbour_seeds
 
     # budget-major, then annealer seed: a chunk cut short by ``minutes`` has finished whole
     # budgets (every point at quick, then standard, then paper with rng 0 ...) rather than a
     # few points at every budget
-    seeds = {(m, sp, sf): neighbour_seeds(stored.get(m, {}), (sp, sf))
+    seeds = {(m, sp, sf): neighbour_seeds(stored.get(m, {}), (sp, sf), neighbour_radius(stored.get(m, {})))
              for m, pts in chosen.items() for sp, sf in pts}
     suffix = "+refine" if refine else ""
     jobs = [(m, sp, sf, b, r, seeds[m, sp, sf], v.formulation, refine)
