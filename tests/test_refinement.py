@@ -407,3 +407,30 @@ def test_the_starts_a_pass_tried_are_those_under_the_rows_own_formulation():
     assert _refined_from(row([search, nb, mark, own], origin="variant")) == {"own"}
     assert _refined_from(row([nb, mark, own, mark], origin="variant")) == set()
     assert _refined_from({"attempts": None}) == set()
+
+
+def test_a_neighbours_pass_on_a_thin_grid_finds_the_neighbours(tmp_path):
+    """On every other speed (8 and 9 m/s, two grid steps apart) the two stored `absolute_power`
+    gaits at 1.2 strides/s are each other's neighbours (continuation.neighbour_radius scales the
+    radius to the stored grid's spacing): the dearer one is refined from the cheaper one's gait
+    too, and a second pass does not repeat it."""
+    from pinospine.formulation import Formulation
+
+    rows = _stored_absolute_power_gait(speed=9.0) + _stored_absolute_power_gait(speed=8.0)
+    finals = [r for r in rows if r["stage"] == "optimisation"]
+    assert len(finals) == 2 and all(r["feasible"] for r in finals)
+    dear = max(finals, key=lambda r: r["cost_of_transport"])
+    cheap = min(finals, key=lambda r: r["cost_of_transport"])
+    db = tmp_path / "thin.sqlite"
+    with ResultStore(db) as store:
+        for sp in (8.0, 9.0):
+            store.put_point([r for r in rows if r["speed"] == sp])
+    kw = dict(formulation=Formulation(cost="absolute_power"), neighbours=True, again=True, budget=2, workers=1,
+              progress=False, models=("rigid",))
+    out = ps.refine_store(db, **kw)
+    assert out["tried"] == 1  # the dearer point: the cheaper has no cheaper neighbour
+    with ResultStore(db, readonly=True) as store:
+        got = store.get("rigid", dear["speed"], 1.2, formulation=kw["formulation"])
+        starts = [a.get("start") for a in json.loads(got.row["attempts"]) if a.get("budget") == "refine"]
+        assert f"neighbour@{cheap['speed']:g},1.2" in starts
+    assert ps.refine_store(db, **kw)["tried"] == 0
