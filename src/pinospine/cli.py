@@ -162,7 +162,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--preset", choices=["quick", "standard", "paper"],
                     help="budget ladder (default: the variant's own, else standard)")
     st.add_argument("--retry-infeasible", action="store_true",
-                    help="run: search the stored infeasible points again (e.g. with --preset paper)")
+                    help="run: search the stored infeasible points again (e.g. with --preset paper; a "
+                         "variant computed from another's gaits refines them again from the source's)")
     st.add_argument("--neighbours", action="store_true",
                     help="refine: also start from each feasible neighbour's stored gait")
     st.add_argument("--again", action="store_true", help="refine: also the points a pass already refined")
