@@ -127,7 +127,8 @@ def refinement_section(root: str | Path = ".") -> str:
             continue
         rows = refinement_rows(root, name)
         if VARIANTS[name].extends is not None:  # the extended variant's points are not this one's work
-            rows = [r for r in rows if r not in refinement_rows(root, VARIANTS[name].extends)]
+            theirs = refinement_rows(root, VARIANTS[name].extends)  # read once, not once per row
+            rows = [r for r in rows if r not in theirs]
         for m in MODELS:
             rs = [r for r in rows if r["model"] == m]
             if not rs:
@@ -204,12 +205,12 @@ def pooled_section(all_rows: dict[str, list[dict]], formulation=None) -> str:
         a, r = best.get(("articulated", sp)), best.get(("rigid", sp))
         ratio.append(f"{_f(sp, 'g')}: {_f(a[0] / r[0], '.2f') if a and r else '–'}")
     # the same on the dissertation's own stride frequencies of each back
+    from .study_ranges import on_dissertation_range
     from .sweep import PAPER_FREQUENCIES
 
-    own = {m: {round(f, 6) for f in fs} for m, fs in PAPER_FREQUENCIES.items()}
     best_own = {}
     for (m, sp, sf), found in by.items():
-        if sf in own.get(m, ()) and ((m, sp) not in best_own or min(found)[0] < best_own[(m, sp)][0]):
+        if on_dissertation_range(m, sf) and ((m, sp) not in best_own or min(found)[0] < best_own[(m, sp)][0]):
             best_own[(m, sp)] = (min(found)[0], sf)
     ratio_own = []
     for sp in speeds:

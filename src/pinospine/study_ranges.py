@@ -17,6 +17,12 @@ from .sweep import PAPER_FREQUENCIES
 MODELS = ("rigid", "articulated")
 
 
+def on_dissertation_range(model: str, stride_frequency: float) -> bool:
+    """Whether ``stride_frequency`` (1/s) is one of the dissertation's own for ``model``
+    (:data:`pinospine.sweep.PAPER_FREQUENCIES`; matched to 1e-6, as the store keys them)."""
+    return any(abs(stride_frequency - f) < 1e-6 for f in PAPER_FREQUENCIES.get(model, ()))
+
+
 def best_by_speed(rows: list[dict], impulse_limit: float | None = None) -> dict[tuple[str, float], dict]:
     """``{(model, speed): the feasible row of least CoT}`` (with ``impulse_limit``: among the
     rows whose largest vertical impulse is within it, N*s)."""
@@ -47,8 +53,7 @@ def dissertation_range_table(rows: list[dict], speeds) -> str:
     dissertation's own stride frequencies of that back (:data:`PAPER_FREQUENCIES`), their ratio,
     and the ratio over every stored point: how much of the answer the added stride frequencies
     make."""
-    own = {m: {round(f, 6) for f in PAPER_FREQUENCIES[m]} for m in MODELS}
-    inside = [r for r in rows if round(r["stride_frequency"], 6) in own[r["model"]]]
+    inside = [r for r in rows if on_dissertation_range(r["model"], r["stride_frequency"])]
     best_in, rat_in, rat_all = best_by_speed(inside), ratios(inside, speeds), ratios(rows, speeds)
     table = []
     for sp in speeds:
@@ -95,4 +100,5 @@ def matched_table(rows: list[dict], speeds, frequencies: dict[str, tuple]) -> st
                   table)
 
 
-__all__ = ["MODELS", "best_by_speed", "dissertation_range_table", "matched_table", "ratios"]
+__all__ = ["MODELS", "best_by_speed", "dissertation_range_table", "matched_table", "on_dissertation_range",
+           "ratios"]
